@@ -73,3 +73,26 @@ def workspace_processes() -> list[tuple[int, str]]:
         if marker in command:
             found.append((int(entry.name), command.strip()))
     return found
+
+
+def batch_rows(batches: list) -> dict[int, dict]:
+    """The records of batch messages by step: {step: {field: value}}, 'stamp' in ns."""
+    rows = {}
+    for batch in batches:
+        names = list(batch.get_fields_and_field_types())[1:]
+        for index in range(len(batch.step)):
+            row = {name: getattr(batch, name)[index] for name in names}
+            rows[int(row['step'])] = row
+    return rows
+
+
+def assert_batches_match(batches: list, messages: list, steps: range) -> None:
+    """Each per-cycle message of steps has a batch record with the same stamp and fields."""
+    rows = batch_rows(batches)
+    by_step = {message.step: message for message in messages}
+    for step in steps:
+        message, row = by_step[step], rows[step]
+        stamp = message.header.stamp
+        assert row['stamp'] == stamp.sec * 1_000_000_000 + stamp.nanosec, step
+        for name in list(message.get_fields_and_field_types())[1:]:
+            assert row[name] == getattr(message, name), (step, name)

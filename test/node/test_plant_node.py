@@ -12,11 +12,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure
-from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, PlantTruth
+from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, PlantTruth, \
+    PlantTruthBatch
 
-from ros_support import private_context, spin_until
+from ros_support import assert_batches_match, private_context, spin_until
 from ywagon_common.parameters import ParameterError
-from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos
+from ywagon_common.ros_io import BATCH_QOS, COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos
 from ywagon_plant.config import ATMOSPHERIC_PRESSURE
 from ywagon_plant.plant_model import FaultKind
 from ywagon_plant.plant_node import PlantNode
@@ -48,6 +49,9 @@ def plant_graph(parameters: list[Parameter], answer: bool):
         driver.create_subscription(EncoderSample, 'encoder', on_sample, qos)
         driver.create_subscription(Clock, '/clock', clocks.append, 10)
         driver.create_subscription(PlantTruth, 'plant_truth', truths.append, LOG_QOS)
+        batches: list[PlantTruthBatch] = []
+        driver.create_subscription(PlantTruthBatch, 'plant_truth_batch', batches.append,
+                                   BATCH_QOS)
         driver.create_subscription(FluidPressure, 'air_pressure', pressures.append, STATUS_QOS)
         fault_pub = driver.create_publisher(FaultCommand, 'fault_command', COMMAND_QOS)
         executor = SingleThreadedExecutor(context=context)
@@ -56,7 +60,7 @@ def plant_graph(parameters: list[Parameter], answer: bool):
         try:
             yield {'plant': plant, 'reference_pub': reference_pub, 'fault_pub': fault_pub,
                    'samples': samples, 'clocks': clocks, 'truths': truths,
-                   'pressures': pressures, 'executor': executor}
+                   'batches': batches, 'pressures': pressures, 'executor': executor}
         finally:
             executor.shutdown()
             plant.destroy_node()
@@ -113,6 +117,16 @@ def test_reference_for_another_step_is_ignored(graph):
     reference_pub.publish(CurrentReference(step=5, current=1.0, amplifier_enable=True))
     assert spin_until(executor, lambda: len(samples) >= 3)  # two resends later
     assert {s.step for s in samples} == {0}
+
+
+def test_truth_batches_carry_the_per_cycle_truth():
+    """plant_truth_batch: every plant_truth record, log_batch_size of them a message."""
+    with plant_graph([Parameter('log_batch_size', value=10)], answer=True) as nodes:
+        truths, batches, executor = nodes['truths'], nodes['batches'], nodes['executor']
+        assert spin_until(executor, lambda: batches and batches[-1].step[-1] >= 40
+                          and truths and truths[-1].step >= 40)
+        assert max(len(batch.step) for batch in batches) == 10
+        assert_batches_match(batches, truths, range(41))
 
 
 def test_inconsistent_cogging_arrays_fail_at_declaration():

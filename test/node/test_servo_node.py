@@ -13,12 +13,14 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from ywagon_msgs.msg import CurrentReference, EncoderSample, MoveCommand, ServoState, \
-    ServoStatus
+    ServoStateBatch, ServoStatus
 
-from ros_support import INSTALL, node_environment, private_context, spin_until
+from ros_support import INSTALL, assert_batches_match, node_environment, private_context, \
+    spin_until
 from tpsys_host.orchestrator import domain_lease
 from ywagon_common.parameters import ParameterError
-from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos, time_from_ns
+from ywagon_common.ros_io import BATCH_QOS, COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos, \
+    time_from_ns
 from ywagon_servo.servo_node import ServoNode
 
 EPOCH_NS = 1_000_000_000
@@ -40,6 +42,9 @@ class Driver:
         self.node.create_subscription(CurrentReference, 'current_reference',
                                       self.references.append, qos)
         self.node.create_subscription(ServoState, 'servo_state', self.states.append, LOG_QOS)
+        self.batches: list[ServoStateBatch] = []
+        self.node.create_subscription(ServoStateBatch, 'servo_state_batch', self.batches.append,
+                                      BATCH_QOS)
         self.node.create_subscription(ServoStatus, 'servo_status', self.statuses.append,
                                       STATUS_QOS)
 
@@ -190,7 +195,8 @@ def test_every_servo_state_field_is_filled():
     disturbance estimate, cogging current, feedback, compute time."""
     with private_context() as (context, _domain):
         servo, driver, executor = _servo_graph(
-            context, velocity_estimator='dual_observer', feedforward_cogging=True)
+            context, velocity_estimator='dual_observer', feedforward_cogging=True,
+            log_batch_size=7)
         try:
             run_step(executor, driver, 0, 400_000)
             driver.command_pub.publish(MoveCommand(move_id=4, target_position=0.2005))
@@ -210,6 +216,13 @@ def test_every_servo_state_field_is_filled():
                          'current_feedback', 'current_command', 'compute_time'):
                 assert any(getattr(s, name) != 0.0 for s in moving), name
                 assert all(math.isfinite(getattr(s, name)) for s in moving), name
+            # servo_state_batch: the same records, up to 7 a message (the flush timer
+            # publishes the batches that are not full, the last one among them).
+            assert spin_until(executor, lambda: driver.batches
+                              and driver.batches[-1].step[-1] == 59)
+            sizes = [len(b.step) for b in driver.batches]
+            assert sum(sizes) == 60 and max(sizes) == 7
+            assert_batches_match(driver.batches, driver.states, range(60))
         finally:
             executor.shutdown()
             servo.destroy_node()

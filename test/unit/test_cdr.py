@@ -7,9 +7,10 @@ from hypothesis import given, strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
-from ywagon_msgs.msg import CurrentReference, EncoderSample, PlantTruth, ServoState
+from ywagon_msgs.msg import CurrentReference, EncoderSample, PlantTruth, PlantTruthBatch, \
+    ServoState, ServoStateBatch
 
-from ywagon_common.cdr import CdrLayout
+from ywagon_common.cdr import CdrColumns, CdrLayout
 
 STAMPED = [EncoderSample, CurrentReference, ServoState, PlantTruth]
 FLOATS = st.floats(allow_nan=False, allow_infinity=True, width=64)
@@ -78,3 +79,72 @@ def test_types_that_are_not_fixed_layouts_are_refused():
     """A message that does not start with a stamp, or has a string field, is refused."""
     with pytest.raises(TypeError, match='Header or a Time'):
         CdrLayout(String)
+
+
+BATCHES = [ServoStateBatch, PlantTruthBatch]
+BATCH_OF = [(ServoStateBatch, ServoState), (PlantTruthBatch, PlantTruth)]
+
+
+def batch_columns(msg_type, count):
+    """A strategy for the columns of a batch of count records, in field order."""
+    kinds = [kind[len('sequence<'):-1]
+             for kind in list(msg_type.get_fields_and_field_types().values())[1:]]
+    return st.tuples(*(st.lists(STRATEGY[kind], min_size=count, max_size=count)
+                       for kind in kinds))
+
+
+@pytest.mark.parametrize('msg_type', BATCHES, ids=lambda t: t.__name__)
+@given(data=st.data())
+def test_batch_encoding_round_trips_through_rclpy(msg_type, data):
+    """rclpy reads our batch columns back, and we read rclpy's, for 0 to 30 records."""
+    count = data.draw(st.integers(0, 30))
+    stamp, columns = data.draw(STAMP), data.draw(batch_columns(msg_type, count))
+    layout = CdrColumns(msg_type)
+    message = deserialize_message(layout.encode(stamp, columns), msg_type)
+    assert message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec == stamp
+    for name, column in zip(layout.field_names, columns):
+        assert list(getattr(message, name)) == list(column), name
+    decoded = layout.decode(serialize_message(message))
+    assert decoded[0] == stamp
+    for values, column in zip(decoded[1:], columns):
+        assert values.tolist() == list(column)
+
+
+@pytest.mark.parametrize('batch, record', BATCH_OF, ids=['ServoState', 'PlantTruth'])
+def test_batch_has_a_column_for_every_field_of_its_record(batch, record):
+    """The batch message mirrors the per-cycle one: a stamp column, then each field."""
+    record_fields = list(record.get_fields_and_field_types().items())[1:]
+    batch_fields = list(batch.get_fields_and_field_types().items())[1:]
+    assert batch_fields[0] == ('stamp', 'sequence<int64>')
+    assert batch_fields[1:] == [(name, f'sequence<{kind}>') for name, kind in record_fields]
+
+
+def test_batch_with_a_frame_id_decodes():
+    """A batch from another publisher, with a frame_id, still decodes (offsets shift)."""
+    message = PlantTruthBatch(step=[3, 4], position=[0.1, 0.2])
+    message.header.frame_id = 'rig'
+    decoded = CdrColumns(PlantTruthBatch).decode(serialize_message(message))
+    names = CdrColumns(PlantTruthBatch).field_names
+    assert decoded[1 + names.index('step')].tolist() == [3, 4]
+    assert decoded[1 + names.index('position')].tolist() == [0.1, 0.2]
+
+
+@pytest.mark.parametrize('batch, record', BATCH_OF, ids=['ServoState', 'PlantTruth'])
+@given(data=st.data())
+def test_batch_rows_are_the_per_cycle_records(batch, record, data):
+    """decode_records of a batch gives what decode_record gives for each message alone."""
+    rows = data.draw(st.lists(st.tuples(STAMP, field_values(record)), min_size=1, max_size=8))
+    single = CdrLayout(record)
+    expected = [single.decode_record(single.encode(stamp, *values)) for stamp, values in rows]
+    columns = tuple(zip(*((stamp, *values) for stamp, values in rows)))
+    layout = CdrColumns(batch)
+    decoded = layout.decode_records(layout.encode(rows[-1][0], columns))
+    assert [tuple(row) for row in decoded] == [tuple(row) for row in expected]
+    assert decoded[0]._fields == expected[0]._fields
+    assert all(type(a) is type(b) for a, b in zip(decoded[0], expected[0]))
+
+
+def test_batch_without_a_stamp_column_is_refused():
+    """A batch type must start with a Header and an int64[] stamp."""
+    with pytest.raises(TypeError, match='int64\\[\\] stamp'):
+        CdrColumns(ServoState)

@@ -12,7 +12,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FaultCommand.msg"
   "msg/MoveCommand.msg"
   "msg/PlantTruth.msg"
+  "msg/PlantTruthBatch.msg"
   "msg/ServoState.msg"
+  "msg/ServoStateBatch.msg"
   "msg/ServoStatus.msg"
   DEPENDENCIES builtin_interfaces std_msgs
 )

@@ -2,15 +2,17 @@
 
 Topics (relative, under the node's namespace, default /ywagon):
   pub move_command  (ywagon_msgs/MoveCommand)   one per move, with its start time
-  sub servo_state   (ywagon_msgs/ServoState)    the servo's per-cycle log
-  sub plant_truth   (ywagon_msgs/PlantTruth)    the rig's truth (use_truth)
+  sub servo_state_batch  (ywagon_msgs/ServoStateBatch)  the servo's per-cycle log
+  sub plant_truth_batch  (ywagon_msgs/PlantTruthBatch)  the rig's truth (use_truth)
   sub servo_status  (ywagon_msgs/ServoStatus)   command answers
   sub /diagnostics  (diagnostic_msgs/DiagnosticArray)  the last report of each node
 
-The two per-cycle streams are taken in batches every POLL_PERIOD (no callback per
-message: see PolledSubscription).  All sequencing is done by ScenarioRunner on step
-indices; a batch delays a command by at most POLL_PERIOD of wall time, far less than
-the lead time a scenario gives every move (scenario.MINIMUM_LEAD).  When the scenario ends the
+The two per-cycle logs come in batch messages (log_batch_size records each: one
+delivery per batch instead of one per period on the loop's critical path), taken every
+POLL_PERIOD (no callback per message: see PolledSubscription).  All sequencing is done
+by ScenarioRunner on step indices; a batch delays a command by at most its span plus
+POLL_PERIOD of wall time, far less than the lead time a scenario gives every move
+(scenario.MINIMUM_LEAD).  When the scenario ends the
 node writes the results JSON (results_file: metrics, signal digests, loop timing and the
 nodes' last diagnostics), logs the metrics table and exits: 0 when every move was
 executed and evaluated, 1 otherwise.
@@ -24,12 +26,12 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
-from ywagon_msgs.msg import MoveCommand, PlantTruth, ServoState, ServoStatus
+from ywagon_msgs.msg import MoveCommand, PlantTruthBatch, ServoStateBatch, ServoStatus
 
-from ywagon_common.cdr import CdrLayout
+from ywagon_common.cdr import CdrColumns
 from ywagon_common.loop_config import CLOCK_MODES
 from ywagon_common.parameters import parameter, parameter_config
-from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, PolledSubscription, \
+from ywagon_common.ros_io import BATCH_QOS, COMMAND_QOS, STATUS_QOS, PolledSubscription, \
     time_from_ns
 from ywagon_common.ros_runtime import EXIT_FAILURE, EXIT_OK, declare_config, run_node
 from ywagon_common.timebase import seconds_to_ns
@@ -83,11 +85,13 @@ class HostNode(Node):
         self._diagnostics: dict[str, dict[str, str]] = {}
         self._planned_ids: set[int] = set()
         self._command_pub = self.create_publisher(MoveCommand, 'move_command', COMMAND_QOS)
-        self._states = PolledSubscription(self, ServoState, 'servo_state', LOG_QOS, raw=True)
-        self._state_layout = CdrLayout(ServoState)
-        self._truths = (PolledSubscription(self, PlantTruth, 'plant_truth', LOG_QOS, raw=True)
+        self._states = PolledSubscription(self, ServoStateBatch, 'servo_state_batch',
+                                          BATCH_QOS, raw=True)
+        self._state_layout = CdrColumns(ServoStateBatch)
+        self._truths = (PolledSubscription(self, PlantTruthBatch, 'plant_truth_batch',
+                                           BATCH_QOS, raw=True)
                         if self._use_truth else None)
-        self._truth_layout = CdrLayout(PlantTruth)
+        self._truth_layout = CdrColumns(PlantTruthBatch)
         self.create_timer(POLL_PERIOD, self._take_records,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(ServoStatus, 'servo_status', self._on_status, STATUS_QOS)
@@ -96,19 +100,20 @@ class HostNode(Node):
                                f'{len(scenario.moves)} moves, waiting for the servo')
 
     def _take_records(self) -> None:
-        decode_state = self._state_layout.decode_record
         for raw, received_ns in self._states.take_all():
-            self._on_state(decode_state(raw), received_ns)
+            records = self._state_layout.decode_records(raw)
+            self._timing.add_records(records, received_ns * 1e-9)
+            for record in records:
+                self._on_state(record)
         if self._truths is not None:
-            decode_truth = self._truth_layout.decode_record
+            on_truth_record = self._runner.on_truth_record
             for raw, _ in self._truths.take_all():
-                self._runner.on_truth_record(decode_truth(raw))
+                for record in self._truth_layout.decode_records(raw):
+                    on_truth_record(record)
         self._finish_if_done()
 
-    def _on_state(self, record: tuple, received_ns: int) -> None:
-        """One ServoState, decoded into a record with the message's attribute names."""
-        self._timing.add(record.step, record.stamp_ns * 1e-9, record.compute_time,
-                         received_ns * 1e-9)
+    def _on_state(self, record: tuple) -> None:
+        """One ServoState record (attributes named as the message's fields)."""
         for command in self._runner.on_servo_record(record):
             if self._config.clock_mode == 'sim':
                 start_ns = record.stamp_ns + (command.start_step - record.step) * self._period_ns

@@ -256,22 +256,24 @@ def run(args: argparse.Namespace) -> int:
                 '-p', f'scenario:={scenario_path}', '-p', f'results_file:={results_path}',
                 '-p', f'sample_period:={rig.servo.sample_period}'],
                 niceness=BACKGROUND_NICENESS)
-            state_subscribers = 1
             if args.record:
                 recorder = graph.start('recorder', 'tpsys_host', 'recorder', common + [
                     '-p', f'output:={Path(args.record).resolve()}'], niceness=BACKGROUND_NICENESS)
-                state_subscribers = 2
-            servo = graph.start('servo', 'ywagon_servo', 'servo', common)
-            # The host evaluates against the truth in sim mode only (see HostConfig).
-            truth_subscribers = (args.clock == 'sim') + bool(recorder)
+            recording = bool(recorder)
+            # The host takes the batch logs, the recorder the per-cycle ones; the host
+            # evaluates against the truth in sim mode only (see HostConfig).
+            truth_subscribers = (args.clock == 'sim') + recording
+            servo = graph.start('servo', 'ywagon_servo', 'servo', common + [
+                '-p', f'wait_for_log_subscribers:={1 + recording}'])
             _wait_connected(environment,
                             [('move_command', 'pub', 1), ('move_command', 'sub', 1),
-                             ('servo_state', 'sub', state_subscribers),
-                             ('servo_state', 'pub', 1), ('encoder', 'sub', 1 + bool(recorder)),
-                             ('plant_truth', 'sub', truth_subscribers)],
+                             ('servo_state_batch', 'sub', 1), ('servo_state', 'sub', recording),
+                             ('servo_state', 'pub', 1), ('encoder', 'sub', 1 + recording),
+                             ('plant_truth_batch', 'sub', int(args.clock == 'sim')),
+                             ('plant_truth', 'sub', recording)],
                             graph, CONNECT_TIMEOUT)
             plant = graph.start('plant', 'ywagon_plant', 'plant', common + [
-                '-p', f'wait_for_truth_subscribers:={truth_subscribers}'])
+                '-p', f'wait_for_log_subscribers:={truth_subscribers}'])
             deadline = started + args.timeout
             while host.poll() is None:
                 dead = graph.dead(except_for=host)

@@ -2,7 +2,7 @@
 
 The servo stamps each ServoState with its sample instant (sim time in sim mode, the
 tick's wall-clock time in wall mode) and the wall-clock compute time of its control
-step.  The host adds the wall-clock arrival time.  From these: the real-time factor,
+step.  The host adds the wall-clock arrival time of the batch that brought it.  From these: the real-time factor,
 the compute-time distribution and, in wall mode, the period jitter.
 """
 
@@ -33,12 +33,12 @@ class LoopTiming:
     compute: list[float] = field(default_factory=list)
     arrivals: list[float] = field(default_factory=list)
 
-    def add(self, step: int, stamp: float, compute_time: float, arrival: float) -> None:
-        """Record one servo cycle: stamp and arrival in s, compute time in s."""
-        self.steps.append(step)
-        self.stamps.append(stamp)
-        self.compute.append(compute_time)
-        self.arrivals.append(arrival)
+    def add_records(self, records: list, arrival: float) -> None:
+        """Record servo cycles (ServoState records) that arrived together at arrival (s)."""
+        self.steps.extend(record.step for record in records)
+        self.stamps.extend(record.stamp_ns * 1e-9 for record in records)
+        self.compute.extend(record.compute_time for record in records)
+        self.arrivals.extend([arrival] * len(records))
 
     def summary(self, first_step: int | None, last_step: int | None,
                 wall_clock: bool) -> dict:

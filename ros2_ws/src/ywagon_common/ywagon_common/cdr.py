@@ -15,9 +15,13 @@ it with rclpy's serialization.
 
 from __future__ import annotations
 
+import array
 import struct
 from collections import namedtuple
+from collections.abc import Sequence
 from typing import Any
+
+import numpy as np
 
 #: ROS primitive type -> struct code (CDR aligns each primitive to its size).
 _CODES = {'boolean': '?', 'octet': 'B', 'byte': 'B', 'uint8': 'B', 'int8': 'b', 'char': 'B',
@@ -94,3 +98,80 @@ class CdrLayout:
         stamp = message.header.stamp if self._header else getattr(message, self._stamp_field)
         return (stamp.sec * _NANOSECONDS + stamp.nanosec,
                 *(getattr(message, name) for name in self.field_names))
+
+
+#: ROS primitive type -> (array module typecode, numpy dtype) for sequences.
+_SEQUENCE_CODES = {'boolean': ('B', '?'), 'uint8': ('B', 'u1'), 'octet': ('B', 'u1'),
+                   'int8': ('b', 'i1'), 'uint16': ('H', '<u2'), 'int16': ('h', '<i2'),
+                   'uint32': ('I', '<u4'), 'int32': ('i', '<i4'), 'uint64': ('Q', '<u8'),
+                   'int64': ('q', '<i8'), 'float': ('f', '<f4'), 'double': ('d', '<f8')}
+_SEQUENCE_PREFIX = 'sequence<'
+
+
+class CdrColumns:
+    """Encoder and decoder of a batch message: a std_msgs/Header, then sequences of primitives.
+
+    Each column is encoded with the array module and decoded with numpy.frombuffer, so a
+    batch of many records costs about as much as one record.  Columns are passed and
+    returned in the message's field order.  The first column is ``int64[] stamp`` (ns);
+    when the others mirror the fields of a per-cycle message (as in ywagon_msgs), rows
+    from decode_records equal CdrLayout.decode_record of the per-cycle messages.
+    """
+
+    def __init__(self, msg_type: type) -> None:
+        fields = list(msg_type.get_fields_and_field_types().items())
+        if fields[0][1] not in _HEADER_TYPES or fields[1] != ('stamp', 'sequence<int64>'):
+            raise TypeError(f'{msg_type.__name__} does not start with a Header and an '
+                            'int64[] stamp')
+        self._codes = []
+        for name, kind in fields[1:]:
+            element = kind[len(_SEQUENCE_PREFIX):-1] if kind.startswith(_SEQUENCE_PREFIX) \
+                else None
+            if element not in _SEQUENCE_CODES:
+                raise TypeError(f'{msg_type.__name__}.{name} ({kind}) is not a sequence of '
+                                'a primitive type')
+            typecode, dtype = _SEQUENCE_CODES[element]
+            self._codes.append((typecode, np.dtype(dtype)))
+        self.msg_type = msg_type
+        self.field_names = tuple(name for name, _ in fields[1:])
+        #: A named tuple of one row, stamp_ns first (the stamp column), what
+        #: decode_records returns.
+        self.record_type = namedtuple(f'{msg_type.__name__}Record',
+                                      ('stamp_ns',) + self.field_names[1:])
+
+    def encode(self, stamp_ns: int, columns: Sequence[Sequence[Any]]) -> bytes:
+        """Serialized batch: the header stamp (ns, empty frame_id) and one value list per field."""
+        seconds, nanoseconds = divmod(stamp_ns, _NANOSECONDS)
+        parts = [struct.pack('<IiII', _ENCAPSULATION, seconds, nanoseconds, 1), b'\0']
+        offset = 13
+        for (typecode, dtype), values in zip(self._codes, columns, strict=True):
+            padding = -offset % 4
+            count = len(values)
+            parts.append(b'\0' * padding + struct.pack('<I', count))
+            offset += padding + 4
+            if count:
+                padding = -offset % dtype.itemsize
+                data = array.array(typecode, values).tobytes()
+                parts.append(b'\0' * padding + data)
+                offset += padding + len(data)
+        return b''.join(parts)
+
+    def decode(self, raw: bytes) -> tuple:
+        """(stamp_ns, one numpy array per field) of a serialized batch."""
+        seconds, nanoseconds, name_length = struct.unpack_from('<iII', raw, 4)
+        offset = 12 + name_length  # payload offset after the frame_id's characters
+        columns = []
+        for _, dtype in self._codes:
+            offset += -offset % 4
+            (count,) = struct.unpack_from('<I', raw, offset + 4)
+            offset += 4
+            if count:
+                offset += -offset % dtype.itemsize
+            columns.append(np.frombuffer(raw, dtype, count, offset + 4))
+            offset += count * dtype.itemsize
+        return (seconds * _NANOSECONDS + nanoseconds, *columns)
+
+    def decode_records(self, raw: bytes) -> list[tuple]:
+        """The rows of a serialized batch as record_type named tuples (Python scalars)."""
+        columns = self.decode(raw)[1:]
+        return list(map(self.record_type._make, zip(*(column.tolist() for column in columns))))

@@ -11,6 +11,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.type_support import check_is_valid_msg_type
 
+from ywagon_common.cdr import CdrColumns
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND
 
 #: Depth of the per-cycle log topics: 0.42 s of samples at 420 us.
@@ -35,6 +36,12 @@ def control_qos(reliability: str) -> QoSProfile:
 LOG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=LOG_DEPTH,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: Batches of the per-cycle logs (servo_state_batch, plant_truth_batch): like LOG_QOS,
+#: over about the same span of records.
+BATCH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 #: Servo status: late joiners get the latest.
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -99,3 +106,37 @@ class PolledSubscription:
     def destroy(self) -> None:
         """Release the subscription."""
         self._handle.destroy_when_not_in_use()
+
+
+#: How often a node publishes a batch that is not yet full (wall clock), s.
+BATCH_FLUSH_PERIOD = 0.05
+
+
+class BatchPublisher:
+    """Publishes per-cycle records in batches: one message per batch_size records.
+
+    A subscriber that needs every record but not a wake-up every period (the host) takes
+    the batch topic: one delivery per batch instead of batch_size.  add() costs a list
+    append; the batch is encoded (CdrColumns) and published when full, or by flush()
+    (the nodes flush every BATCH_FLUSH_PERIOD of wall time, so a loop that stops still delivers its
+    last records).  Rows are (stamp_ns, field values...) in the batch message's order.
+    """
+
+    def __init__(self, node: Node, msg_type: type, topic: str, batch_size: int) -> None:
+        self.publisher = node.create_publisher(msg_type, topic, BATCH_QOS)
+        self._layout = CdrColumns(msg_type)
+        self._batch_size = batch_size
+        self._rows: list[tuple] = []
+
+    def add(self, row: tuple) -> None:
+        """Queue one record; publish the batch once it holds batch_size records."""
+        self._rows.append(row)
+        if len(self._rows) >= self._batch_size:
+            self.flush()
+
+    def flush(self) -> None:
+        """Publish the queued records now (nothing when none are queued)."""
+        rows = self._rows
+        if rows:
+            self._rows = []
+            self.publisher.publish(self._layout.encode(rows[-1][0], tuple(zip(*rows))))

@@ -343,9 +343,6 @@ class PlantLoopConfig:
     sim_epoch: float = parameter(
         1.0, 'sim mode: ROS time of step 0 (never 0: zero means "unset" to ROS tools)',
         unit='s', minimum=1e-3, maximum=1e9)
-    wait_for_truth_subscribers: int = parameter(
-        0, 'like wait_for_subscribers, for plant_truth (in wall mode the host does not '
-        'subscribe to it, so its count differs)', minimum=0, maximum=100)
     lockstep_timeout: float = parameter(
         0.05, 'sim mode: wall time after which an unanswered encoder sample is sent again',
         unit='s', minimum=1e-3, maximum=60.0)

@@ -5,6 +5,8 @@ Topics (relative, under the node's namespace, default /ywagon):
   sub fault_command     (ywagon_msgs/FaultCommand)      faults to inject or clear
   pub encoder           (ywagon_msgs/EncoderSample)     one latch per sample period
   pub plant_truth       (ywagon_msgs/PlantTruth)        the true state, for logs and metrics
+  pub plant_truth_batch (ywagon_msgs/PlantTruthBatch)   the same records, log_batch_size
+                                                        per message (for the host)
   pub air_pressure      (sensor_msgs/FluidPressure)     air rigs only: absolute supply
                                                         pressure (Pa), every
                                                         air_pressure_period of ROS time
@@ -24,7 +26,9 @@ the servo steps once per sample, and a period it never saw would put the wagon a
 its reference by the distance moved in it (0.42 mm at 1 m/s).
 
 The per-cycle messages are published and taken serialized, with ywagon_common.cdr
-(one struct call instead of rclpy's field-by-field conversion).
+(one struct call instead of rclpy's field-by-field conversion).  A batch that is not
+full is flushed by a wall-clock timer (BATCH_FLUSH_PERIOD), so the last records of a
+loop that stops still arrive.
 
 A FaultCommand takes effect at the first sample instant at or after its start_time
 (zero: at once, i.e. from the current step on), so in sim mode a fault scheduled ahead
@@ -43,13 +47,14 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import FluidPressure
-from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, PlantTruth
+from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, PlantTruth, \
+    PlantTruthBatch
 
 from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
-from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos, \
-    diagnostic_status, time_from_ns, time_to_ns
+from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS, LOG_QOS, STATUS_QOS, \
+    BatchPublisher, control_qos, diagnostic_status, time_from_ns, time_to_ns
 from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node
 from ywagon_common.timebase import TimeBase
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
@@ -74,6 +79,8 @@ class PlantNode(Node):
         self._encoder_pub = self.create_publisher(
             EncoderSample, 'encoder', control_qos(self._loop.control_reliability))
         self._truth_pub = self.create_publisher(PlantTruth, 'plant_truth', LOG_QOS)
+        self._truth_batch = BatchPublisher(self, PlantTruthBatch, 'plant_truth_batch',
+                                           self._loop.log_batch_size)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._encoder_layout = CdrLayout(EncoderSample)
         self._truth_layout = CdrLayout(PlantTruth)
@@ -107,6 +114,7 @@ class PlantNode(Node):
             self.create_timer((self._timebase.period_ns + 0.5) * 1e-9, self._on_wall_tick,
                               clock=steady)
         self._window_start = (time.monotonic(), self._plant.step)
+        self.create_timer(BATCH_FLUSH_PERIOD, self._truth_batch.flush, clock=steady)
         self.create_timer(self._loop.diagnostics_period, self._publish_diagnostics,
                           clock=steady)
         self.get_logger().info(
@@ -127,7 +135,9 @@ class PlantNode(Node):
         if self._sim:
             self._clock_pub.publish(
                 self._clock_layout.encode(self._timebase.time_ns(truth.step + 1)))
-        self._truth_pub.publish(self._truth_layout.encode(stamp_ns, *self._truth_values(truth)))
+        values = self._truth_values(truth)
+        self._truth_pub.publish(self._truth_layout.encode(stamp_ns, *values))
+        self._truth_batch.add((stamp_ns, *values))
         if self._pressure_pub is not None and truth.step >= self._next_pressure_step:
             self._pressure_msg.header.stamp = time_from_ns(stamp_ns)
             self._pressure_msg.fluid_pressure = self._plant.air_pressure
@@ -179,10 +189,11 @@ class PlantNode(Node):
         self._publish_sample(self._advance(reference))
 
     def _subscribed(self) -> bool:
-        """True once encoder and plant_truth have their expected subscribers."""
+        """True once the encoder and the truth log have their expected subscribers."""
+        truth_subscribers = (self._truth_pub.get_subscription_count()
+                             + self._truth_batch.publisher.get_subscription_count())
         return (self._encoder_pub.get_subscription_count() >= self._loop.wait_for_subscribers
-                and self._truth_pub.get_subscription_count()
-                >= self._plant_loop.wait_for_truth_subscribers)
+                and truth_subscribers >= self._loop.wait_for_log_subscribers)
 
     def _start_when_subscribed(self) -> None:
         """Sim mode: publish step 0 once the subscribers are there."""

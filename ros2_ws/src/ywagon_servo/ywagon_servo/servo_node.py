@@ -5,6 +5,8 @@ Topics (relative, under the node's namespace, default /ywagon):
   sub move_command       (ywagon_msgs/MoveCommand)       from the host (TPSys)
   pub current_reference  (ywagon_msgs/CurrentReference)  the +-10 V line, as a current
   pub servo_state        (ywagon_msgs/ServoState)        every term of every period
+  pub servo_state_batch  (ywagon_msgs/ServoStateBatch)   the same records, log_batch_size
+                                                         per message (for the host)
   pub servo_status       (ywagon_msgs/ServoStatus)       state, command answers, faults
   pub /diagnostics       (diagnostic_msgs/DiagnosticArray)
 
@@ -22,7 +24,8 @@ latch interrupt), so that its reference reaches the plant within the same period
 servo's timer, on the system clock, supervises: a period in which no new sample came is
 counted as a late input, samples the plant skipped as missed cycles.
 
-The per-cycle messages are taken and published serialized, with ywagon_common.cdr.
+The per-cycle messages are taken and published serialized, with ywagon_common.cdr.  A
+batch that is not full is flushed by a wall-clock timer (BATCH_FLUSH_PERIOD).
 """
 
 from __future__ import annotations
@@ -35,13 +38,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from ywagon_msgs.msg import CurrentReference, EncoderSample, MoveCommand, ServoState, \
-    ServoStatus
+    ServoStateBatch, ServoStatus
 
 from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
-from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos, \
-    diagnostic_status, time_to_ns
+from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS, LOG_QOS, STATUS_QOS, \
+    BatchPublisher, control_qos, diagnostic_status, time_to_ns
 from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node
 from ywagon_common.timebase import TimeBase
 from ywagon_servo.config import ServoConfig
@@ -75,6 +78,8 @@ class ServoNode(Node):
         self._reference_pub = self.create_publisher(CurrentReference, 'current_reference',
                                                     control_qos(reliability))
         self._state_pub = self.create_publisher(ServoState, 'servo_state', LOG_QOS)
+        self._state_batch = BatchPublisher(self, ServoStateBatch, 'servo_state_batch',
+                                           self._loop.log_batch_size)
         self._status_pub = self.create_publisher(ServoStatus, 'servo_status', STATUS_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(EncoderSample, 'encoder', self._on_encoder,
@@ -91,7 +96,8 @@ class ServoNode(Node):
         self._reference_raw = b''
         self._sample: tuple[int, int, int, int] | None = None  # stamp (ns), step, ticks, status
         self._answered_step: int | None = None
-        self._subscribers_ready = self._loop.wait_for_subscribers == 0
+        self._subscribers_ready = (self._loop.wait_for_subscribers == 0
+                                   and self._loop.wait_for_log_subscribers == 0)
         self._tick_ns = 0
         self._servo_step = -1
         self._last_used_sample: int | None = None
@@ -102,6 +108,7 @@ class ServoNode(Node):
         self.create_timer((self._period_ns + 0.5) * 1e-9, self._on_tick)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(STATUS_PERIOD, self._publish_status, clock=steady)
+        self.create_timer(BATCH_FLUSH_PERIOD, self._state_batch.flush, clock=steady)
         self.create_timer(self._loop.diagnostics_period, self._publish_diagnostics,
                           clock=steady)
         l1, l2, l3 = self._core.gains
@@ -168,10 +175,11 @@ class ServoNode(Node):
 
     def _check_subscribers(self) -> bool:
         """True once our per-cycle topics are matched and the host's commands can reach us."""
-        wanted = self._loop.wait_for_subscribers
+        log_subscribers = (self._state_pub.get_subscription_count()
+                           + self._state_batch.publisher.get_subscription_count())
         self._subscribers_ready = (
-            self._reference_pub.get_subscription_count() >= wanted
-            and self._state_pub.get_subscription_count() >= wanted
+            self._reference_pub.get_subscription_count() >= self._loop.wait_for_subscribers
+            and log_subscribers >= self._loop.wait_for_log_subscribers
             and self.count_publishers(self.resolve_topic_name('move_command')) >= 1)
         return self._subscribers_ready
 
@@ -215,8 +223,9 @@ class ServoNode(Node):
         self._reference_pub.publish(self._reference_raw)
         self._stats.cycle(started, compute)
         self._last_cycle = cycle
-        self._state_pub.publish(self._state_layout.encode(stamp_ns, *self._state_values(cycle),
-                                                          compute))
+        values = self._state_values(cycle)
+        self._state_pub.publish(self._state_layout.encode(stamp_ns, *values, compute))
+        self._state_batch.add((stamp_ns, *values, compute))
         key = (cycle.state, cycle.in_position, cycle.fault, cycle.move_id)
         if key != self._status_key:
             self._status_key = key
