@@ -7,8 +7,10 @@
 (b) the same scenario through the in-process cores, and (b)/(a), the middleware's cost;
 (c) the servo control step's compute time (mean, p99, max in µs): inside the graph (the
     ServoState.compute_time of every cycle) and as a pure loop over ServoController.update;
-(d) a wall-clock run of benchmark_wall (~12000 cycles): period jitter from the servo's
-    tick stamps (p50, p99, max), late inputs and missed cycles from /diagnostics;
+(d) wall-clock runs of benchmark_wall (~12000 cycles), with the normal scheduler and with
+    the orchestrator's --realtime (SCHED_FIFO for plant and servo): period jitter from
+    the servo's sample stamps (p50, p99, max), late inputs and missed cycles from
+    /diagnostics;
 (e) CPU time per node process per simulated second of the lockstep, from the kernel's
     accounting at exit: the difference between a long (benchmark_wall, ~5 s) and the
     short scenario, so that start-up (imports, discovery) drops out.
@@ -54,13 +56,14 @@ def machine() -> dict:
             'kernel': platform.release(), 'date': time.strftime('%Y-%m-%d %H:%M:%S')}
 
 
-def orchestrate(scenario: str, clock: str, executor: str, workdir: Path) -> dict:
-    """One orchestrated run; its summary (with the host's results)."""
+def orchestrate(scenario: str, clock: str, executor: str, workdir: Path,
+                options: tuple[str, ...] = ()) -> dict:
+    """One orchestrated run (options: more orchestrator arguments); its summary."""
     results = workdir / f'{scenario}_{clock}_{executor}_{time.monotonic_ns()}.json'
     environment = dict(os.environ, YWAGON_EXECUTOR=executor)
     completed = subprocess.run(
         [str(ORCHESTRATE), '--rig', RIG, '--scenario', scenario, '--clock', clock,
-         '--results', str(results), '--log-dir', str(results.with_suffix(''))],
+         '--results', str(results), '--log-dir', str(results.with_suffix('')), *options],
         capture_output=True, text=True, env=environment, timeout=900)
     if completed.returncode != 0:
         raise RuntimeError(f'{scenario} ({clock}, {executor}) failed:\n'
@@ -122,9 +125,9 @@ def core_step_times(steps: int = 20000) -> dict:
             'plant_update_us': distribution_us(plant_times)}
 
 
-def wall_clock(executor: str, workdir: Path) -> dict:
-    """(d): benchmark_wall in real time."""
-    summary = orchestrate('benchmark_wall', 'wall', executor, workdir)
+def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> dict:
+    """(d): benchmark_wall in real time (options: e.g. --realtime)."""
+    summary = orchestrate('benchmark_wall', 'wall', executor, workdir, options)
     results = summary['results']
     timing = results['timing']
     diagnostics = results.get('diagnostics', {})
@@ -167,11 +170,14 @@ def main(argv: list[str] | None = None) -> int:
         first = report['a_graph_lockstep'][0]['real_time_factor']['median']
         report['b_over_a'] = round(report['b_in_process']['real_time_factor']['median']
                                    / first, 2)
-        try:
-            report['d_wall_clock'] = wall_clock(args.executors[0], workdir)
-        except RuntimeError as err:
-            report['d_wall_clock'] = {'error': str(err).splitlines()[0],
-                                      'detail': str(err).splitlines()[-1]}
+        report['d_wall_clock'] = {}
+        for variant, options in (('normal_scheduler', ()), ('realtime', ('--realtime',))):
+            try:
+                report['d_wall_clock'][variant] = wall_clock(args.executors[0], workdir,
+                                                             options)
+            except RuntimeError as err:
+                report['d_wall_clock'][variant] = {'error': str(err).splitlines()[0],
+                                                   'detail': str(err).splitlines()[-1]}
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(report, indent=2) + '\n')
     print(json.dumps(report, indent=2))

@@ -85,6 +85,24 @@ def test_wall_clock_run_completes(tmp_path):
     assert move['settled'] and move['overshoot'] < 0.5e-3
 
 
+def realtime_permitted() -> bool:
+    """Whether this user may give a process SCHED_FIFO (tried on a short-lived child)."""
+    probe = subprocess.run(['chrt', '-f', '1', 'true'], capture_output=True)
+    return probe.returncode == 0
+
+
+@pytest.mark.skipif(not realtime_permitted(), reason='SCHED_FIFO not permitted here')
+def test_realtime_wall_clock_run_gives_plant_and_servo_fifo_priority(tmp_path):
+    """--realtime: plant and servo run SCHED_FIFO (their ready lines say so), host does not."""
+    code, summary, output = orchestrate(tmp_path, 'realtime', '--scenario', 'smoke',
+                                        '--clock', 'wall', '--realtime')
+    assert code == 0, output
+    assert 'scheduling SCHED_FIFO 50' in (tmp_path / 'realtime' / 'plant.err').read_text()
+    assert 'scheduling SCHED_FIFO 49' in (tmp_path / 'realtime' / 'servo.err').read_text()
+    (move,) = summary['results']['moves']
+    assert move['settled']
+
+
 def test_rejected_move_fails_the_scenario_with_the_reason(tmp_path):
     """A target outside the travel is rejected by the servo; the host reports why."""
     scenario = tmp_path / 'bad.yaml'

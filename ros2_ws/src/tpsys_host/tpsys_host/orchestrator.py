@@ -1,7 +1,7 @@
 """Run a scenario on the three-node graph, in place of ``ros2 launch``.
 
     ros2 run tpsys_host orchestrate --rig air_y --scenario default [--clock sim|wall]
-                                    [--record BAG_DIR] [--results FILE]
+                                    [--record BAG_DIR] [--results FILE] [--realtime]
 
 Starts the host, the recorder (with --record), the servo and finally the plant, each
 as a separate process from its installed executable, with the rig's parameter file,
@@ -48,14 +48,24 @@ _PR_SET_PDEATHSIG = 1
 #: (2 cores, 4 busy processes), instead of delaying the plant-servo exchange.
 BACKGROUND_NICENESS = 10
 
+#: --realtime: SCHED_FIFO priorities of the loop's nodes (the plant, the clock, first).
+#: Every thread they start inherits it, the middleware's receive threads included.
+REALTIME_PRIORITY = {'plant': 50, 'servo': 49}
 
-def _child_setup(niceness: int) -> object:
-    """What a node process runs before exec: die with the orchestrator, set its niceness."""
+
+class RealtimeNotPermitted(RuntimeError):
+    """SCHED_FIFO was asked for but this user may not use it."""
+
+
+def _child_setup(niceness: int, realtime_priority: int) -> object:
+    """What a node process runs before exec: die with the orchestrator, set its priority."""
     def setup() -> None:  # pragma: no cover - runs in the child
         libc = ctypes.CDLL('libc.so.6', use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
         if niceness:
             os.nice(niceness)
+        if realtime_priority:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(realtime_priority))
     return setup
 
 
@@ -137,15 +147,27 @@ class Graph:
     nodes: list[NodeProcess] = field(default_factory=list)
 
     def start(self, name: str, package: str, exe: str, arguments: list[str], *,
-              niceness: int = 0) -> NodeProcess:
-        """Start one node process with its output in log_dir/<name>.{out,err}."""
+              niceness: int = 0, realtime_priority: int = 0) -> NodeProcess:
+        """Start one node process with its output in log_dir/<name>.{out,err}.
+
+        realtime_priority: SCHED_FIFO at this priority (0: the normal scheduler).
+        """
         stdout, stderr = self.log_dir / f'{name}.out', self.log_dir / f'{name}.err'
         command = [str(executable(package, exe)), *arguments]
         with open(stdout, 'wb') as out, open(stderr, 'wb') as err:
-            process = subprocess.Popen(command, stdout=out, stderr=err,
-                                       stdin=subprocess.DEVNULL, env=self.environment,
-                                       start_new_session=True,
-                                       preexec_fn=_child_setup(niceness))
+            try:
+                process = subprocess.Popen(command, stdout=out, stderr=err,
+                                           stdin=subprocess.DEVNULL, env=self.environment,
+                                           start_new_session=True,
+                                           preexec_fn=_child_setup(niceness,
+                                                                   realtime_priority))
+            except subprocess.SubprocessError as err:
+                if not realtime_priority:
+                    raise
+                raise RealtimeNotPermitted(
+                    f'--realtime: {name} may not use SCHED_FIFO priority {realtime_priority} '
+                    '(needs root, CAP_SYS_NICE or an rtprio limit, e.g. in '
+                    '/etc/security/limits.conf)') from err
         node = NodeProcess(name, process, stdout, stderr)
         self.nodes.append(node)
         return node
@@ -264,7 +286,8 @@ def run(args: argparse.Namespace) -> int:
             # evaluates against the truth in sim mode only (see HostConfig).
             truth_subscribers = (args.clock == 'sim') + recording
             servo = graph.start('servo', 'ywagon_servo', 'servo', common + [
-                '-p', f'wait_for_log_subscribers:={1 + recording}'])
+                '-p', f'wait_for_log_subscribers:={1 + recording}'],
+                realtime_priority=REALTIME_PRIORITY['servo'] if args.realtime else 0)
             _wait_connected(environment,
                             [('move_command', 'pub', 1), ('move_command', 'sub', 1),
                              ('servo_state_batch', 'sub', 1), ('servo_state', 'sub', recording),
@@ -273,7 +296,8 @@ def run(args: argparse.Namespace) -> int:
                              ('plant_truth', 'sub', recording)],
                             graph, CONNECT_TIMEOUT)
             plant = graph.start('plant', 'ywagon_plant', 'plant', common + [
-                '-p', f'wait_for_log_subscribers:={truth_subscribers}'])
+                '-p', f'wait_for_log_subscribers:={truth_subscribers}'],
+                realtime_priority=REALTIME_PRIORITY['plant'] if args.realtime else 0)
             deadline = started + args.timeout
             while host.poll() is None:
                 dead = graph.dead(except_for=host)
@@ -354,6 +378,9 @@ def main(argv: list[str] | None = None) -> int:
                         f'in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1})')
     parser.add_argument('--timeout', type=float, default=600.0,
                         help='give up after this many seconds (wall clock)')
+    parser.add_argument('--realtime', action='store_true',
+                        help='run the plant and the servo with SCHED_FIFO priority (wall '
+                        'clock on a loaded machine; needs the permission to)')
     parser.add_argument('--multi-host', action='store_true',
                         help='let DDS discover peers on the subnet (default: localhost only)')
     try:

@@ -11,7 +11,9 @@
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
+import gc
 import os
 import signal
 import sys
@@ -38,6 +40,23 @@ EXIT_CONFIGURATION = 2
 
 #: How long one executor call may run before the loop checks for a stop request, in s.
 SPIN_SLICE = 0.1
+
+#: Timer slack of the node processes, ns.  Linux may end a thread's timed wait up to its
+#: slack late -- 50 us by default, an eighth of the sample period -- to batch wake-ups.
+TIMER_SLACK_NS = 1_000
+_PR_SET_TIMERSLACK = 29
+
+
+def set_timer_slack(nanoseconds: int) -> bool:
+    """Set the timer slack of this thread and of the threads it starts later (Linux).
+
+    Returns False where prctl is not available (the default slack then applies).
+    """
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(nanoseconds), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
 
 
 def _descriptor(name: str, default: Any, spec: ParameterSpec) -> ParameterDescriptor:
@@ -166,12 +185,22 @@ class _StopRequest:
         self.signal_number = signal_number
 
 
+def scheduling() -> str:
+    """This process's scheduling, for the ready line: 'SCHED_FIFO 50', 'SCHED_OTHER nice 0'."""
+    policy = os.sched_getscheduler(0)
+    if policy in (os.SCHED_FIFO, os.SCHED_RR):
+        name = 'SCHED_FIFO' if policy == os.SCHED_FIFO else 'SCHED_RR'
+        return f'{name} {os.sched_getparam(0).sched_priority}'
+    return f'SCHED_OTHER nice {os.getpriority(os.PRIO_PROCESS, 0)}'
+
+
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create a node, spin it until a signal or its ``finished`` future, and clean up.
 
     The node may define ``finished: rclpy.task.Future``; its result (an int) becomes the
     exit code.  Returns the exit code: 0 after a signal, 2 for a configuration error.
     """
+    set_timer_slack(TIMER_SLACK_NS)  # before rclpy starts the middleware's threads
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _StopRequest()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -184,6 +213,9 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
                 ValueError) as err:
             print(f'[FATAL] configuration error: {err}', file=sys.stderr, flush=True)
             return EXIT_CONFIGURATION
+        # Everything built so far lives as long as the node: out of the collector's way,
+        # so that a collection in the loop scans only the loop's own objects.
+        gc.freeze()
         finished: Future = getattr(node, 'finished', None) or Future()
         executor = make_executor()
         executor.add_node(node)

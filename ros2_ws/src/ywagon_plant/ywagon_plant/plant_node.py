@@ -19,11 +19,14 @@ integrate -- and advances to k+1 only when the current reference of step k arriv
 none comes within lockstep_timeout (wall time) it sends both again, so a lost
 best-effort message never stalls the loop.  Publishing the clock a period ahead takes
 the servo's clock handling off the loop's critical path: its timer has reached t(k)
-before sample k arrives.  clock_mode 'wall': a wall-clock timer advances the plant one
-period per tick with the newest reference (zero-order hold when it is late).  A tick
-that comes late is counted as a missed cycle but still advances one period, not two:
-the servo steps once per sample, and a period it never saw would put the wagon ahead of
-its reference by the distance moved in it (0.42 mm at 1 m/s).
+before sample k arrives.  clock_mode 'wall': a wall-clock timer is the sample clock.
+The reference that answers sample k is applied to period k as soon as it arrives (the
+plant integrates the period then, off the sample clock's path), and the tick at t(k+1)
+only publishes the sample it left; when no answer came by the tick, the tick integrates
+with the newest reference (zero-order hold) and counts a late input.  A tick that comes
+late is counted as a missed cycle but still advances one period, not two: the servo
+steps once per sample, and a period it never saw would put the wagon ahead of its
+reference by the distance moved in it (0.42 mm at 1 m/s).
 
 The per-cycle messages are published and taken serialized, with ywagon_common.cdr
 (one struct call instead of rclpy's field-by-field conversion).  A batch that is not
@@ -55,7 +58,8 @@ from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
 from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS, LOG_QOS, STATUS_QOS, \
     BatchPublisher, control_qos, diagnostic_status, time_from_ns, time_to_ns
-from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node
+from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node, \
+    scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
@@ -111,6 +115,7 @@ class PlantNode(Node):
             self._start_when_subscribed()
         else:
             self._last_tick: float | None = None
+            self._integrated = False  # period of the current sample integrated already
             self.create_timer((self._timebase.period_ns + 0.5) * 1e-9, self._on_wall_tick,
                               clock=steady)
         self._window_start = (time.monotonic(), self._plant.step)
@@ -120,7 +125,7 @@ class PlantNode(Node):
         self.get_logger().info(
             f'plant ready: clock_mode={self._loop.clock_mode}, friction={config.friction_model}, '
             f'mass={config.mass} kg, period={config.sample_period * 1e6:.0f} us, '
-            f'{config.substeps} sub-steps')
+            f'{config.substeps} sub-steps, scheduling {scheduling()}')
 
     # --------------------------------------------------------------- publishing
     def _publish_sample(self, truth: PlantSample) -> None:
@@ -170,23 +175,25 @@ class PlantNode(Node):
             f"fault {kind.name} {'injected' if msg.inject else 'cleared'} at step {step}")
 
     def _advance(self, reference: tuple[int, float, bool] | None) -> PlantSample:
-        started = time.perf_counter()
+        """Integrate one period with reference (None: amplifier off); the new truth."""
         if reference is None:
-            truth = self._plant.update(0.0, False)
-        else:
-            truth = self._plant.update(reference[1], reference[2])
-        self._stats.cycle(started, time.perf_counter() - started)
-        return truth
+            return self._plant.update(0.0, False)
+        return self._plant.update(reference[1], reference[2])
 
-    # --------------------------------------------------------------- sim mode
     def _on_reference(self, raw: bytes) -> None:
         reference = self._reference_layout.decode(raw)[1:]  # step, current, enable
         if not self._sim:
             self._latest_reference = reference
+            if self._started and not self._integrated and reference[0] == self._plant.step:
+                self._integrated = True
+                self._advance(reference)
             return
         if reference[0] != self._plant.step:
             return  # a duplicate of an answered step, or an answer to a resent sample
-        self._publish_sample(self._advance(reference))
+        started = time.perf_counter()
+        truth = self._advance(reference)
+        self._stats.cycle(started, time.perf_counter() - started)
+        self._publish_sample(truth)
 
     def _subscribed(self) -> bool:
         """True once the encoder and the truth log have their expected subscribers."""
@@ -219,14 +226,16 @@ class PlantNode(Node):
             if not self._started:
                 return
         now = time.perf_counter()
-        if self._last_tick is not None:
+        if self._last_tick is not None:  # (the first tick publishes sample 0 as it is)
             self._stats.missed += max(0, round((now - self._last_tick)
                                                / self._timebase.period) - 1)
+            if not self._integrated:
+                self._stats.late += 1
+                self._advance(self._latest_reference)
         self._last_tick = now
-        reference = self._latest_reference
-        if reference is None or reference[0] != self._plant.step:
-            self._stats.late += 1
-        self._publish_sample(self._advance(reference))
+        self._integrated = False
+        self._publish_sample(self._plant.truth())
+        self._stats.cycle(now, time.perf_counter() - now)
 
     # --------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:

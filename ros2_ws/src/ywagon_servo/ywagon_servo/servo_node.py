@@ -45,7 +45,8 @@ from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
 from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS, LOG_QOS, STATUS_QOS, \
     BatchPublisher, control_qos, diagnostic_status, time_to_ns
-from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node
+from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node, \
+    scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_servo.config import ServoConfig
 from ywagon_servo.servo_core import CommandResponse, CommandResult, Fault, MoveRequest, \
@@ -119,7 +120,7 @@ class ServoNode(Node):
             f'period={config.sample_period * 1e6:.0f} us, '
             f'poles={list(config.controller_poles_hz)} Hz, '
             f'gains L=[{l1:.6g}, {l2:.6g}, {l3:.6g}], estimator={config.velocity_estimator}, '
-            f'feedforward={feedforward}')
+            f'feedforward={feedforward}, scheduling {scheduling()}')
 
     def _reconfigure(self, config: ServoConfig) -> None:
         self._core.reconfigure(config)
@@ -228,6 +229,11 @@ class ServoNode(Node):
         self._state_batch.add((stamp_ns, *values, compute))
         key = (cycle.state, cycle.in_position, cycle.fault, cycle.move_id)
         if key != self._status_key:
+            if cycle.fault is not Fault.NONE and (self._status_key is None
+                                                  or self._status_key[2] is not cycle.fault):
+                self.get_logger().error(
+                    f'fault {cycle.fault.name.lower()} at step {step}: position error '
+                    f'{cycle.position_error:.3g} m, current {cycle.current_command:.3g} A')
             self._status_key = key
             self._publish_status()
 
