@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import CableChain, SmoothFriction
+from ywagon_plant.forces import BREAKAWAY, CableChain, friction_coefficients, \
+    sliding_friction, sliding_law
 from ywagon_plant.plant_model import WagonPlant
 
 KF = 38.3                 # N/A
@@ -137,13 +138,14 @@ def test_cable_chain_levels_are_gaussian_bumps_per_direction():
 
 def test_cable_chain_adds_to_eq_4_13_and_vanishes_at_standstill():
     """The smooth law with chain levels: (C + C_chain) tanh(v / v_s) + D v, zero at v = 0."""
-    sliding, breakaway = SmoothFriction(PlantConfig()).sliding_law(1.5, 2.5)
-    assert breakaway == 0.0
-    assert sliding(0.0, 1.0) == 0.0 and sliding(0.0, -1.0) == 0.0
+    law = sliding_law(friction_coefficients(PlantConfig()), 1.5, 2.5, 0.0)
+    assert law[BREAKAWAY] == 0.0
+    assert sliding_friction(0.0, 1.0, law) == 0.0 and sliding_friction(0.0, -1.0, law) == 0.0
     for v in (0.001, 0.01, 0.5, 2.0):
-        assert sliding(v, 1.0) == pytest.approx((7.39 + 1.5) * math.tanh(v / 0.005) + 2.56 * v)
-        assert sliding(-v, -1.0) == pytest.approx((9.74 + 2.5) * math.tanh(-v / 0.005)
-                                                  - 4.54 * v)
+        assert sliding_friction(v, 1.0, law) == pytest.approx(
+            (7.39 + 1.5) * math.tanh(v / 0.005) + 2.56 * v)
+        assert sliding_friction(-v, -1.0, law) == pytest.approx(
+            (9.74 + 2.5) * math.tanh(-v / 0.005) - 4.54 * v)
 
 
 @pytest.mark.parametrize('direction', [1.0, -1.0])

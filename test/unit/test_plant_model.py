@@ -19,7 +19,8 @@ from scipy.optimize import brentq
 
 from tpsys_host.rigs import load_rig, rig_file
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import HarmonicSeries, MotorForce, SmoothFriction, cogging
+from ywagon_plant.forces import BREAKAWAY, HarmonicSeries, MotorForce, cogging, \
+    friction_coefficients, sliding_friction, sliding_law
 from ywagon_plant.plant_model import EncoderReading, WagonPlant
 
 KF = 38.3                 # N/A
@@ -320,10 +321,10 @@ def test_smooth_friction_never_sticks():
 
 def test_smooth_friction_is_zero_at_standstill():
     """The smooth law gives no friction at v = 0 in either direction and never sticks."""
-    sliding, breakaway = SmoothFriction(AIR_NO_COGGING).sliding_law()
-    assert breakaway == 0.0
-    assert sliding(0.0, 1.0) == 0.0
-    assert sliding(0.0, -1.0) == 0.0
+    law = sliding_law(friction_coefficients(AIR_NO_COGGING), 0.0, 0.0, 0.0)
+    assert law[BREAKAWAY] == 0.0
+    assert sliding_friction(0.0, 1.0, law) == 0.0
+    assert sliding_friction(0.0, -1.0, law) == 0.0
     assert WagonPlant(AIR_NO_COGGING).update(0.0).friction_force == 0.0
 
 
@@ -379,15 +380,6 @@ def test_cogging_is_periodic_in_the_electrical_cycle(x):
                                           cogging_harmonics=(1.0,), cogging_phases=(0.5,))):
         series = cogging(config)
         assert series.value(x) == pytest.approx(series.value(x + EC), abs=1e-9)
-
-
-@given(x=st.floats(min_value=-2.0, max_value=2.0))
-def test_integrator_cogging_function_equals_the_series(x):
-    """The unrolled function the integrator calls gives the series' value (1, 2 or more terms)."""
-    for amplitudes in ((10.0,), (5.0, 6.0), (5.0, 6.0, 1.0)):
-        n = len(amplitudes)
-        series = HarmonicSeries(amplitudes, tuple(range(1, n + 1)), (0.5, 1.8, 2.0)[:n], EC)
-        assert series.function()(x) == series.value(x)
 
 
 def test_cogging_is_not_periodic_in_half_a_cycle():

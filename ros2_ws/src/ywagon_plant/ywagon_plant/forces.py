@@ -6,19 +6,20 @@ m x'' = Kf i - F_fric(x') - F_cog(x) - F_dis, so friction is positive for v > 0.
 
 A friction law is prepared once per sample period (``sliding_law``): the slowly varying
 parts, the cable chain's position dependence and the contact friction of touched-down
-air pads, are folded into the coefficients of a plain function of (v, direction) that
-the integrator calls at every sub-step.
+air pads, are folded into a tuple of coefficients that ``sliding_friction(v, direction,
+law)`` evaluates at every sub-step.  The laws the integrator calls per sub-step are
+numba-compiled (``njit``, no fastmath: the same IEEE results as the Python source, which
+stays available as ``.py_func``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+
+import numpy as np
+from numba import njit
 
 from ywagon_plant.config import PlantConfig
-
-#: (velocity m/s, direction +1/-1 used when the velocity is 0) -> friction force N.
-SlidingFriction = Callable[[float, float], float]
 
 
 class MotorForce:
@@ -57,35 +58,26 @@ class HarmonicSeries:
     def __init__(self, amplitudes: tuple, harmonics: tuple, phases: tuple,
                  electrical_cycle: float) -> None:
         two_pi_over_ec = 2.0 * math.pi / electrical_cycle
-        self._terms = tuple((amplitude, two_pi_over_ec * harmonic, phase)
-                            for amplitude, harmonic, phase in zip(amplitudes, harmonics, phases)
-                            if amplitude != 0.0)
+        #: (amplitude, wavenumber rad/m, phase rad) of each nonzero term, one row each.
+        self.terms = np.array([(amplitude, two_pi_over_ec * harmonic, phase)
+                               for amplitude, harmonic, phase in zip(amplitudes, harmonics, phases)
+                               if amplitude != 0.0], dtype=np.float64).reshape(-1, 3)
 
     def __bool__(self) -> bool:
-        return bool(self._terms)
+        return len(self.terms) > 0
 
     def value(self, position: float) -> float:
         """The series at position (unit of the amplitudes)."""
-        total = 0.0
-        for amplitude, wavenumber, phase in self._terms:
-            total += amplitude * math.sin(wavenumber * position + phase)
-        return total
+        return harmonic_series(position, self.terms)
 
-    def function(self) -> Callable[[float], float]:
-        """The series as a plain function of position, unrolled for up to two terms.
 
-        Same values as ``value`` (to the last bit); about twice as fast, for the integrator.
-        """
-        sin = math.sin
-        if not self._terms:
-            return lambda position: 0.0
-        if len(self._terms) == 1:
-            ((a1, k1, p1),) = self._terms
-            return lambda position: a1 * sin(k1 * position + p1)
-        if len(self._terms) == 2:
-            (a1, k1, p1), (a2, k2, p2) = self._terms
-            return lambda position: a1 * sin(k1 * position + p1) + a2 * sin(k2 * position + p2)
-        return self.value
+@njit(cache=True)
+def harmonic_series(position: float, terms: np.ndarray) -> float:
+    """sum A sin(k x + phi) over the rows (A, k, phi) of terms, at x = position."""
+    total = 0.0
+    for index in range(terms.shape[0]):
+        total += terms[index, 0] * math.sin(terms[index, 1] * position + terms[index, 2])
+    return total
 
 
 def cogging(config: PlantConfig) -> HarmonicSeries:
@@ -110,113 +102,122 @@ class CableChain:
     """
 
     def __init__(self, config: PlantConfig) -> None:
-        self._positive = tuple(zip(config.cable_chain_forces_positive,
-                                   config.cable_chain_positions_positive))
-        self._negative = tuple(zip(config.cable_chain_forces_negative,
-                                   config.cable_chain_positions_negative))
-        self._inverse_width = 1.0 / config.cable_chain_width
+        #: (peak force N, centre m) of each bump, one row each, for v > 0 and for v < 0.
+        self.positive = np.array(tuple(zip(config.cable_chain_forces_positive,
+                                           config.cable_chain_positions_positive)),
+                                 dtype=np.float64).reshape(-1, 2)
+        self.negative = np.array(tuple(zip(config.cable_chain_forces_negative,
+                                           config.cable_chain_positions_negative)),
+                                 dtype=np.float64).reshape(-1, 2)
+        self.inverse_width = 1.0 / config.cable_chain_width
 
     def __bool__(self) -> bool:
-        return any(force != 0.0 for force, _ in self._positive + self._negative)
-
-    def _level(self, bumps: tuple, position: float) -> float:
-        total = 0.0
-        for force, centre in bumps:
-            distance = (position - centre) * self._inverse_width
-            total += force * math.exp(-0.5 * distance * distance)
-        return total
+        return bool(np.any(self.positive[:, 0] != 0.0) or np.any(self.negative[:, 0] != 0.0))
 
     def levels(self, position: float) -> tuple[float, float]:
         """Extra friction magnitude for v > 0 and for v < 0 at position (N)."""
-        return self._level(self._positive, position), self._level(self._negative, position)
+        return (chain_level(position, self.positive, self.inverse_width),
+                chain_level(position, self.negative, self.inverse_width))
 
 
-class SmoothFriction:
-    """Air bearings with cable chain (Eq. 4.13): no stiction, smooth fall to zero.
+@njit(cache=True)
+def chain_level(position: float, bumps: np.ndarray, inverse_width: float) -> float:
+    """Sum of the Gaussian bumps, rows (peak force, centre), at position (N)."""
+    total = 0.0
+    for index in range(bumps.shape[0]):
+        distance = (position - bumps[index, 1]) * inverse_width
+        total += bumps[index, 0] * math.exp(-0.5 * distance * distance)
+    return total
 
-    F = C_dir tanh(v / v_s) + D_dir v, with direction-dependent C and D.  When the pads
-    have touched down (air loss) a dry contact friction F_c sign(v) adds to it, with the
-    integrator's Karnopp sticking at breakaway F_c.
+
+# Friction laws.  A rig's law is a row of coefficients (``friction_coefficients``); the
+# period's law (``sliding_law``) folds in the cable chain and the pad contact, and
+# ``sliding_friction`` evaluates it at every sub-step.
+
+#: friction_coefficients: index of each coefficient.
+MODEL, BREAKAWAY, COULOMB_POSITIVE, COULOMB_NEGATIVE, VISCOUS_POSITIVE, VISCOUS_NEGATIVE, \
+    INVERSE_SMOOTHING_VELOCITY, INVERSE_STRIBECK_VELOCITY = range(8)
+#: The coefficients' MODEL.
+SMOOTH_MODEL, STICK_SLIP_MODEL = 0.0, 1.0
+
+#: The law's kinds (its first element).
+SMOOTH, SMOOTH_ON_PADS, STICK_SLIP, STICK_SLIP_WITH_CHAIN = 0.0, 1.0, 2.0, 3.0
+
+#: (kind, breakaway N, C+ N, C- N, D+ N s/m, D- N s/m, contact N, chain+ N, chain- N,
+#: 1 / v_s s/m, 1 / v_str s/m): one period's friction law; breakaway 0: never sticks.
+FrictionLaw = tuple[float, float, float, float, float, float, float, float, float, float, float]
+
+
+def friction_coefficients(config: PlantConfig) -> np.ndarray:
+    """The rig's friction law (config.friction_model) as coefficients, indexed as above.
+
+    'smooth': air bearings with cable chain (Eq. 4.13), no stiction, a smooth fall to
+    zero.  'stick_slip': ball bearings (Sec. 4.3.1), breakaway, Stribeck fall to
+    Coulomb, viscous part.
     """
-
-    def __init__(self, config: PlantConfig) -> None:
-        self._c_pos = config.friction_coulomb_positive
-        self._c_neg = config.friction_coulomb_negative
-        self._d_pos = config.friction_viscous_positive
-        self._d_neg = config.friction_viscous_negative
-        self._inverse_v_s = 1.0 / config.friction_smoothing_velocity
-
-    def sliding_law(self, chain_positive: float = 0.0, chain_negative: float = 0.0,
-                    contact: float = 0.0) -> tuple[SlidingFriction, float]:
-        """The sliding friction for one period and its breakaway force (N; 0: never sticks).
-
-        chain_*: extra Coulomb level of the cable chain per direction (N); contact: dry
-        friction of touched-down pads (N).
-        """
-        c_pos, c_neg = self._c_pos + chain_positive, self._c_neg + chain_negative
-        d_pos, d_neg, inverse_v_s = self._d_pos, self._d_neg, self._inverse_v_s
-        tanh = math.tanh
-
-        if contact == 0.0:
-            def sliding(velocity: float, direction: float) -> float:
-                if velocity >= 0.0:
-                    return c_pos * tanh(velocity * inverse_v_s) + d_pos * velocity
-                return c_neg * tanh(velocity * inverse_v_s) + d_neg * velocity
-            return sliding, 0.0
-
-        def sliding_on_pads(velocity: float, direction: float) -> float:
-            if velocity > 0.0 or (velocity == 0.0 and direction > 0.0):
-                return contact + c_pos * tanh(velocity * inverse_v_s) + d_pos * velocity
-            return -contact + c_neg * tanh(velocity * inverse_v_s) + d_neg * velocity
-        return sliding_on_pads, contact
+    stick_slip = config.friction_model == 'stick_slip'
+    coefficients = np.empty(8)
+    coefficients[MODEL] = STICK_SLIP_MODEL if stick_slip else SMOOTH_MODEL
+    coefficients[BREAKAWAY] = config.friction_breakaway if stick_slip else 0.0
+    coefficients[COULOMB_POSITIVE] = config.friction_coulomb_positive
+    coefficients[COULOMB_NEGATIVE] = config.friction_coulomb_negative
+    coefficients[VISCOUS_POSITIVE] = config.friction_viscous_positive
+    coefficients[VISCOUS_NEGATIVE] = config.friction_viscous_negative
+    coefficients[INVERSE_SMOOTHING_VELOCITY] = 1.0 / config.friction_smoothing_velocity
+    coefficients[INVERSE_STRIBECK_VELOCITY] = 1.0 / config.friction_stribeck_velocity
+    return coefficients
 
 
-class StickSlipFriction:
-    """Ball bearings (Sec. 4.3.1): breakaway, Stribeck fall to Coulomb, viscous part.
+@njit(cache=True)
+def sliding_law(coefficients: np.ndarray, chain_positive: float, chain_negative: float,
+                contact: float) -> FrictionLaw:
+    """The sliding friction law for one period.
 
-    Sliding: F = dir (C_dir + (F_s - C_dir) exp(-(v / v_str)^2)) + D_dir v, plus the cable
-    chain's C_chain,dir(x) tanh(v / v_s) when modelled.  Sticking (Karnopp) is decided by
-    the integrator with breakaway F_s.
+    chain_*: extra Coulomb level of the cable chain per direction (N); contact: dry
+    friction of touched-down air pads (N), with Karnopp sticking at breakaway F_c;
+    ignored by ball bearings, which are always in contact and stick at F_s.
     """
-
-    def __init__(self, config: PlantConfig) -> None:
-        self._breakaway = config.friction_breakaway
-        self._c_pos = config.friction_coulomb_positive
-        self._c_neg = config.friction_coulomb_negative
-        self._d_pos = config.friction_viscous_positive
-        self._d_neg = config.friction_viscous_negative
-        self._inverse_v_str = 1.0 / config.friction_stribeck_velocity
-        self._inverse_v_s = 1.0 / config.friction_smoothing_velocity
-
-    def sliding_law(self, chain_positive: float = 0.0, chain_negative: float = 0.0,
-                    contact: float = 0.0) -> tuple[SlidingFriction, float]:
-        """The sliding friction for one period and its breakaway force (N).
-
-        contact is ignored: ball bearings are always in contact.
-        """
-        breakaway, c_pos, c_neg = self._breakaway, self._c_pos, self._c_neg
-        d_pos, d_neg = self._d_pos, self._d_neg
-        inverse_v_str, inverse_v_s = self._inverse_v_str, self._inverse_v_s
-        exp, tanh = math.exp, math.tanh
-
-        def sliding(velocity: float, direction: float) -> float:
-            ratio = velocity * inverse_v_str
-            stribeck = exp(-ratio * ratio)
-            if velocity > 0.0 or (velocity == 0.0 and direction > 0.0):
-                return c_pos + (breakaway - c_pos) * stribeck + d_pos * velocity
-            return -(c_neg + (breakaway - c_neg) * stribeck) + d_neg * velocity
-
-        if chain_positive == 0.0 and chain_negative == 0.0:
-            return sliding, breakaway
-
-        def sliding_with_chain(velocity: float, direction: float) -> float:
-            chain = chain_positive if velocity >= 0.0 else chain_negative
-            return sliding(velocity, direction) + chain * tanh(velocity * inverse_v_s)
-        return sliding_with_chain, breakaway
+    c_pos, c_neg = coefficients[COULOMB_POSITIVE], coefficients[COULOMB_NEGATIVE]
+    d_pos, d_neg = coefficients[VISCOUS_POSITIVE], coefficients[VISCOUS_NEGATIVE]
+    inverse_v_s = coefficients[INVERSE_SMOOTHING_VELOCITY]
+    inverse_v_str = coefficients[INVERSE_STRIBECK_VELOCITY]
+    if coefficients[MODEL] == SMOOTH_MODEL:
+        kind = SMOOTH if contact == 0.0 else SMOOTH_ON_PADS
+        return (kind, contact, c_pos + chain_positive, c_neg + chain_negative, d_pos, d_neg,
+                contact, 0.0, 0.0, inverse_v_s, inverse_v_str)
+    kind = STICK_SLIP if chain_positive == 0.0 and chain_negative == 0.0 \
+        else STICK_SLIP_WITH_CHAIN
+    return (kind, coefficients[BREAKAWAY], c_pos, c_neg, d_pos, d_neg, 0.0, chain_positive,
+            chain_negative, inverse_v_s, inverse_v_str)
 
 
-def make_friction(config: PlantConfig) -> SmoothFriction | StickSlipFriction:
-    """The friction law named by config.friction_model."""
-    if config.friction_model == 'stick_slip':
-        return StickSlipFriction(config)
-    return SmoothFriction(config)
+@njit(cache=True)
+def sliding_friction(velocity: float, direction: float, law: FrictionLaw) -> float:
+    """Friction of the sliding wagon (N); direction (+1/-1) decides at velocity 0.
+
+    SMOOTH: F = C_dir tanh(v / v_s) + D_dir v (C with the chain's level), plus
+    F_c sign(v) on touched-down pads (SMOOTH_ON_PADS).  STICK_SLIP:
+    F = dir (C_dir + (F_s - C_dir) exp(-(v / v_str)^2)) + D_dir v, plus the chain's
+    C_chain,dir tanh(v / v_s) when modelled (STICK_SLIP_WITH_CHAIN).
+    """
+    kind, breakaway, c_pos, c_neg, d_pos, d_neg, contact, chain_positive, chain_negative, \
+        inverse_v_s, inverse_v_str = law
+    if kind == SMOOTH:
+        if velocity >= 0.0:
+            return c_pos * math.tanh(velocity * inverse_v_s) + d_pos * velocity
+        return c_neg * math.tanh(velocity * inverse_v_s) + d_neg * velocity
+    positive = velocity > 0.0 or (velocity == 0.0 and direction > 0.0)
+    if kind == SMOOTH_ON_PADS:
+        if positive:
+            return contact + c_pos * math.tanh(velocity * inverse_v_s) + d_pos * velocity
+        return -contact + c_neg * math.tanh(velocity * inverse_v_s) + d_neg * velocity
+    ratio = velocity * inverse_v_str
+    stribeck = math.exp(-ratio * ratio)
+    if positive:
+        force = c_pos + (breakaway - c_pos) * stribeck + d_pos * velocity
+    else:
+        force = -(c_neg + (breakaway - c_neg) * stribeck) + d_neg * velocity
+    if kind == STICK_SLIP:
+        return force
+    chain = chain_positive if velocity >= 0.0 else chain_negative
+    return force + chain * math.tanh(velocity * inverse_v_s)

@@ -50,13 +50,16 @@ from functools import cached_property
 from enum import IntEnum
 from typing import NamedTuple
 
+import numpy as np
+from numba import njit
+
 from ywagon_plant.air_supply import AirSupply
 from ywagon_plant.amplifier import Amplifier
 from ywagon_plant.bearings import WagonYaw
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.disturbances import Disturbances
-from ywagon_plant.forces import CableChain, MotorForce, SlidingFriction, cogging, \
-    force_ripple, make_friction
+from ywagon_plant.forces import BREAKAWAY, CableChain, MotorForce, chain_level, cogging, \
+    force_ripple, friction_coefficients, harmonic_series, sliding_friction, sliding_law
 
 
 class FaultKind(IntEnum):
@@ -128,6 +131,7 @@ def _sub_step_triples(samples: list[float]) -> list[tuple[float, float, float]]:
     return list(zip(samples[0:-1:2], samples[1::2], samples[2::2]))
 
 
+@njit(cache=True)
 def _settle(x: float, v: float, x_new: float, v_new: float, direction: float,
             applied: float, breakaway: float, half_dt: float) -> tuple[float, float, float, bool]:
     """Karnopp at the end of a sliding sub-step (of 2 half_dt) in the stick band or past v = 0.
@@ -157,60 +161,80 @@ class WagonPlant:
         self._motor = MotorForce(config)
         self._amplifier = Amplifier(config, tuple(0.5 * s.dt for s in self._segments))
         self._cogging = cogging(config)
-        self._cogging_function = self._cogging.function()
         self._ripple = force_ripple(config)
-        self._friction = make_friction(config)
-        chain = CableChain(config)
-        self._chain = chain if chain else None
         self._disturbances = Disturbances(config)
         self._air = AirSupply(config) if config.air_bearings else None
         self._yaw = (WagonYaw(config, tuple(s.substeps * s.dt for s in self._segments))
                      if config.motor_force_offset != 0.0 else None)
         self._time_varying_drive = (not self._amplifier.ideal or bool(self._ripple)
                                     or self._disturbances.has_force)
-        self._init_coupling(config)
+        # one drive force for the whole period: the kernel then reads no drive rows
+        self._constant_drive = (not self._time_varying_drive and len(self._segments) == 1
+                                and not self._disturbances.has_frame_motion)
         self._resolution = config.encoder_resolution
-        self._stick_velocity = config.friction_stick_velocity
-        self._inverse_mass = 1.0 / config.mass
-        # wagon state
+        # kernel arrays (see "kernels" below)
+        self._model = self._kernel_model(config)
+        self._drive = np.zeros((sum(s.substeps for s in self._segments), FRAME_END + 1))
+        self._drive[:, DT] = [s.dt for s in self._segments for _ in range(s.substeps)]
+        self._state = np.zeros(COGGING + 1)
+        self._state[X] = config.initial_position
+        self._state[DIRECTION] = 1.0
+        self._state[STUCK] = sliding_law(self._model[FRICTION_COEFFICIENTS:TABLES],
+                                         0.0, 0.0, 0.0)[BREAKAWAY] > 0.0
+        self._state[COGGING] = self._cogging.value(config.initial_position)
+        # wagon state (copies of the kernel state for the read-out)
         self._step = 0
         self._position = config.initial_position
         self._velocity = 0.0
         self._acceleration = 0.0
-        self._direction = 1.0
-        self._held_reference = 0.0
-        self._law_key: tuple[float, float, float] | None = None
-        self._law: tuple[SlidingFriction, float] = self._friction.sliding_law()
-        self._stuck = self._law[1] > 0.0
+        self._stuck = bool(self._state[STUCK])
         self._friction_force = 0.0
+        self._cogging_force = float(self._state[COGGING])
+        self._payload_displacement = 0.0  # q (m)
+        self._frame_displacement = 0.0    # s (m), without the prescribed motion
+        self._held_reference = 0.0
         self._motor_force = 0.0
         # faults and encoder
         self._pending: list[tuple[int, int, FaultKind, bool]] = []
         self._sequence = itertools.count()
         self._active: set[FaultKind] = set()
+        self._output_disabled = self._signal_lost = False
         self._held_ticks: int | None = None
         self._lost_ticks = 0
         self._truth = self._sample(0.0)
 
-    def _init_coupling(self, config: PlantConfig) -> None:
-        """Constants of the coupled kernel: payload spring (k_p, c_p), frame mount (k_f, c_f)."""
-        self._has_payload = config.payload_mass > 0.0
-        self._coupled = (self._has_payload or config.frame_mass > 0.0
-                         or self._disturbances.has_frame_motion)
+    def _kernel_model(self, config: PlantConfig) -> np.ndarray:
+        """The kernels' constants; coupling: payload spring (k_p, c_p), frame mount (k_f, c_f)."""
+        chain = CableChain(config)
+        if not chain:
+            chain.positive, chain.negative = chain.positive[:0], chain.negative[:0]
+        has_payload = config.payload_mass > 0.0
         payload, wagon = config.payload_mass, config.mass - config.payload_mass
-        self._inverse_wagon_mass = 1.0 / wagon
-        self._inverse_payload_mass = 1.0 / payload if payload > 0.0 else 0.0
         reduced = wagon * payload / config.mass
         omega = 2.0 * math.pi * config.payload_frequency
-        self._payload_stiffness = reduced * omega * omega
-        self._payload_damping = 2.0 * config.payload_damping_ratio * reduced * omega
         frame = config.frame_mass
-        self._inverse_frame_mass = 1.0 / frame if frame > 0.0 else 0.0
-        self._frame_stiffness = config.frame_stiffness if frame > 0.0 else 0.0
-        self._frame_damping = (2.0 * config.frame_damping_ratio
-                               * math.sqrt(config.frame_stiffness * frame))
-        self._payload = [0.0, 0.0]  # q, q' (m, m/s)
-        self._frame = [0.0, 0.0]    # s, s' (m, m/s), without the prescribed motion
+        model = np.zeros(TABLES)
+        model[INVERSE_MASS] = 1.0 / config.mass
+        model[STICK_VELOCITY] = config.friction_stick_velocity
+        model[END_STOP_MIN], model[END_STOP_MAX] = config.end_stop_min, config.end_stop_max
+        model[CONSTANT_DRIVE] = self._constant_drive
+        model[COUPLED] = (has_payload or frame > 0.0 or self._disturbances.has_frame_motion)
+        model[HAS_PAYLOAD] = has_payload
+        model[INVERSE_WAGON_MASS] = 1.0 / wagon
+        model[INVERSE_PAYLOAD_MASS] = 1.0 / payload if payload > 0.0 else 0.0
+        model[PAYLOAD_STIFFNESS] = reduced * omega * omega
+        model[PAYLOAD_DAMPING] = 2.0 * config.payload_damping_ratio * reduced * omega
+        model[INVERSE_FRAME_MASS] = 1.0 / frame if frame > 0.0 else 0.0
+        model[FRAME_STIFFNESS] = config.frame_stiffness if frame > 0.0 else 0.0
+        model[FRAME_DAMPING] = (2.0 * config.frame_damping_ratio
+                                * math.sqrt(config.frame_stiffness * frame))
+        model[CHAIN_INVERSE_WIDTH] = chain.inverse_width
+        model[COGGING_TERMS] = len(self._cogging.terms)
+        model[CHAIN_POSITIVE_BUMPS] = len(chain.positive)
+        model[CHAIN_NEGATIVE_BUMPS] = len(chain.negative)
+        model[FRICTION_COEFFICIENTS:TABLES] = friction_coefficients(config)
+        return np.concatenate((model, self._cogging.terms.ravel(), chain.positive.ravel(),
+                               chain.negative.ravel()))
 
     # --------------------------------------------------------------- read-out
     @property
@@ -240,24 +264,23 @@ class WagonPlant:
     def latch(self) -> EncoderReading:
         """Encoder counter at the current sample instant (floor of reading / resolution)."""
         ticks = self._held_ticks if self._held_ticks is not None else self._counter()
-        return EncoderReading(self._step, ticks,
-                              FaultKind.ENCODER_SIGNAL_LOST not in self._active)
+        return EncoderReading(self._step, ticks, not self._signal_lost)
 
     def _counter(self) -> int:
         offset = 0.0 if self._yaw is None else self._yaw.encoder_offset
         return math.floor((self._position + offset) / self._resolution) + self._lost_ticks
 
     def _sample(self, acceleration: float) -> PlantSample:
-        x, time = self._position, self._step * self._period
-        scale = self._frame[0]
+        time = self._step * self._period
+        scale = self._frame_displacement
         if self._disturbances.has_frame_motion:
             scale += self._disturbances.frame_displacement(time)
         return PlantSample(
-            self._step, x, self._velocity, acceleration, self._amplifier.current,
-            self._motor_force, self._friction_force, self._cogging.value(x),
+            self._step, self._position, self._velocity, acceleration, self._amplifier.current,
+            self._motor_force, self._friction_force, self._cogging_force,
             self._disturbances.force(time) if self._disturbances.has_force else 0.0,
-            self._payload[0], scale, 0.0 if self._yaw is None else self._yaw.encoder_offset,
-            self._stuck)
+            self._payload_displacement, scale,
+            0.0 if self._yaw is None else self._yaw.encoder_offset, self._stuck)
 
     # --------------------------------------------------------------- faults
     def schedule_fault(self, step: int, kind: FaultKind, inject: bool = True) -> None:
@@ -282,6 +305,8 @@ class WagonPlant:
                 self._active.discard(kind)
             if kind is FaultKind.AIR_PRESSURE_LOSS:
                 self._air.supply_on = not inject
+            self._output_disabled = FaultKind.AMPLIFIER_DISABLED in self._active
+            self._signal_lost = FaultKind.ENCODER_SIGNAL_LOST in self._active
             if not holding and self._active & _ENCODER_FAULTS:
                 self._held_ticks = self._counter()
             elif holding and not self._active & _ENCODER_FAULTS:
@@ -296,44 +321,51 @@ class WagonPlant:
         switch the output stage off at once, for the whole period.
         """
         reference = self._amplifier.reference(current_reference)
-        output_on = amplifier_enable and FaultKind.AMPLIFIER_DISABLED not in self._active
-        sliding, breakaway = self._friction_law()
-        x_start, v_start = self._position, self._velocity
-        period_start = self._step * self._period
-        for segment in self._segments:
-            segment_reference = reference if segment.new_reference else self._held_reference
-            drive, mean_motor_force = self._segment_drive(segment, segment_reference,
-                                                          output_on, period_start,
-                                                          x_start, v_start)
-            if self._coupled:
-                self._integrate_coupled(drive, self._frame_drive(segment, period_start),
-                                        segment.dt, sliding, breakaway)
-            else:
-                self._integrate_rigid(drive, segment.dt, sliding, breakaway)
+        output_on = amplifier_enable and not self._output_disabled
+        if self._constant_drive:
+            force = self._motor.force(reference) if output_on else 0.0
+            self._amplifier.current = reference if output_on else 0.0
+            self._motor_force = force
             if self._yaw is not None:
-                self._yaw.advance(mean_motor_force, segment.substeps * segment.dt)
+                segment = self._segments[0]
+                self._yaw.advance(force, segment.substeps * segment.dt)
+        else:
+            force = 0.0
+            self._fill_drive(reference, output_on)
+        _advance_period(self._state, self._drive, self._model,
+                        0.0 if self._air is None else self._air.contact_friction(), force)
+        v_start = self._velocity
+        self._position, self._velocity, _, stuck, self._friction_force, \
+            self._payload_displacement, _, self._frame_displacement, _, \
+            self._cogging_force = self._state.tolist()
+        self._stuck = stuck != 0.0
         self._held_reference = reference
         if self._air is not None:
             self._air.advance()
-        self._apply_end_stops()
         self._step += 1
         self._apply_due_faults()
         self._acceleration = (self._velocity - v_start) / self._period
         self._truth = self._sample(self._acceleration)
         return self._truth
 
-    def _friction_law(self) -> tuple[SlidingFriction, float]:
-        """The period's friction law: cable chain at the period's start position, pad contact."""
-        chain_positive = chain_negative = contact = 0.0
-        if self._chain is not None:
-            chain_positive, chain_negative = self._chain.levels(self._position)
-        if self._air is not None:
-            contact = self._air.contact_friction()
-        key = (chain_positive, chain_negative, contact)
-        if key != self._law_key:
-            self._law_key = key
-            self._law = self._friction.sliding_law(*key)
-        return self._law
+    def _fill_drive(self, reference: float, output_on: bool) -> None:
+        """The drive rows of the period's sub-steps, segment by segment; advances the yaw."""
+        x_start, v_start = self._position, self._velocity
+        period_start = self._step * self._period
+        row = 0
+        for segment in self._segments:
+            segment_reference = reference if segment.new_reference else self._held_reference
+            drive, mean_motor_force = self._segment_drive(segment, segment_reference,
+                                                          output_on, period_start,
+                                                          x_start, v_start)
+            rows = slice(row, row + segment.substeps)
+            self._drive[rows, DRIVE_START:DRIVE_END + 1] = drive
+            if self._disturbances.has_frame_motion:
+                self._drive[rows, FRAME_START:FRAME_END + 1] = \
+                    self._frame_drive(segment, period_start)
+            if self._yaw is not None:
+                self._yaw.advance(mean_motor_force, segment.substeps * segment.dt)
+            row += segment.substeps
 
     def _segment_drive(self, segment: _Segment, reference: float, output_on: bool,
                        period_start: float, x_start: float,
@@ -368,166 +400,238 @@ class WagonPlant:
 
     def _frame_drive(self, segment: _Segment, period_start: float) -> tuple | list:
         """(start, midpoint, end) prescribed frame acceleration of each sub-step (m/s^2)."""
-        if not self._disturbances.has_frame_motion:
-            return ((0.0, 0.0, 0.0),) * segment.substeps
         acceleration = self._disturbances.frame_acceleration
         return _sub_step_triples([acceleration(period_start + t) for t in segment.offsets])
 
-    # --------------------------------------------------------------- kernels
-    def _integrate_rigid(self, drive, dt: float, sliding: SlidingFriction,
-                         breakaway: float) -> None:
-        """RK4 sub-steps of the wagon alone: m x'' = drive - F_fric(x') - F_cog(x)."""
-        position_force = self._cogging_function
-        inverse_mass = self._inverse_mass
-        stick_velocity = self._stick_velocity
-        sticky = breakaway > 0.0
+
+
+# --------------------------------------------------------------------------- kernels
+# The sub-steps of a period run in numba-compiled kernels (``njit``, no fastmath: the
+# results are the Python source's, bit for bit; ``.py_func`` is that source).  They work
+# on three float arrays, so that a call costs little: the state (in and out), the drive
+# of the period's sub-steps and the rig's constants, indexed by the names below.
+
+#: Kernel state: wagon position, velocity, direction (+1/-1), stuck (1/0), friction
+#: force; payload q, q'; frame s, s'; and out: the cogging force at the new position.
+X, V, DIRECTION, STUCK, FRICTION, Q, W, S, U, COGGING = range(10)
+#: Drive rows, one per sub-step: (start, midpoint, end) drive force (N), the sub-step
+#: (s) and the (start, midpoint, end) prescribed frame acceleration (m/s^2).
+DRIVE_START, DRIVE_MID, DRIVE_END, DT, FRAME_START, FRAME_MID, FRAME_END = range(7)
+#: Model constants; the friction coefficients (forces.friction_coefficients) from
+#: FRICTION on, then the cogging terms, the v > 0 and the v < 0 cable-chain bumps from
+#: TABLES on, as many rows of each as given.
+INVERSE_MASS, STICK_VELOCITY, END_STOP_MIN, END_STOP_MAX, CONSTANT_DRIVE, COUPLED, \
+    HAS_PAYLOAD, INVERSE_WAGON_MASS, INVERSE_PAYLOAD_MASS, PAYLOAD_STIFFNESS, \
+    PAYLOAD_DAMPING, INVERSE_FRAME_MASS, FRAME_STIFFNESS, FRAME_DAMPING, \
+    CHAIN_INVERSE_WIDTH, COGGING_TERMS, CHAIN_POSITIVE_BUMPS, CHAIN_NEGATIVE_BUMPS, \
+    FRICTION_COEFFICIENTS = range(19)
+TABLES = FRICTION_COEFFICIENTS + 8
+
+
+@njit(cache=True)
+def _advance_period(state, drive, model, contact, constant_force):
+    """Integrate one sample period in place: friction law, sub-steps, end stops, cogging.
+
+    contact: the pads' contact friction (N); constant_force: the drive of every
+    sub-step when model[CONSTANT_DRIVE] is set (the drive columns are then not read).
+    """
+    terms = int(model[COGGING_TERMS])
+    positive = int(model[CHAIN_POSITIVE_BUMPS])
+    negative = int(model[CHAIN_NEGATIVE_BUMPS])
+    start = TABLES
+    cogging = model[start:start + 3 * terms].reshape((terms, 3))
+    start += 3 * terms
+    positive_bumps = model[start:start + 2 * positive].reshape((positive, 2))
+    start += 2 * positive
+    negative_bumps = model[start:start + 2 * negative].reshape((negative, 2))
+    inverse_width = model[CHAIN_INVERSE_WIDTH]
+    x = state[X]
+    law = sliding_law(model[FRICTION_COEFFICIENTS:TABLES],
+                      chain_level(x, positive_bumps, inverse_width),
+                      chain_level(x, negative_bumps, inverse_width), contact)
+    if model[COUPLED] != 0.0:
+        _integrate_coupled(state, drive, model, constant_force, law, cogging)
+    else:
+        _integrate_rigid(state, drive, model, constant_force, law, cogging)
+    x, v = state[X], state[V]
+    if x < model[END_STOP_MIN]:
+        state[X], state[V] = model[END_STOP_MIN], v if v > 0.0 else 0.0
+    elif x > model[END_STOP_MAX]:
+        state[X], state[V] = model[END_STOP_MAX], v if v < 0.0 else 0.0
+    state[COGGING] = harmonic_series(state[X], cogging)
+
+
+@njit(cache=True)
+def _integrate_rigid(state, drive, model, constant_force, law, cogging):
+    """RK4 sub-steps of the wagon alone: m x'' = drive - F_fric(x') - F_cog(x)."""
+    inverse_mass = model[INVERSE_MASS]
+    stick_velocity = model[STICK_VELOCITY]
+    constant = model[CONSTANT_DRIVE] != 0.0
+    breakaway = law[BREAKAWAY]
+    sticky = breakaway > 0.0
+    x, v = state[X], state[V]
+    direction, stuck, friction_force = state[DIRECTION], state[STUCK] != 0.0, state[FRICTION]
+    drive_start = drive_mid = drive_end = constant_force
+    for row in range(drive.shape[0]):
+        dt = drive[row, DT]
         half_dt, sixth_dt = 0.5 * dt, dt / 6.0
-        x, v = self._position, self._velocity
-        direction, stuck, friction_force = self._direction, self._stuck, self._friction_force
-        for drive_start, drive_mid, drive_end in drive:
+        if not constant:
+            drive_start, drive_mid, drive_end = \
+                drive[row, DRIVE_START], drive[row, DRIVE_MID], drive[row, DRIVE_END]
+        if stuck:
+            applied = drive_start - harmonic_series(x, cogging)
+            if -breakaway <= applied <= breakaway:
+                friction_force = applied
+                continue
+            stuck = False
+            direction = 1.0 if applied > 0.0 else -1.0
+        friction_force = sliding_friction(v, direction, law)
+        a1 = (drive_start - friction_force - harmonic_series(x, cogging)) * inverse_mass
+        v2 = v + a1 * half_dt
+        if sticky and v2 * direction < 0.0:
+            v2 = 0.0
+        x2 = x + v * half_dt
+        a2 = (drive_mid - sliding_friction(v2, direction, law)
+              - harmonic_series(x2, cogging)) * inverse_mass
+        v3 = v + a2 * half_dt
+        if sticky and v3 * direction < 0.0:
+            v3 = 0.0
+        x3 = x + v2 * half_dt
+        a3 = (drive_mid - sliding_friction(v3, direction, law)
+              - harmonic_series(x3, cogging)) * inverse_mass
+        v4 = v + a3 * dt
+        if sticky and v4 * direction < 0.0:
+            v4 = 0.0
+        x4 = x + v3 * dt
+        a4 = (drive_end - sliding_friction(v4, direction, law)
+              - harmonic_series(x4, cogging)) * inverse_mass
+        x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
+        v_new = v + (a1 + 2.0 * (a2 + a3) + a4) * sixth_dt
+        if sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
+            applied = drive_end - harmonic_series(x_new, cogging)
+            x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
+                                                     applied, breakaway, half_dt)
             if stuck:
-                applied = drive_start - position_force(x)
-                if -breakaway <= applied <= breakaway:
-                    friction_force = applied
-                    continue
-                stuck = False
-                direction = 1.0 if applied > 0.0 else -1.0
-            friction_force = sliding(v, direction)
-            a1 = (drive_start - friction_force - position_force(x)) * inverse_mass
-            v2 = v + a1 * half_dt
-            if sticky and v2 * direction < 0.0:
-                v2 = 0.0
-            x2 = x + v * half_dt
-            a2 = (drive_mid - sliding(v2, direction) - position_force(x2)) * inverse_mass
-            v3 = v + a2 * half_dt
-            if sticky and v3 * direction < 0.0:
-                v3 = 0.0
-            x3 = x + v2 * half_dt
-            a3 = (drive_mid - sliding(v3, direction) - position_force(x3)) * inverse_mass
-            v4 = v + a3 * dt
-            if sticky and v4 * direction < 0.0:
-                v4 = 0.0
-            x4 = x + v3 * dt
-            a4 = (drive_end - sliding(v4, direction) - position_force(x4)) * inverse_mass
-            x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
-            v_new = v + (a1 + 2.0 * (a2 + a3) + a4) * sixth_dt
-            if sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
-                applied = drive_end - position_force(x_new)
-                x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
-                                                         applied, breakaway, half_dt)
-                if stuck:
-                    friction_force = applied
-            elif v_new != 0.0:
-                direction = 1.0 if v_new > 0.0 else -1.0
-            x, v = x_new, v_new
-        self._position, self._velocity = x, v
-        self._direction, self._stuck, self._friction_force = direction, stuck, friction_force
+                friction_force = applied
+        elif v_new != 0.0:
+            direction = 1.0 if v_new > 0.0 else -1.0
+        x, v = x_new, v_new
+    state[X], state[V] = x, v
+    state[DIRECTION], state[STUCK], state[FRICTION] = direction, 1.0 if stuck else 0.0, \
+        friction_force
 
-    def _integrate_coupled(self, drive, frame_drive, dt: float, sliding: SlidingFriction,
-                           breakaway: float) -> None:
-        """RK4 sub-steps of wagon, payload and frame (see the module docstring)."""
-        position_force = self._cogging_function
-        has_payload = self._has_payload
-        inverse_wagon, inverse_payload = self._inverse_wagon_mass, self._inverse_payload_mass
-        k_p, c_p = self._payload_stiffness, self._payload_damping
-        inverse_frame, k_f, c_f = self._inverse_frame_mass, self._frame_stiffness, \
-            self._frame_damping
-        holding_share = 1.0 / (inverse_wagon + inverse_frame)
 
-        def holding_force(drive_force, frame_acceleration, x, q, w, s, u):
-            """Friction that keeps the wagon at rest on the frame (N)."""
-            free = drive_force - position_force(x)
-            return ((free + k_p * q + c_p * w) * inverse_wagon
-                    + (free + k_f * s + c_f * u) * inverse_frame
-                    - frame_acceleration) * holding_share
+@njit(cache=True)
+def _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, cogging):
+    """Friction that keeps the wagon at rest on the frame (N)."""
+    inverse_wagon, inverse_frame = model[INVERSE_WAGON_MASS], model[INVERSE_FRAME_MASS]
+    free = drive_force - harmonic_series(x, cogging)
+    return ((free + model[PAYLOAD_STIFFNESS] * q + model[PAYLOAD_DAMPING] * w) * inverse_wagon
+            + (free + model[FRAME_STIFFNESS] * s + model[FRAME_DAMPING] * u) * inverse_frame
+            - frame_acceleration) * (1.0 / (inverse_wagon + inverse_frame))
 
-        def rates(drive_force, frame_acceleration, friction, x, q, w, s, u):
-            """(x'', q'', s'') for the given friction force."""
-            internal = drive_force - friction - position_force(x)
-            spring = k_p * q + c_p * w
-            wagon = (internal + spring) * inverse_wagon
-            frame = -(internal + k_f * s + c_f * u) * inverse_frame
-            payload = -spring * inverse_payload - wagon if has_payload else 0.0
-            return wagon - frame - frame_acceleration, payload, frame
 
-        def locked(drive_force, frame_acceleration, x, q, w, s, u):
-            """(q'', s'') while the wagon is held at rest on the frame."""
-            held = holding_force(drive_force, frame_acceleration, x, q, w, s, u)
-            _, payload, frame = rates(drive_force, frame_acceleration, held, x, q, w, s, u)
-            return payload, frame
+@njit(cache=True)
+def _rates(drive_force, frame_acceleration, friction, x, q, w, s, u, model, cogging):
+    """(x'', q'', s'') of the coupled bodies for the given friction force."""
+    internal = drive_force - friction - harmonic_series(x, cogging)
+    spring = model[PAYLOAD_STIFFNESS] * q + model[PAYLOAD_DAMPING] * w
+    wagon = (internal + spring) * model[INVERSE_WAGON_MASS]
+    frame = -(internal + model[FRAME_STIFFNESS] * s + model[FRAME_DAMPING] * u) \
+        * model[INVERSE_FRAME_MASS]
+    payload = -spring * model[INVERSE_PAYLOAD_MASS] - wagon if model[HAS_PAYLOAD] != 0.0 \
+        else 0.0
+    return wagon - frame - frame_acceleration, payload, frame
 
-        stick_velocity, sticky = self._stick_velocity, breakaway > 0.0
+
+@njit(cache=True)
+def _locked(drive_force, frame_acceleration, x, q, w, s, u, model, cogging):
+    """(q'', s'') while the wagon is held at rest on the frame."""
+    held = _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, cogging)
+    _, payload, frame = _rates(drive_force, frame_acceleration, held, x, q, w, s, u, model,
+                               cogging)
+    return payload, frame
+
+
+@njit(cache=True)
+def _integrate_coupled(state, drive, model, constant_force, law, cogging):
+    """RK4 sub-steps of wagon, payload and frame (see the module docstring)."""
+    stick_velocity = model[STICK_VELOCITY]
+    constant = model[CONSTANT_DRIVE] != 0.0
+    breakaway = law[BREAKAWAY]
+    sticky = breakaway > 0.0
+    x, v = state[X], state[V]
+    q, w, s, u = state[Q], state[W], state[S], state[U]
+    direction, stuck, friction_force = state[DIRECTION], state[STUCK] != 0.0, state[FRICTION]
+    drive_start = drive_mid = drive_end = constant_force
+    for row in range(drive.shape[0]):
+        dt = drive[row, DT]
         half_dt, sixth_dt = 0.5 * dt, dt / 6.0
-        x, v = self._position, self._velocity
-        (q, w), (s, u) = self._payload, self._frame
-        direction, stuck, friction_force = self._direction, self._stuck, self._friction_force
-        for (drive_start, drive_mid, drive_end), (frame_start, frame_mid, frame_end) \
-                in zip(drive, frame_drive):
-            if stuck:
-                applied = holding_force(drive_start, frame_start, x, q, w, s, u)
-                if -breakaway <= applied <= breakaway:
-                    aq1, as1 = locked(drive_start, frame_start, x, q, w, s, u)
-                    q2, w2, s2, u2 = (q + w * half_dt, w + aq1 * half_dt,
-                                      s + u * half_dt, u + as1 * half_dt)
-                    aq2, as2 = locked(drive_mid, frame_mid, x, q2, w2, s2, u2)
-                    q3, w3, s3, u3 = (q + w2 * half_dt, w + aq2 * half_dt,
-                                      s + u2 * half_dt, u + as2 * half_dt)
-                    aq3, as3 = locked(drive_mid, frame_mid, x, q3, w3, s3, u3)
-                    q4, w4, s4, u4 = q + w3 * dt, w + aq3 * dt, s + u3 * dt, u + as3 * dt
-                    aq4, as4 = locked(drive_end, frame_end, x, q4, w4, s4, u4)
-                    q, w = (q + (w + 2.0 * (w2 + w3) + w4) * sixth_dt,
-                            w + (aq1 + 2.0 * (aq2 + aq3) + aq4) * sixth_dt)
-                    s, u = (s + (u + 2.0 * (u2 + u3) + u4) * sixth_dt,
-                            u + (as1 + 2.0 * (as2 + as3) + as4) * sixth_dt)
-                    friction_force = applied
-                    continue
-                stuck = False
-                direction = 1.0 if applied > 0.0 else -1.0
-            friction_force = sliding(v, direction)
-            ax1, aq1, as1 = rates(drive_start, frame_start, friction_force, x, q, w, s, u)
-            v2 = v + ax1 * half_dt
-            if sticky and v2 * direction < 0.0:
-                v2 = 0.0
-            x2, q2, w2, s2, u2 = (x + v * half_dt, q + w * half_dt, w + aq1 * half_dt,
+        if not constant:
+            drive_start, drive_mid, drive_end = \
+                drive[row, DRIVE_START], drive[row, DRIVE_MID], drive[row, DRIVE_END]
+        frame_start, frame_mid, frame_end = \
+            drive[row, FRAME_START], drive[row, FRAME_MID], drive[row, FRAME_END]
+        if stuck:
+            applied = _holding_force(drive_start, frame_start, x, q, w, s, u, model, cogging)
+            if -breakaway <= applied <= breakaway:
+                aq1, as1 = _locked(drive_start, frame_start, x, q, w, s, u, model, cogging)
+                q2, w2, s2, u2 = (q + w * half_dt, w + aq1 * half_dt,
                                   s + u * half_dt, u + as1 * half_dt)
-            ax2, aq2, as2 = rates(drive_mid, frame_mid, sliding(v2, direction),
-                                  x2, q2, w2, s2, u2)
-            v3 = v + ax2 * half_dt
-            if sticky and v3 * direction < 0.0:
-                v3 = 0.0
-            x3, q3, w3, s3, u3 = (x + v2 * half_dt, q + w2 * half_dt, w + aq2 * half_dt,
+                aq2, as2 = _locked(drive_mid, frame_mid, x, q2, w2, s2, u2, model, cogging)
+                q3, w3, s3, u3 = (q + w2 * half_dt, w + aq2 * half_dt,
                                   s + u2 * half_dt, u + as2 * half_dt)
-            ax3, aq3, as3 = rates(drive_mid, frame_mid, sliding(v3, direction),
-                                  x3, q3, w3, s3, u3)
-            v4 = v + ax3 * dt
-            if sticky and v4 * direction < 0.0:
-                v4 = 0.0
-            x4, q4, w4, s4, u4 = x + v3 * dt, q + w3 * dt, w + aq3 * dt, s + u3 * dt, \
-                u + as3 * dt
-            ax4, aq4, as4 = rates(drive_end, frame_end, sliding(v4, direction),
-                                  x4, q4, w4, s4, u4)
-            x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
-            v_new = v + (ax1 + 2.0 * (ax2 + ax3) + ax4) * sixth_dt
-            q, w = (q + (w + 2.0 * (w2 + w3) + w4) * sixth_dt,
-                    w + (aq1 + 2.0 * (aq2 + aq3) + aq4) * sixth_dt)
-            s, u = (s + (u + 2.0 * (u2 + u3) + u4) * sixth_dt,
-                    u + (as1 + 2.0 * (as2 + as3) + as4) * sixth_dt)
-            if sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
-                applied = holding_force(drive_end, frame_end, x_new, q, w, s, u)
-                x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
-                                                         applied, breakaway, half_dt)
-                if stuck:
-                    friction_force = applied
-            elif v_new != 0.0:
-                direction = 1.0 if v_new > 0.0 else -1.0
-            x, v = x_new, v_new
-        self._position, self._velocity = x, v
-        self._payload, self._frame = [q, w], [s, u]
-        self._direction, self._stuck, self._friction_force = direction, stuck, friction_force
-
-    def _apply_end_stops(self) -> None:
-        config, x, v = self._config, self._position, self._velocity
-        if x < config.end_stop_min:
-            self._position, self._velocity = config.end_stop_min, max(0.0, v)
-        elif x > config.end_stop_max:
-            self._position, self._velocity = config.end_stop_max, min(0.0, v)
+                aq3, as3 = _locked(drive_mid, frame_mid, x, q3, w3, s3, u3, model, cogging)
+                q4, w4, s4, u4 = q + w3 * dt, w + aq3 * dt, s + u3 * dt, u + as3 * dt
+                aq4, as4 = _locked(drive_end, frame_end, x, q4, w4, s4, u4, model, cogging)
+                q, w = (q + (w + 2.0 * (w2 + w3) + w4) * sixth_dt,
+                        w + (aq1 + 2.0 * (aq2 + aq3) + aq4) * sixth_dt)
+                s, u = (s + (u + 2.0 * (u2 + u3) + u4) * sixth_dt,
+                        u + (as1 + 2.0 * (as2 + as3) + as4) * sixth_dt)
+                friction_force = applied
+                continue
+            stuck = False
+            direction = 1.0 if applied > 0.0 else -1.0
+        friction_force = sliding_friction(v, direction, law)
+        ax1, aq1, as1 = _rates(drive_start, frame_start, friction_force, x, q, w, s, u,
+                               model, cogging)
+        v2 = v + ax1 * half_dt
+        if sticky and v2 * direction < 0.0:
+            v2 = 0.0
+        x2, q2, w2, s2, u2 = (x + v * half_dt, q + w * half_dt, w + aq1 * half_dt,
+                              s + u * half_dt, u + as1 * half_dt)
+        ax2, aq2, as2 = _rates(drive_mid, frame_mid, sliding_friction(v2, direction, law),
+                               x2, q2, w2, s2, u2, model, cogging)
+        v3 = v + ax2 * half_dt
+        if sticky and v3 * direction < 0.0:
+            v3 = 0.0
+        x3, q3, w3, s3, u3 = (x + v2 * half_dt, q + w2 * half_dt, w + aq2 * half_dt,
+                              s + u2 * half_dt, u + as2 * half_dt)
+        ax3, aq3, as3 = _rates(drive_mid, frame_mid, sliding_friction(v3, direction, law),
+                               x3, q3, w3, s3, u3, model, cogging)
+        v4 = v + ax3 * dt
+        if sticky and v4 * direction < 0.0:
+            v4 = 0.0
+        x4, q4, w4, s4, u4 = x + v3 * dt, q + w3 * dt, w + aq3 * dt, s + u3 * dt, \
+            u + as3 * dt
+        ax4, aq4, as4 = _rates(drive_end, frame_end, sliding_friction(v4, direction, law),
+                               x4, q4, w4, s4, u4, model, cogging)
+        x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
+        v_new = v + (ax1 + 2.0 * (ax2 + ax3) + ax4) * sixth_dt
+        q, w = (q + (w + 2.0 * (w2 + w3) + w4) * sixth_dt,
+                w + (aq1 + 2.0 * (aq2 + aq3) + aq4) * sixth_dt)
+        s, u = (s + (u + 2.0 * (u2 + u3) + u4) * sixth_dt,
+                u + (as1 + 2.0 * (as2 + as3) + as4) * sixth_dt)
+        if sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
+            applied = _holding_force(drive_end, frame_end, x_new, q, w, s, u, model, cogging)
+            x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
+                                                     applied, breakaway, half_dt)
+            if stuck:
+                friction_force = applied
+        elif v_new != 0.0:
+            direction = 1.0 if v_new > 0.0 else -1.0
+        x, v = x_new, v_new
+    state[X], state[V] = x, v
+    state[Q], state[W], state[S], state[U] = q, w, s, u
+    state[DIRECTION], state[STUCK], state[FRICTION] = direction, 1.0 if stuck else 0.0, \
+        friction_force
