@@ -66,7 +66,11 @@ class Amplifier:
 
     def reference(self, command: float) -> float:
         """The current the amplifier regulates to for a commanded current (A)."""
-        clipped = max(-self.peak_current, min(self.peak_current, command))
+        peak = self.peak_current
+        # max(-peak, min(peak, command)) without the builtins' call cost (NaN: +peak)
+        clipped = command if command < peak else peak
+        if not clipped > -peak:
+            clipped = -peak
         if not self._lsb:
             return clipped
         code = max(self._lowest_code, min(self._highest_code, round(clipped / self._lsb)))

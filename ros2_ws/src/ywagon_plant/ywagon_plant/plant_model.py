@@ -171,6 +171,8 @@ class WagonPlant:
         # one drive force for the whole period: the kernel then reads no drive rows
         self._constant_drive = (not self._time_varying_drive and len(self._segments) == 1
                                 and not self._disturbances.has_frame_motion)
+        self._sampled_sub_models = (self._disturbances.has_frame_motion
+                                    or self._disturbances.has_force or self._yaw is not None)
         self._resolution = config.encoder_resolution
         # kernel arrays (see "kernels" below)
         self._model = self._kernel_model(config)
@@ -271,16 +273,19 @@ class WagonPlant:
         return math.floor((self._position + offset) / self._resolution) + self._lost_ticks
 
     def _sample(self, acceleration: float) -> PlantSample:
-        time = self._step * self._period
-        scale = self._frame_displacement
-        if self._disturbances.has_frame_motion:
-            scale += self._disturbances.frame_displacement(time)
-        return PlantSample(
+        scale, disturbance, encoder_offset = self._frame_displacement, 0.0, 0.0
+        if self._sampled_sub_models:
+            time, disturbances = self._step * self._period, self._disturbances
+            if disturbances.has_frame_motion:
+                scale += disturbances.frame_displacement(time)
+            if disturbances.has_force:
+                disturbance = disturbances.force(time)
+            if self._yaw is not None:
+                encoder_offset = self._yaw.encoder_offset
+        return PlantSample._make((
             self._step, self._position, self._velocity, acceleration, self._amplifier.current,
-            self._motor_force, self._friction_force, self._cogging_force,
-            self._disturbances.force(time) if self._disturbances.has_force else 0.0,
-            self._payload_displacement, scale,
-            0.0 if self._yaw is None else self._yaw.encoder_offset, self._stuck)
+            self._motor_force, self._friction_force, self._cogging_force, disturbance,
+            self._payload_displacement, scale, encoder_offset, self._stuck))
 
     # --------------------------------------------------------------- faults
     def schedule_fault(self, step: int, kind: FaultKind, inject: bool = True) -> None:
@@ -343,7 +348,8 @@ class WagonPlant:
         if self._air is not None:
             self._air.advance()
         self._step += 1
-        self._apply_due_faults()
+        if self._pending:
+            self._apply_due_faults()
         self._acceleration = (self._velocity - v_start) / self._period
         self._truth = self._sample(self._acceleration)
         return self._truth
