@@ -43,5 +43,16 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$source_hash" ]; then
       exit 1
     fi
   )
+  # The plant's numba kernels compile on first use (~5 s) into the install space's cache:
+  # do it once here, not in every node and test process that starts first.
+  echo "== compiling the plant kernels"
+  (
+    # shellcheck disable=SC1091
+    . "$root/scripts/env.sh"
+    python -c 'from tpsys_host.rigs import load_rig, rig_file
+from ywagon_plant.plant_model import WagonPlant
+for rig in ("air_y", "ball_y", "x_axis"):
+    WagonPlant(load_rig(rig_file(rig)).plant).update(1.0)'
+  )
   echo "$source_hash" > "$stamp"
 fi
