@@ -3,7 +3,9 @@
 Every estimator works in two calls per sample period k:
 
 * ``estimate(y)`` returns the position, velocity and disturbance force the control law
-  uses at step k, given the encoder position y(k) in m; it changes nothing;
+  uses at step k, given the encoder position y(k) in m; it changes nothing
+  (``estimate_values(y)`` is the same as a plain tuple, which the control step uses: a
+  named tuple costs some 0.4 us to build);
 * ``advance(y, current)`` takes the measurement and the model current actually applied
   during the period (A: the total minus the feedforward parts the model does not contain)
   and prepares step k+1.
@@ -35,13 +37,17 @@ class Estimate(NamedTuple):
 
 
 class Estimator(Protocol):
-    """What the control step needs of an estimator."""
+    """What the control step needs of an estimator; the estimators derive from it."""
 
     def reset(self, position: float, velocity: float = 0.0) -> None:
         """Start from a known state (m, m/s)."""
 
     def estimate(self, measured_position: float) -> Estimate:
         """The estimate the control law uses at this step."""
+        return Estimate._make(self.estimate_values(measured_position))
+
+    def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
+        """estimate() as a plain (position, velocity, disturbance) tuple."""
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Take this step's measurement and applied model current (A)."""
@@ -76,7 +82,7 @@ class _Predictor(NamedTuple):
         return np.array([[1.0 - self.k1, self.h], [-self.k2, 1.0]])
 
 
-class LuenbergerObserver:
+class LuenbergerObserver(Estimator):
     """Predictive observer x^(k+1|k) = Phi x^(k|k-1) + Gamma u(k) + K (y(k) - x^1(k|k-1)).
 
     Eq. 3.15 of the thesis, on the double-integrator model with gain Kf/m.  The estimate
@@ -104,9 +110,9 @@ class LuenbergerObserver:
         """Start from a known state (m, m/s)."""
         self._position, self._velocity = position, velocity
 
-    def estimate(self, measured_position: float) -> Estimate:
+    def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """The prediction x^(k|k-1); the measurement enters only through advance()."""
-        return Estimate(self._position, self._velocity)
+        return self._position, self._velocity, 0.0
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k) and predict step k+1 with the applied model current (A)."""
@@ -178,9 +184,9 @@ class DualObserver(LuenbergerObserver):
         self._position, self._velocity = position, velocity
         self._disturbance = self._previous_equivalent = 0.0
 
-    def estimate(self, measured_position: float) -> Estimate:
+    def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """The prediction x^(k|k-1) and the disturbance estimate d^(k) (N)."""
-        return Estimate(self._position, self._velocity, self._disturbance)
+        return self._position, self._velocity, self._disturbance
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k), predict step k+1, update the disturbance estimate."""
@@ -238,10 +244,9 @@ class IntegralObserver(LuenbergerObserver):
         """Start from a known state (m, m/s) with an empty integral."""
         self._position, self._velocity, self._integral = position, velocity, 0.0
 
-    def estimate(self, measured_position: float) -> Estimate:
+    def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """The prediction x^(k|k-1) and the force equivalent of K_i alpha (N)."""
-        return Estimate(self._position, self._velocity,
-                        self._integral_to_force * self._integral)
+        return self._position, self._velocity, self._integral_to_force * self._integral
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k), predict step k+1, integrate the innovation."""
@@ -260,7 +265,7 @@ class IntegralObserver(LuenbergerObserver):
                 'integral_observer_gains': [self._ki1, self._ki2]}
 
 
-class DifferencedVelocity:
+class DifferencedVelocity(Estimator):
     """Raw velocity v(k) = (y(k) - y(k-1)) / h; the position is the measurement itself.
 
     Model-free, so unaffected by model errors, but one encoder count per period is
@@ -275,9 +280,9 @@ class DifferencedVelocity:
         """Start from a known state (m, m/s)."""
         self._previous = position - velocity * self._h
 
-    def estimate(self, measured_position: float) -> Estimate:
+    def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """The measured position and its backward difference."""
-        return Estimate(measured_position, (measured_position - self._previous) / self._h)
+        return measured_position, (measured_position - self._previous) / self._h, 0.0
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Remember y(k); the current is not used."""
@@ -288,7 +293,7 @@ class DifferencedVelocity:
         return {'kind': 'raw_difference'}
 
 
-class WindowedVelocity:
+class WindowedVelocity(Estimator):
     """Backward difference over a speed-dependent window (after Liu 2002, thesis [19]).
 
     v(k) = (y(k) - y(k-n)) / (n h) with the smallest n in [min_samples, max_samples] over
@@ -329,7 +334,7 @@ class WindowedVelocity:
                          for i in range(self._max)]
         self._newest = self._max - 1
 
-    def estimate(self, measured_position: float) -> Estimate:
+    def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """The measured position and the windowed difference."""
         history, newest, longest = self._history, self._newest, self._max
         moved = abs(measured_position - history[(newest + 1) % longest])   # over max periods
@@ -340,7 +345,7 @@ class WindowedVelocity:
         else:
             n = math.ceil(self._span * longest / moved)
         oldest = history[(newest - n + 1) % longest]
-        return Estimate(measured_position, (measured_position - oldest) / (n * self._h))
+        return measured_position, (measured_position - oldest) / (n * self._h), 0.0
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Remember y(k); the current is not used."""

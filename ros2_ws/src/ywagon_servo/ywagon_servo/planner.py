@@ -111,12 +111,13 @@ class JerkProfile:
         state = KinematicState(*start)
         t = 0.0
         acceleration_scale = abs(state.acceleration)
-        self._segment_starts: list[tuple[float, KinematicState, float]] = []
+        #: (start time, position, velocity, acceleration, jerk) of each segment.
+        self._segment_starts: list[tuple[float, float, float, float, float]] = []
         for segment in self.segments:
             if (t > 0.0 and segment.jerk == 0.0 and state.acceleration != 0.0
                     and abs(state.acceleration) <= 64.0 * _EPS * acceleration_scale):
                 state = state._replace(acceleration=0.0)
-            self._segment_starts.append((t, state, segment.jerk))
+            self._segment_starts.append((t, *state, segment.jerk))
             state = _advance(state, segment.duration, segment.jerk)
             acceleration_scale = max(acceleration_scale, abs(state.acceleration))
             t += segment.duration
@@ -128,25 +129,30 @@ class JerkProfile:
 
     def sample(self, t: float) -> ReferenceSample:
         """Reference at time t (s) since the start; t may go back and forth."""
+        return ReferenceSample._make(self.sample_values(t))
+
+    def sample_values(self, t: float) -> tuple[float, float, float, float]:
+        """sample(t) as a plain tuple, for the control step (cheaper than a named tuple)."""
         if t >= self.duration:
-            return ReferenceSample(self.final_position, 0.0, 0.0, 0.0)
-        if t <= 0.0 or not self._segment_starts:
-            p, v, a = self.start
-            jerk = self._segment_starts[0][2] if self._segment_starts else 0.0
-            return ReferenceSample(p, v, a, jerk if t == 0.0 else 0.0)
+            return self.final_position, 0.0, 0.0, 0.0
         starts = self._segment_starts
+        if t <= 0.0 or not starts:
+            p, v, a = self.start
+            jerk = starts[0][4] if starts else 0.0
+            return p, v, a, jerk if t == 0.0 else 0.0
         index = self._cursor
         if starts[index][0] > t:
             index = 0
-        while index + 1 < len(starts) and starts[index + 1][0] <= t:
+        last = len(starts) - 1
+        while index < last and starts[index + 1][0] <= t:
             index += 1
         self._cursor = index
-        t0, (p, v, a), jerk = starts[index]
+        t0, p, v, a, jerk = starts[index]
         dt = t - t0
-        return ReferenceSample(p + dt * (v + dt * (a / 2.0 + dt * jerk / 6.0)),
-                               v + dt * (a + dt * jerk / 2.0),
-                               a + dt * jerk,
-                               jerk)
+        return (p + dt * (v + dt * (a / 2.0 + dt * jerk / 6.0)),
+                v + dt * (a + dt * jerk / 2.0),
+                a + dt * jerk,
+                jerk)
 
     def peak(self) -> tuple[float, float, float]:
         """Largest |velocity|, |acceleration| and |jerk| over the profile."""

@@ -95,6 +95,13 @@ class Fault(IntEnum):
     AMPLIFIER = 4
 
 
+# The members the control step tests every period, as module constants: looking a
+# member up on its enum class costs about 0.2 us in Python 3.11.
+_NO_FAULT = Fault.NONE
+_SETTLING = MotionState.SETTLING
+_STANDSTILL = MotionState.STANDSTILL
+
+
 @dataclass(frozen=True)
 class MoveRequest:
     """A move command as the core sees it (SI units; limits of 0 mean the rig maximum)."""
@@ -189,8 +196,14 @@ class ServoController:
                                          config.force_constant, config.mass)
         self._l1, self._l2, self._l3 = (float(g) for g in gains)
         self._estimator = make_estimator(config)
+        self._estimate = self._estimator.estimate_values
+        self._advance = self._estimator.advance
+        self._resolution = config.encoder_resolution
+        self._force_constant = config.force_constant
+        self._current_limit = config.current_limit
         #: Integral-state update of the design model: x_N -= h e_p + h^2/2 e_v + c u_fb.
         self._int_c = self._h ** 3 / 6.0 * config.force_constant / config.mass
+        self._half_h2 = 0.5 * self._h * self._h
         self._apply_writable(config)
         self._queue: list[_PlannedMove] = []
         self._move: _PlannedMove | None = None
@@ -198,7 +211,6 @@ class ServoController:
         self._fault = Fault.NONE
         self._fault_count = 0
         self._last_fault: tuple[Fault, int] | None = None
-        self._started = False
         self._hold_position = 0.0
         self._move_id = 0
         self._integral = 0.0
@@ -247,16 +259,23 @@ class ServoController:
         return values
 
     def _apply_writable(self, config: ServoConfig) -> None:
+        """Take the writable values the control step reads into attributes."""
         self._rig_limits = MotionLimits(config.max_velocity, config.max_acceleration,
                                         config.max_jerk)
+        self._following_error_limit = config.following_error_limit
+        self._in_position_window = config.in_position_window
         self._acc_gain = (config.mass / config.force_constant
                           if config.feedforward_acceleration else 0.0)
-        self._friction_on = config.feedforward_friction
-        self._cogging = None
+        #: Coulomb (N) and viscous (N s/m) friction for v > 0, then for v < 0; None: off.
+        self._friction = ((config.friction_coulomb_positive, config.friction_viscous_positive,
+                           config.friction_coulomb_negative, config.friction_viscous_negative)
+                          if config.feedforward_friction else None)
+        #: Cogging force (N) at a position (m); None: no cogging feedforward.
+        self._cogging_force = None
         if config.feedforward_cogging:
-            self._cogging = CoggingTable(config.cogging_amplitudes, config.cogging_harmonics,
-                                         config.cogging_phases, config.electrical_cycle,
-                                         config.cogging_table_size)
+            self._cogging_force = CoggingTable(
+                config.cogging_amplitudes, config.cogging_harmonics, config.cogging_phases,
+                config.electrical_cycle, config.cogging_table_size).force
         self._compensate = (config.disturbance_compensation
                             and config.velocity_estimator == 'dual_observer')
         self._window_steps = max(1, math.ceil(config.in_position_time / self._h - 1e-9))
@@ -289,7 +308,7 @@ class ServoController:
             profile = Profile(request.profile)
         except ValueError:
             return reject(Reason.UNKNOWN_PROFILE, f'unknown profile {request.profile}')
-        if not self._started:
+        if self._last_step is None:
             return reject(Reason.NOT_READY, 'no encoder sample yet: the servo is not running')
         if self._fault is not Fault.NONE and profile is not Profile.STOP:
             return reject(Reason.FAULT_ACTIVE,
@@ -403,97 +422,104 @@ class ServoController:
     # ---------------------------------------------------------------- control step
     def update(self, step: int, encoder_ticks: int, encoder_ok: bool = True) -> ServoCycle:
         """Run the control step of sample period ``step`` from the latched encoder count."""
-        config = self._config
-        h = self._h
-        measured = encoder_ticks * config.encoder_resolution
-        if not self._started:
-            self._started = True
+        measured = encoder_ticks * self._resolution
+        last_step = self._last_step
+        if last_step is None:
             self._hold_position = measured
             self._estimator.reset(measured)
-        if self._last_step is not None and step != self._last_step + 1:
-            raise ValueError(f'servo steps must be consecutive: {self._last_step} -> {step}')
+        elif step != last_step + 1:
+            raise ValueError(f'servo steps must be consecutive: {last_step} -> {step}')
         self._last_step = step
 
-        if self._fault is not Fault.NONE and self._fault_clear_requested:
-            self._clear_fault(measured)
-        self._fault_clear_requested = False
-        if not encoder_ok and self._fault is Fault.NONE:
+        if self._fault_clear_requested:
+            if self._fault is not _NO_FAULT:
+                self._clear_fault(measured)
+            self._fault_clear_requested = False
+        if not encoder_ok and self._fault is _NO_FAULT:
             self._enter_fault(Fault.ENCODER, step)
 
         # Reference: a queued move takes over at its start step.
         queue = self._queue
-        if queue and queue[0].start_step <= step and self._fault is Fault.NONE:
+        if queue and queue[0].start_step <= step and self._fault is _NO_FAULT:
             self._move = queue.pop(0)
             self._move_id = self._move.request.move_id
             self._state = MotionState.MOVING
         move = self._move
         if move is not None:
-            t = (step - move.start_step) * h
-            p_ref, v_ref, a_ref, j_ref = move.profile.sample(t)
-            if t >= move.profile.duration:
-                self._hold_position = move.profile.final_position
+            profile = move.profile
+            t = (step - move.start_step) * self._h
+            p_ref, v_ref, a_ref, j_ref = profile.sample_values(t)
+            if t >= profile.duration:
+                self._hold_position = profile.final_position
                 self._move = None
                 self._state = MotionState.SETTLING
         else:
             p_ref, v_ref, a_ref, j_ref = self._hold_position, 0.0, 0.0, 0.0
 
-        estimate = self._estimator.estimate(measured)
+        estimated_position, estimated_velocity, disturbance = self._estimate(measured)
         e_p = measured - p_ref
-        e_v = estimate.velocity - v_ref
+        e_v = estimated_velocity - v_ref
 
         # Feedforward (A).
+        force_constant = self._force_constant
         i_acc = self._acc_gain * a_ref
         i_fric = 0.0
-        if self._friction_on and v_ref != 0.0:
+        if v_ref != 0.0 and self._friction is not None:
+            coulomb_positive, viscous_positive, coulomb_negative, viscous_negative = \
+                self._friction
             if v_ref > 0.0:
-                force = config.friction_coulomb_positive + config.friction_viscous_positive * v_ref
+                force = coulomb_positive + viscous_positive * v_ref
             else:
-                force = -config.friction_coulomb_negative + config.friction_viscous_negative * v_ref
-            i_fric = force / config.force_constant
+                force = -coulomb_negative + viscous_negative * v_ref
+            i_fric = force / force_constant
         i_cog = 0.0
-        if self._cogging is not None:
-            i_cog = self._cogging.force(p_ref) / config.force_constant
+        if self._cogging_force is not None:
+            i_cog = self._cogging_force(p_ref) / force_constant
         i_ff = i_acc + i_fric + i_cog
 
         # Supervision first, so that the period that detects a fault outputs nothing.
-        if self._fault is Fault.NONE and abs(e_p) > config.following_error_limit:
+        healthy = self._fault is _NO_FAULT
+        if healthy and abs(e_p) > self._following_error_limit:
             self._enter_fault(Fault.FOLLOWING_ERROR, step)
+            healthy = False
 
         # Feedback, disturbance compensation and saturation (A).
         i_comp = 0.0
-        if self._fault is Fault.NONE:
-            i_fb = -(self._l1 * e_p + self._l2 * e_v + self._l3 * self._integral)
+        if healthy:
+            integral = self._integral
+            i_fb = -(self._l1 * e_p + self._l2 * e_v + self._l3 * integral)
             total = i_ff + i_fb
             if self._compensate:
-                i_comp = estimate.disturbance / config.force_constant
+                i_comp = disturbance / force_constant
                 total += i_comp
                 i_fb += i_comp
-            limit = config.current_limit
+            limit = self._current_limit
             saturated = abs(total) > limit
-            command = math.copysign(limit, total) if saturated else total
-            if not saturated:
-                self._integral -= (h * e_p + 0.5 * h * h * e_v
-                                   + self._int_c * (command - i_ff - i_comp))
+            if saturated:
+                command = math.copysign(limit, total)
+            else:
+                command = total
+                self._integral = integral - (self._h * e_p + self._half_h2 * e_v
+                                             + self._int_c * (command - i_ff - i_comp))
         else:
             i_fb = 0.0
             command = 0.0
             saturated = False
-        self._estimator.advance(measured, command - i_fric - i_cog)
+        self._advance(measured, command - i_fric - i_cog)
 
-        target = self._move.profile.final_position if self._move else self._hold_position
-        if abs(target - measured) <= config.in_position_window:
+        target = self._hold_position if self._move is None else self._move.profile.final_position
+        if abs(target - measured) <= self._in_position_window:
             self._in_position_steps += 1
         else:
             self._in_position_steps = 0
         in_position = self._in_position_steps >= self._window_steps
-        if self._state is MotionState.SETTLING and in_position:
-            self._state = MotionState.STANDSTILL
+        if in_position and self._state is _SETTLING:
+            self._state = _STANDSTILL
 
         return ServoCycle(step, self._move_id, self._state, p_ref, v_ref, a_ref, j_ref,
-                          measured, estimate.position, estimate.velocity,
-                          estimate.disturbance, -e_p, -e_v, self._integral,
-                          i_acc, i_fric, i_cog, i_comp, i_fb, command, saturated,
-                          self._fault is Fault.NONE, in_position, self._fault, target)
+                          measured, estimated_position, estimated_velocity, disturbance,
+                          -e_p, -e_v, self._integral, i_acc, i_fric, i_cog, i_comp, i_fb,
+                          command, saturated, healthy, in_position, self._fault, target)
 
     def _enter_fault(self, fault: Fault, step: int) -> None:
         self._fault = fault
