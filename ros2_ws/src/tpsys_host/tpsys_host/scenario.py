@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import hashlib
 import math
-import operator
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -159,82 +159,99 @@ class TruthRecord(Protocol):
     acceleration: float
 
 
+def _layout(name: str, doc: str,
+            fields: tuple[tuple[str, str], ...]) -> tuple[Callable[[Any], bytes], np.dtype]:
+    """A record's packed little-endian layout from (attribute, struct code) pairs.
+
+    Returns the function ``name`` that packs a record's attributes and the numpy dtype
+    that reads rows of them back.  The function's attribute reads are compiled in, as
+    dataclasses compiles __init__: twice as fast as operator.attrgetter, and it runs
+    for every record.
+    """
+    namespace = {'pack': struct.Struct('<' + ''.join(code for _, code in fields)).pack}
+    reads = ', '.join(f'record.{attribute}' for attribute, _ in fields)
+    exec(f'def {name}(record):\n    return pack({reads})\n', namespace)
+    function = namespace[name]
+    function.__doc__, function.__module__ = doc, __name__
+    return function, np.dtype([(attribute, '<' + code) for attribute, code in fields])
+
+
 _SERVO_FIELDS = ('reference_position', 'reference_velocity', 'reference_acceleration',
                  'reference_jerk', 'measured_position', 'estimated_position',
                  'estimated_velocity', 'estimated_disturbance', 'position_error',
                  'velocity_error', 'integral_error', 'current_feedforward_acceleration',
                  'current_feedforward_friction', 'current_feedforward_cogging',
                  'current_disturbance_compensation', 'current_feedback', 'current_command')
-_SERVO_PACK = struct.Struct(f'<qIB{len(_SERVO_FIELDS)}d?')
+servo_record_bytes, _SERVO_ROW = _layout(
+    'servo_record_bytes',
+    'The deterministic part of a servo record, packed (compute_time excluded).',
+    (('step', 'q'), ('move_id', 'I'), ('state', 'B'), *((name, 'd') for name in _SERVO_FIELDS),
+     ('saturated', '?')))
 _TRUTH_FIELDS = ('position', 'velocity', 'acceleration', 'current', 'motor_force',
                  'friction_force', 'cogging_force', 'disturbance_force',
                  'payload_displacement', 'scale_displacement', 'encoder_offset')
-_TRUTH_PACK = struct.Struct(f'<q{len(_TRUTH_FIELDS)}d?')
-
-
-_servo_digested = operator.attrgetter('step', 'move_id', 'state', *_SERVO_FIELDS, 'saturated')
-_truth_digested = operator.attrgetter('step', *_TRUTH_FIELDS, 'stuck')
-
-
-def servo_record_bytes(record: Any) -> bytes:
-    """The deterministic part of a servo record, packed (compute_time excluded)."""
-    return _SERVO_PACK.pack(*_servo_digested(record))
-
-
-def truth_record_bytes(record: Any) -> bytes:
-    """A plant truth record, packed."""
-    return _TRUTH_PACK.pack(*_truth_digested(record))
+truth_record_bytes, _TRUTH_ROW = _layout(
+    'truth_record_bytes', 'A plant truth record, packed.',
+    (('step', 'q'), *((name, 'd') for name in _TRUTH_FIELDS), ('stuck', '?')))
 
 
 class _Channel:
-    """One record stream: a row of the named columns per step, a digest, a gap count."""
+    """One record stream: each new step's record packed once, a digest, a gap count.
 
-    def __init__(self, columns: tuple[str, ...], pack: Any) -> None:
-        self._index = {name: i + 1 for i, name in enumerate(columns)}
-        self._row = operator.attrgetter('step', *columns)
+    The packed records are both the rows that windows read back and what the digest
+    covers: those accepted up to the final step, a prefix of the rows (steps only grow),
+    hashed when the digest is asked for.
+    """
+
+    def __init__(self, pack: Callable[[Any], bytes], row: np.dtype) -> None:
         self._pack = pack
-        self.rows: list[tuple] = []
-        self.digest = hashlib.sha256()
+        self._row = row
+        self._rows = bytearray()
+        self._digested = 0          # length of the digested prefix of _rows, bytes
+        self.first_step: int | None = None
+        self.last_step: int | None = None
         self.gaps = 0
-
-    @property
-    def first_step(self) -> int | None:
-        """Step of the first record, or None."""
-        return self.rows[0][0] if self.rows else None
-
-    @property
-    def last_step(self) -> int | None:
-        """Step of the newest record, or None."""
-        return self.rows[-1][0] if self.rows else None
+        self._skipped = 0           # steps missing in all gaps
 
     def accept(self, record: Any, final_step: int | None) -> bool:
         """Record a new step (digest it up to final_step); False for an old one.
 
         Counts a gap when steps were skipped.
         """
-        row = self._row(record)
-        step = row[0]
-        if self.rows:
-            last = self.rows[-1][0]
-            if step <= last:
-                return False
-            if step != last + 1:
-                self.gaps += 1
-        self.rows.append(row)
+        step = record.step
+        last = self.last_step
+        if last is None:
+            self.first_step = step
+        elif step <= last:
+            return False
+        elif step != last + 1:
+            self.gaps += 1
+            self._skipped += step - last - 1
+        self.last_step = step
+        rows = self._rows
+        rows += self._pack(record)
         if final_step is None or step <= final_step:
-            self.digest.update(self._pack(record))
+            self._digested = len(rows)
         return True
+
+    def digest(self) -> str:
+        """SHA-256 (hex) of the packed records accepted up to the final step."""
+        return hashlib.sha256(self._rows[:self._digested]).hexdigest()
 
     def window(self, name: str, first: int, last: int) -> np.ndarray:
         """Column values for steps first..last (inclusive); NaN where not recorded."""
         values = np.full(last - first + 1, math.nan)
-        if not self.rows:
+        if self.first_step is None:
             return values
-        column = self._index[name]
-        steps = np.fromiter((row[0] for row in self.rows), dtype=np.int64,
-                            count=len(self.rows))
-        lo, hi = np.searchsorted(steps, [first, last + 1])
-        values[steps[lo:hi] - first] = [row[column] for row in self.rows[lo:hi]]
+        # Row i holds a step in [first_step + i, first_step + i + skipped]: read only the
+        # rows that can be in the window (a bytearray slice is a copy, not a view).
+        size = self._row.itemsize
+        lo = max(0, first - self.first_step - self._skipped)
+        hi = max(lo, last - self.first_step + 1)
+        rows = np.frombuffer(self._rows[lo * size:hi * size], self._row)
+        steps = rows['step']
+        inside = (steps >= first) & (steps <= last)
+        values[steps[inside] - first] = rows[name][inside]
         return values
 
 
@@ -289,22 +306,24 @@ class ScenarioRunner:
         self._use_truth = use_truth
         self._settle_window = settle_window
         self._lead_steps = self._steps(MINIMUM_LEAD)
-        self._servo = _Channel(('reference_position', 'reference_velocity',
-                                'reference_acceleration', 'measured_position',
-                                'estimated_velocity', 'current_command', 'saturated'),
-                               servo_record_bytes)
-        self._truth = _Channel(('velocity', 'acceleration'), truth_record_bytes)
+        self._servo = _Channel(servo_record_bytes, _SERVO_ROW)
+        self._truth = _Channel(truth_record_bytes, _TRUTH_ROW)
         self._moves: list[_MoveProgress] = []
+        self._evaluated = 0         # the moves evaluated so far, in order
+        self._due: int | None = None    # window end of the next move to evaluate, once known
         self._errors: list[str] = []
+        self._finished = False      # every move evaluated, or an error
         self._final_step: int | None = None
 
     @property
     def finished(self) -> bool:
         """True when every move is evaluated or the scenario failed."""
-        if self._errors:
-            return True
-        return (len(self._moves) == len(self.scenario.moves)
-                and all(m.metrics is not None for m in self._moves))
+        return self._finished
+
+    def _fail(self, message: str) -> None:
+        """The scenario fails with this error."""
+        self._errors.append(message)
+        self._finished = True
 
     @property
     def final_step(self) -> int | None:
@@ -323,21 +342,19 @@ class ScenarioRunner:
 
     def on_servo_record(self, record: ServoRecord) -> list[PlannedCommand]:
         """Take one servo cycle; return the commands to send now."""
-        if self.finished:
-            return []
         step = record.step
-        if not self._servo.accept(record, self._final_step):
+        if self._finished or not self._servo.accept(record, self._final_step):
             return []
         commands = []
         if not self._moves:
             first = max(self._steps(self.scenario.start_time), step + self._lead_steps)
             if first > self._steps(self.scenario.start_time):
-                self._errors.append(f'the host saw the servo first at step {step}, too late '
-                                    f'for a start at {self.scenario.start_time} s')
+                self._fail(f'the host saw the servo first at step {step}, too late '
+                           f'for a start at {self.scenario.start_time} s')
                 return []
             commands.append(self._plan(0, first, record.reference_position))
         if record.state == STATE_FAULT:
-            self._errors.append(f'servo fault at step {step} during move {len(self._moves)}')
+            self._fail(f'servo fault at step {step} during move {len(self._moves)}')
             return commands
         current = self._moves[-1]
         planned = current.planned
@@ -346,38 +363,41 @@ class ScenarioRunner:
                 current.reference_end_step = step
                 next_start = step + self._steps(planned.move.hold)
                 current.window_end_step = next_start - 1
+                if self._due is None:
+                    self._due = current.window_end_step
                 index = len(self._moves)
                 if index < len(self.scenario.moves):
                     commands.append(self._plan(index, next_start, planned.target_position))
                 else:
                     self._final_step = next_start - 1
             elif (step - planned.start_step) * self._period > MAXIMUM_MOVE_TIME:
-                self._errors.append(f'move {planned.move_id} did not end within '
-                                    f'{MAXIMUM_MOVE_TIME} s')
-        self._evaluate_ready()
+                self._fail(f'move {planned.move_id} did not end within {MAXIMUM_MOVE_TIME} s')
+        if self._due is not None and step >= self._due:
+            self._evaluate_ready()
         return commands
 
     def on_truth_record(self, record: TruthRecord) -> None:
         """Take one sample of the plant's truth."""
-        if self.finished or not self._truth.accept(record, self._final_step):
-            return
-        self._evaluate_ready()
+        if not self._finished and self._truth.accept(record, self._final_step) \
+                and self._due is not None and record.step >= self._due:
+            self._evaluate_ready()
 
     def on_command_rejected(self, move_id: int, message: str) -> None:
         """The servo rejected a command: the scenario fails with its reason."""
-        self._errors.append(f'move {move_id} rejected: {message}')
+        self._fail(f'move {move_id} rejected: {message}')
 
     def _evaluate_ready(self) -> None:
-        for progress in self._moves:
-            end = progress.window_end_step
-            if progress.metrics is not None or end is None:
-                continue
-            if self._servo.last_step is None or self._servo.last_step < end:
-                return
-            if self._use_truth and (self._truth.last_step is None
-                                    or self._truth.last_step < end):
-                return
+        """Evaluate, in order, the moves whose windows the records now cover."""
+        while self._due is not None and self._servo.last_step >= self._due and (
+                not self._use_truth or (self._truth.last_step is not None
+                                        and self._truth.last_step >= self._due)):
+            progress = self._moves[self._evaluated]
             progress.metrics = self._evaluate(progress)
+            self._evaluated += 1
+            if self._evaluated == len(self.scenario.moves):
+                self._finished = True
+            following = self._moves[self._evaluated:self._evaluated + 1]
+            self._due = following[0].window_end_step if following else None
 
     def _evaluate(self, progress: _MoveProgress) -> MoveMetrics:
         first, last = progress.planned.start_step, progress.window_end_step
@@ -411,7 +431,7 @@ class ScenarioRunner:
             scenario=self.scenario.name,
             moves=[m.metrics for m in self._moves if m.metrics is not None],
             errors=errors,
-            servo_digest=self._servo.digest.hexdigest(),
-            truth_digest=self._truth.digest.hexdigest() if self._use_truth else '',
+            servo_digest=self._servo.digest(),
+            truth_digest=self._truth.digest() if self._use_truth else '',
             first_step=self._servo.first_step, last_step=self._final_step,
             data_gaps=gaps)
