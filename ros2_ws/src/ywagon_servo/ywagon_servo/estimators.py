@@ -92,7 +92,7 @@ class LuenbergerObserver(Estimator):
     def __init__(self, period: float, force_constant: float, mass: float,
                  poles_hz: tuple[float, ...]) -> None:
         self._design = _Predictor.design(period, force_constant, mass, poles_hz)
-        self._h, self._g1, self._g2, self._k1, self._k2 = self._design
+        self._k1, self._k2 = self._design.k1, self._design.k2
         self._poles_hz = tuple(poles_hz)
         self._position = 0.0
         self._velocity = 0.0
@@ -116,11 +116,11 @@ class LuenbergerObserver(Estimator):
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k) and predict step k+1 with the applied model current (A)."""
-        innovation = measured_position - self._position
-        position = (self._position + self._h * self._velocity + self._g1 * model_current
-                    + self._k1 * innovation)
-        self._velocity = self._velocity + self._g2 * model_current + self._k2 * innovation
-        self._position = position
+        h, g1, g2, k1, k2 = self._design
+        position, velocity = self._position, self._velocity
+        innovation = measured_position - position
+        self._position = position + h * velocity + g1 * model_current + k1 * innovation
+        self._velocity = velocity + g2 * model_current + k2 * innovation
 
     def describe(self) -> dict:
         """Kind, poles (Hz) and gains."""
@@ -190,13 +190,13 @@ class DualObserver(LuenbergerObserver):
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k), predict step k+1, update the disturbance estimate."""
-        innovation = measured_position - self._position
-        disturbance = self._disturbance
-        position = (self._position + self._h * self._velocity + self._g1 * model_current
-                    + self._k1 * innovation - self._d1 * disturbance)
-        self._velocity = (self._velocity + self._g2 * model_current + self._k2 * innovation
+        h, g1, g2, k1, k2 = self._design
+        position, velocity, disturbance = self._position, self._velocity, self._disturbance
+        innovation = measured_position - position
+        self._position = (position + h * velocity + g1 * model_current + k1 * innovation
+                          - self._d1 * disturbance)
+        self._velocity = (velocity + g2 * model_current + k2 * innovation
                           - self._d2 * disturbance)
-        self._position = position
         equivalent = disturbance - self._innovation_to_force * innovation
         self._disturbance = (self._q_pole * disturbance
                              + self._q_gain * (equivalent + self._previous_equivalent))
@@ -250,13 +250,13 @@ class IntegralObserver(LuenbergerObserver):
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k), predict step k+1, integrate the innovation."""
-        innovation = measured_position - self._position
-        integral = self._integral
-        position = (self._position + self._h * self._velocity + self._g1 * model_current
-                    + self._k1 * innovation + self._ki1 * integral)
-        self._velocity = (self._velocity + self._g2 * model_current + self._k2 * innovation
+        h, g1, g2, k1, k2 = self._design
+        position, velocity, integral = self._position, self._velocity, self._integral
+        innovation = measured_position - position
+        self._position = (position + h * velocity + g1 * model_current + k1 * innovation
+                          + self._ki1 * integral)
+        self._velocity = (velocity + g2 * model_current + k2 * innovation
                           + self._ki2 * integral)
-        self._position = position
         self._integral = integral + innovation
 
     def describe(self) -> dict:

@@ -40,16 +40,14 @@ class CoggingTable:
         terms = list(zip(amplitudes, harmonics, phases))
         self._size = size
         self._entries_per_metre = size / electrical_cycle
-        # One extra entry (the first again) so that interpolation never wraps.
-        self._table = [sum(a * math.sin(2.0 * math.pi * n * k / size + phi)
-                           for a, n, phi in terms)
-                       for k in range(size + 1)]
-        self._table[size] = self._table[0]
+        table = [sum(a * math.sin(2.0 * math.pi * n * k / size + phi) for a, n, phi in terms)
+                 for k in range(size)]
+        #: (force, rise to the next entry) per entry, in N; the last rises to the first.
+        self._entries = [(low, high - low) for low, high in zip(table, table[1:] + table[:1])]
 
     def force(self, position: float) -> float:
         """Tabulated cogging force at position (m), in N."""
         where = position * self._entries_per_metre
         index = math.floor(where)
-        entry = index % self._size
-        low = self._table[entry]
-        return low + (where - index) * (self._table[entry + 1] - low)
+        low, rise = self._entries[index % self._size]
+        return low + (where - index) * rise

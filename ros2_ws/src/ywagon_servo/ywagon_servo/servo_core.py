@@ -194,7 +194,7 @@ class ServoController:
         with naming_parameter('controller_poles_hz', list(config.controller_poles_hz)):
             gains = state_feedback_gains(config.controller_poles_hz, self._h,
                                          config.force_constant, config.mass)
-        self._l1, self._l2, self._l3 = (float(g) for g in gains)
+        self._gains: tuple[float, float, float] = tuple(float(g) for g in gains)
         self._estimator = make_estimator(config)
         self._estimate = self._estimator.estimate_values
         self._advance = self._estimator.advance
@@ -226,7 +226,7 @@ class ServoController:
     @property
     def gains(self) -> tuple[float, float, float]:
         """State-feedback gains (L1 A/m, L2 A s/m, L3 A/(m s))."""
-        return self._l1, self._l2, self._l3
+        return self._gains
 
     @property
     def state(self) -> MotionState:
@@ -238,7 +238,7 @@ class ServoController:
         config = self._config
         values: dict = {'sample_period_us': round(self._h * 1e6, 3),
                         'controller_poles_hz': list(config.controller_poles_hz),
-                        'gains': [self._l1, self._l2, self._l3]}
+                        'gains': list(self._gains)}
         for key, value in self._estimator.describe().items():
             values['estimator' if key == 'kind' else f'estimator.{key}'] = value
         if config.velocity_estimator == 'dual_observer':
@@ -487,7 +487,8 @@ class ServoController:
         i_comp = 0.0
         if healthy:
             integral = self._integral
-            i_fb = -(self._l1 * e_p + self._l2 * e_v + self._l3 * integral)
+            l1, l2, l3 = self._gains
+            i_fb = -(l1 * e_p + l2 * e_v + l3 * integral)
             total = i_ff + i_fb
             if self._compensate:
                 i_comp = disturbance / force_constant
