@@ -105,6 +105,7 @@ def test_unanswered_sample_is_resent_and_answered_sample_advances(graph):
     stamp = samples[-1].header.stamp
     assert stamp.sec * 1_000_000_000 + stamp.nanosec == EPOCH_NS + PERIOD_NS
     assert spin_until(executor, lambda: truths and truths[-1].step == 1)
+    assert [t.step for t in truths] == [0, 1]  # a resend repeats the sample, not the truth
     # 1 A for one period from rest: a = (Kf*1 - cogging - friction)/m, a few cm/s^2.
     assert 0.0 < truths[-1].velocity < 1e-3
     assert plant.count_publishers('/clock') == 1

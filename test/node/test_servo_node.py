@@ -12,8 +12,8 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
-from ywagon_msgs.msg import CurrentReference, EncoderSample, MoveCommand, ServoState, \
-    ServoStateBatch, ServoStatus
+from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, MoveCommand, \
+    ServoState, ServoStateBatch, ServoStatus
 
 from ros_support import INSTALL, assert_batches_match, node_environment, private_context, \
     spin_until
@@ -320,3 +320,43 @@ def test_a_missed_timer_tick_does_not_stall_the_lockstep(graph):
     servo._tick_ns = 0  # as if the EventsExecutor had lost the timer's wake-up
     answer = run_step(executor, driver, 1, 400_000)
     assert answer.step == 1
+
+
+def test_with_wait_for_host_a_step_waits_for_the_horizon_and_the_promised_commands():
+    """wait_for_host: no answer beyond the host's last_step, nor while a command it says it
+    sent is missing; each answer comes once the horizon covers the step."""
+    with private_context() as (context, _domain):
+        servo, driver, executor = _servo_graph(context, wait_for_host=True)
+        horizon_pub = driver.node.create_publisher(CommandHorizon, 'command_horizon',
+                                                   STATUS_QOS)
+        try:
+            assert spin_until(executor, lambda: horizon_pub.get_subscription_count() > 0)
+            for _ in range(5):  # no horizon yet: sample 0 is not answered
+                driver.sample(0, 400_000)
+                spin_until(executor, lambda: False, timeout=0.05)
+            assert not driver.references
+            horizon_pub.publish(CommandHorizon(last_step=1, commands_sent=0))
+            assert run_step(executor, driver, 0, 400_000).step == 0
+            assert run_step(executor, driver, 1, 400_000).step == 1
+            for _ in range(5):  # step 2 is beyond last_step
+                driver.sample(2, 400_000)
+                spin_until(executor, lambda: False, timeout=0.05)
+            assert [r.step for r in driver.references] == [0, 1]
+            # The horizon covers step 2 but promises a command that has not come yet.
+            horizon_pub.publish(CommandHorizon(last_step=10, commands_sent=1))
+            spin_until(executor, lambda: False, timeout=0.2)
+            assert [r.step for r in driver.references] == [0, 1]
+            start = time_from_ns(EPOCH_NS + 5 * PERIOD_NS)
+            driver.command_pub.publish(MoveCommand(move_id=7, target_position=0.2005,
+                                                   start_time=start))
+            assert spin_until(executor, lambda: driver.references
+                              and driver.references[-1].step == 2)
+            for step in range(3, 7):
+                run_step(executor, driver, step, 400_000)
+            assert spin_until(executor, lambda: driver.states and driver.states[-1].step == 6)
+            move_of_step = {s.step: s.move_id for s in driver.states}
+            assert (move_of_step[4], move_of_step[5]) == (0, 7)  # on time, at its start step
+        finally:
+            executor.shutdown()
+            servo.destroy_node()
+            driver.node.destroy_node()

@@ -7,6 +7,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/CommandHorizon.msg"
   "msg/CurrentReference.msg"
   "msg/EncoderSample.msg"
   "msg/FaultCommand.msg"

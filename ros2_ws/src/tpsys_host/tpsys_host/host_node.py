@@ -2,6 +2,8 @@
 
 Topics (relative, under the node's namespace, default /ywagon):
   pub move_command  (ywagon_msgs/MoveCommand)   one per move, with its start time
+  pub command_horizon (ywagon_msgs/CommandHorizon)  after each batch: the steps the servo
+                    may run (a servo with wait_for_host waits for it in sim mode)
   sub servo_state_batch  (ywagon_msgs/ServoStateBatch)  the servo's per-cycle log
   sub plant_truth_batch  (ywagon_msgs/PlantTruthBatch)  the rig's truth (use_truth)
   sub servo_status  (ywagon_msgs/ServoStatus)   command answers
@@ -26,7 +28,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
-from ywagon_msgs.msg import MoveCommand, PlantTruthBatch, ServoStateBatch, ServoStatus
+from ywagon_msgs.msg import CommandHorizon, MoveCommand, PlantTruthBatch, ServoStateBatch, \
+    ServoStatus
 
 from ywagon_common.cdr import CdrColumns
 from ywagon_common.loop_config import CLOCK_MODES
@@ -85,6 +88,11 @@ class HostNode(Node):
         self._diagnostics: dict[str, dict[str, str]] = {}
         self._planned_ids: set[int] = set()
         self._command_pub = self.create_publisher(MoveCommand, 'move_command', COMMAND_QOS)
+        self._horizon_pub = self.create_publisher(CommandHorizon, 'command_horizon',
+                                                  STATUS_QOS)
+        self._commands_sent = 0
+        self._last_step = -1  # of the newest servo record taken
+        self._publish_horizon()
         self._states = PolledSubscription(self, ServoStateBatch, 'servo_state_batch',
                                           BATCH_QOS, raw=True)
         self._state_layout = CdrColumns(ServoStateBatch)
@@ -105,6 +113,9 @@ class HostNode(Node):
             self._timing.add_records(records, received_ns * 1e-9)
             for record in records:
                 self._on_state(record)
+            if records and records[-1].step > self._last_step:
+                self._last_step = records[-1].step
+                self._publish_horizon()
         if self._truths is not None:
             on_truth_record = self._runner.on_truth_record
             for raw, _ in self._truths.take_all():
@@ -122,6 +133,7 @@ class HostNode(Node):
                     + (command.start_step - record.step) * self._period_ns
             move = command.move
             self._planned_ids.add(command.move_id)
+            self._commands_sent += 1
             self._command_pub.publish(MoveCommand(
                 move_id=command.move_id, profile=PROFILES[move.profile],
                 start_time=time_from_ns(start_ns),
@@ -129,6 +141,13 @@ class HostNode(Node):
                 max_acceleration=move.max_acceleration, max_jerk=move.max_jerk,
                 cruise_velocity=move.cruise_velocity, window_start=move.window_start,
                 window_end=move.window_end))
+
+    def _publish_horizon(self) -> None:
+        """Promise: no command still to come starts before the newest record + the lead."""
+        msg = CommandHorizon(last_step=self._last_step + self._runner.lead_steps,
+                             commands_sent=self._commands_sent)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._horizon_pub.publish(msg)
 
     def _on_status(self, msg: ServoStatus) -> None:
         if (msg.command_result == ServoStatus.COMMAND_REJECTED

@@ -285,15 +285,18 @@ def run(args: argparse.Namespace) -> int:
             # The host takes the batch logs, the recorder the per-cycle ones; the host
             # evaluates against the truth in sim mode only (see HostConfig).
             truth_subscribers = (args.clock == 'sim') + recording
+            # In sim mode the host is part of the lockstep (see CommandHorizon).
             servo = graph.start('servo', 'ywagon_servo', 'servo', common + [
-                '-p', f'wait_for_log_subscribers:={1 + recording}'],
+                '-p', f'wait_for_log_subscribers:={1 + recording}',
+                '-p', f"wait_for_host:={str(args.clock == 'sim').lower()}"],
                 realtime_priority=REALTIME_PRIORITY['servo'] if args.realtime else 0)
             _wait_connected(environment,
                             [('move_command', 'pub', 1), ('move_command', 'sub', 1),
                              ('servo_state_batch', 'sub', 1), ('servo_state', 'sub', recording),
                              ('servo_state', 'pub', 1), ('encoder', 'sub', 1 + recording),
                              ('plant_truth_batch', 'sub', int(args.clock == 'sim')),
-                             ('plant_truth', 'sub', recording)],
+                             ('plant_truth', 'sub', recording),
+                             ('command_horizon', 'sub', int(args.clock == 'sim'))],
                             graph, CONNECT_TIMEOUT)
             plant = graph.start('plant', 'ywagon_plant', 'plant', common + [
                 '-p', f'wait_for_log_subscribers:={truth_subscribers}'],

@@ -326,6 +326,11 @@ class ScenarioRunner:
         self._finished = True
 
     @property
+    def lead_steps(self) -> int:
+        """Commands planned from a record of step s start at s + lead_steps or later."""
+        return self._lead_steps
+
+    @property
     def final_step(self) -> int | None:
         """Last step of the scenario, once known."""
         return self._final_step

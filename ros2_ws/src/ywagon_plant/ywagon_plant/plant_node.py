@@ -128,8 +128,12 @@ class PlantNode(Node):
             f'{config.substeps} sub-steps, scheduling {scheduling()}')
 
     # --------------------------------------------------------------- publishing
-    def _publish_sample(self, truth: PlantSample) -> None:
-        """Publish the encoder latch, /clock a period ahead (sim), then the truth."""
+    def _publish_sample(self, truth: PlantSample, resend: bool = False) -> None:
+        """Publish the encoder latch, /clock a period ahead (sim), then the truth.
+
+        resend: the lockstep watchdog's repeat of an unanswered sample; the truth went out
+        reliably the first time and is not logged twice.
+        """
         stamp_ns = (self._timebase.time_ns(truth.step) if self._sim
                     else self.get_clock().now().nanoseconds)
         reading = self._plant.latch()
@@ -140,6 +144,8 @@ class PlantNode(Node):
         if self._sim:
             self._clock_pub.publish(
                 self._clock_layout.encode(self._timebase.time_ns(truth.step + 1)))
+        if resend:
+            return
         values = self._truth_values(truth)
         self._truth_pub.publish(self._truth_layout.encode(stamp_ns, *values))
         self._truth_batch.add((stamp_ns, *values))
@@ -214,7 +220,7 @@ class PlantNode(Node):
             return
         if self._plant.step == self._progress_seen:
             self._resends += 1
-            self._publish_sample(self._plant.truth())
+            self._publish_sample(self._plant.truth(), resend=True)
         self._progress_seen = self._plant.step
 
     # --------------------------------------------------------------- wall mode

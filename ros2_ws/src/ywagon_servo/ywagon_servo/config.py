@@ -184,3 +184,14 @@ def naming_parameter(name: str, value: Any) -> Iterator[None]:
         raise
     except ValueError as err:
         raise ParameterError(name, value, str(err)) from err
+
+
+@parameter_config
+class ServoLoopConfig:
+    """Settings of the servo node's loop (not of the controller)."""
+
+    wait_for_host: bool = parameter(
+        False, "sim mode: run the control step of sample k only once the host's "
+        "command_horizon covers k (last_step >= k, every command it sent received), so "
+        "the lockstep waits for a host that falls behind.  The orchestrator sets it; a "
+        "servo without a host (ros2 run) leaves it off")

@@ -3,6 +3,7 @@
 Topics (relative, under the node's namespace, default /ywagon):
   sub encoder            (ywagon_msgs/EncoderSample)     latched counter from the plant
   sub move_command       (ywagon_msgs/MoveCommand)       from the host (TPSys)
+  sub command_horizon    (ywagon_msgs/CommandHorizon)    the host's promise (wait_for_host)
   pub current_reference  (ywagon_msgs/CurrentReference)  the +-10 V line, as a current
   pub servo_state        (ywagon_msgs/ServoState)        every term of every period
   pub servo_state_batch  (ywagon_msgs/ServoStateBatch)   the same records, log_batch_size
@@ -16,7 +17,9 @@ instant, whichever comes last: the sample's arrival checks ROS time, and each ti
 (ROS time advancing) checks for a waiting sample.  (Waiting for the tick alone cost ~60 us
 a period, the EventsExecutor's timer dispatch, and once in some fifty runs a lost tick
 stalled the loop.)  A sample that was already answered (the plant resent it) is answered
-again with the same reference.
+again with the same reference.  With wait_for_host the host is part of the lockstep too:
+the step of sample k also waits until the host's command_horizon covers k, so a move
+command always arrives before its start step however far the host falls behind.
 
 clock_mode 'wall': the plant's wall-clock timer is the sample clock, as the CMOT's
 counter latch is; the control step runs when a latched sample arrives (like the CMOT's
@@ -37,8 +40,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ywagon_msgs.msg import CurrentReference, EncoderSample, MoveCommand, ServoState, \
-    ServoStateBatch, ServoStatus
+from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, MoveCommand, \
+    ServoState, ServoStateBatch, ServoStatus
 
 from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
@@ -48,7 +51,7 @@ from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS, LOG_QOS, STATU
 from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node, \
     scheduling
 from ywagon_common.timebase import TimeBase
-from ywagon_servo.config import ServoConfig
+from ywagon_servo.config import ServoConfig, ServoLoopConfig
 from ywagon_servo.servo_core import CommandResponse, CommandResult, Fault, MoveRequest, \
     Reason, ServoController, ServoCycle
 
@@ -62,7 +65,13 @@ class ServoNode(Node):
     def __init__(self, **node_options) -> None:
         super().__init__('servo', namespace='ywagon', **node_options)
         self._loop: LoopConfig = declare_config(self, LoopConfig)
+        self._servo_loop: ServoLoopConfig = declare_config(self, ServoLoopConfig)
         self._sim = self._loop.clock_mode == 'sim'
+        self._wait_for_host = self._sim and self._servo_loop.wait_for_host
+        self._horizon = (-1, 0)  # (last_step, commands_sent) of the host's promise
+        self._commands_received = 0
+        self._host_waits = 0  # samples whose step had to wait for the host
+        self._waited_step: int | None = None
         if self._sim:
             self.set_parameters([Parameter('use_sim_time', value=True)])
         self._servo_parameters = ConfigParameters(self, ServoConfig, on_change=self._reconfigure)
@@ -87,6 +96,9 @@ class ServoNode(Node):
                                  control_qos(reliability), raw=True)
         self.create_subscription(MoveCommand, 'move_command', self._on_move_command,
                                  COMMAND_QOS)
+        if self._wait_for_host:
+            self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
+                                     STATUS_QOS)
 
         self._encoder_layout = CdrLayout(EncoderSample)
         self._reference_layout = CdrLayout(CurrentReference)
@@ -164,6 +176,8 @@ class ServoNode(Node):
                 return  # ROS time has not reached this sample instant: the timer will
         if not self._subscribers_ready and not self._check_subscribers():
             return  # the plant resends the sample until we answer
+        if self._wait_for_host and not self._host_allows(step):
+            return  # the horizon or the command that completes it will call again
         if self._answered_step is not None and step != self._answered_step + 1:
             self.get_logger().error(
                 f'encoder sample {step} does not follow {self._answered_step}; ignored',
@@ -184,7 +198,22 @@ class ServoNode(Node):
             and self.count_publishers(self.resolve_topic_name('move_command')) >= 1)
         return self._subscribers_ready
 
+    def _host_allows(self, step: int) -> bool:
+        """True when the host's horizon covers step and all its commands are here."""
+        last_step, commands_sent = self._horizon
+        if step <= last_step and self._commands_received >= commands_sent:
+            return True
+        if self._sample is not None and self._sample[1] != self._waited_step:
+            self._waited_step = self._sample[1]
+            self._host_waits += 1
+        return False
+
+    def _on_horizon(self, msg: CommandHorizon) -> None:
+        self._horizon = (msg.last_step, msg.commands_sent)
+        self._try_sim_step()
+
     def _on_move_command(self, msg: MoveCommand) -> None:
+        self._commands_received += 1
         start_ns = time_to_ns(msg.start_time)
         current = self._last_cycle.step if self._last_cycle is not None else None
         if current is None:
@@ -210,6 +239,8 @@ class ServoNode(Node):
             self.get_logger().warning(
                 f'move {msg.move_id} rejected: {self._response.message}')
         self._publish_status()
+        if self._wait_for_host:
+            self._try_sim_step()
 
     # --------------------------------------------------------------- control step
     def _run_cycle(self, step: int, sample: tuple[int, int, int, int], stamp_ns: int,
@@ -263,6 +294,8 @@ class ServoNode(Node):
         values = {'clock_mode': self._loop.clock_mode, 'step': cycle.step if cycle else -1,
                   **self._stats.report(), 'compute_overruns': self._overruns,
                   **self._core.describe()}
+        if self._wait_for_host:
+            values['host_waits'] = self._host_waits
         level, message = DiagnosticStatus.OK, 'running'
         if cycle is None:
             level, message = DiagnosticStatus.WARN, 'waiting for encoder samples'
