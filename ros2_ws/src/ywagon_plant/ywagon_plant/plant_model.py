@@ -172,7 +172,7 @@ class WagonPlant:
         self._constant_drive = (not self._time_varying_drive and len(self._segments) == 1
                                 and not self._disturbances.has_frame_motion)
         self._sampled_sub_models = (self._disturbances.has_frame_motion
-                                    or self._disturbances.has_force or self._yaw is not None)
+                                    or self._disturbances.has_force)
         self._resolution = config.encoder_resolution
         # kernel arrays (see "kernels" below)
         self._model = self._kernel_model(config)
@@ -203,7 +203,10 @@ class WagonPlant:
         self._output_disabled = self._signal_lost = False
         self._held_ticks: int | None = None
         self._lost_ticks = 0
+        self._encoder_offset = 0.0 if self._yaw is None else self._yaw.encoder_offset  # m
+        self._scale_count = self._read_scale()
         self._truth = self._sample(0.0)
+        self._latch()
 
     def _kernel_model(self, config: PlantConfig) -> np.ndarray:
         """The kernels' constants; coupling: payload spring (k_p, c_p), frame mount (k_f, c_f)."""
@@ -265,27 +268,35 @@ class WagonPlant:
 
     def latch(self) -> EncoderReading:
         """Encoder counter at the current sample instant (floor of reading / resolution)."""
-        ticks = self._held_ticks if self._held_ticks is not None else self._counter()
-        return EncoderReading(self._step, ticks, not self._signal_lost)
+        return self._reading
 
-    def _counter(self) -> int:
-        offset = 0.0 if self._yaw is None else self._yaw.encoder_offset
-        return math.floor((self._position + offset) / self._resolution) + self._lost_ticks
+    def _read_scale(self) -> int:
+        """The scale under the read head in counts: floor((x + head offset) / resolution)."""
+        return math.floor((self._position + self._encoder_offset) / self._resolution)
+
+    def _latch(self) -> None:
+        """Latch the counter of the current sample instant, once its faults are applied.
+
+        Without a hold the counter is the scale count shifted by the (signed) counts lost
+        while an earlier encoder fault held it.
+        """
+        held = self._held_ticks
+        ticks = held if held is not None else self._scale_count + self._lost_ticks
+        # tuple.__new__: a named tuple's own constructor costs twice as much
+        self._reading = tuple.__new__(EncoderReading, (self._step, ticks, not self._signal_lost))
 
     def _sample(self, acceleration: float) -> PlantSample:
-        scale, disturbance, encoder_offset = self._frame_displacement, 0.0, 0.0
+        scale, disturbance = self._frame_displacement, 0.0
         if self._sampled_sub_models:
             time, disturbances = self._step * self._period, self._disturbances
             if disturbances.has_frame_motion:
                 scale += disturbances.frame_displacement(time)
             if disturbances.has_force:
                 disturbance = disturbances.force(time)
-            if self._yaw is not None:
-                encoder_offset = self._yaw.encoder_offset
-        return PlantSample._make((
+        return tuple.__new__(PlantSample, (
             self._step, self._position, self._velocity, acceleration, self._amplifier.current,
             self._motor_force, self._friction_force, self._cogging_force, disturbance,
-            self._payload_displacement, scale, encoder_offset, self._stuck))
+            self._payload_displacement, scale, self._encoder_offset, self._stuck))
 
     # --------------------------------------------------------------- faults
     def schedule_fault(self, step: int, kind: FaultKind, inject: bool = True) -> None:
@@ -299,6 +310,7 @@ class WagonPlant:
             raise ValueError('this rig has no air bearings (air_bearings is false)')
         bisect.insort(self._pending, (step, next(self._sequence), kind, inject))
         self._apply_due_faults()
+        self._latch()
 
     def _apply_due_faults(self) -> None:
         while self._pending and self._pending[0][0] <= self._step:
@@ -313,9 +325,9 @@ class WagonPlant:
             self._output_disabled = FaultKind.AMPLIFIER_DISABLED in self._active
             self._signal_lost = FaultKind.ENCODER_SIGNAL_LOST in self._active
             if not holding and self._active & _ENCODER_FAULTS:
-                self._held_ticks = self._counter()
+                self._held_ticks = self._scale_count + self._lost_ticks
             elif holding and not self._active & _ENCODER_FAULTS:
-                self._lost_ticks += self._held_ticks - self._counter()
+                self._lost_ticks = self._held_ticks - self._scale_count
                 self._held_ticks = None
 
     # --------------------------------------------------------------- one period
@@ -337,6 +349,8 @@ class WagonPlant:
         else:
             force = 0.0
             self._fill_drive(reference, output_on)
+        if self._yaw is not None:
+            self._encoder_offset = self._yaw.encoder_offset
         _advance_period(self._state, self._drive, self._model,
                         0.0 if self._air is None else self._air.contact_friction(), force)
         v_start = self._velocity
@@ -344,6 +358,7 @@ class WagonPlant:
             self._payload_displacement, _, self._frame_displacement, _, \
             self._cogging_force = self._state.tolist()
         self._stuck = stuck != 0.0
+        self._scale_count = self._read_scale()
         self._held_reference = reference
         if self._air is not None:
             self._air.advance()
@@ -352,6 +367,7 @@ class WagonPlant:
             self._apply_due_faults()
         self._acceleration = (self._velocity - v_start) / self._period
         self._truth = self._sample(self._acceleration)
+        self._latch()
         return self._truth
 
     def _fill_drive(self, reference: float, output_on: bool) -> None:
