@@ -9,6 +9,7 @@ import subprocess
 import pytest
 
 from ros_support import INSTALL
+from tpsys_host.orchestrator import REALTIME_PRIORITY, realtime_cpus
 from tpsys_host.rigs import load_rig, rig_file, scenario_file
 from tpsys_host.scenario import load_scenario
 from tpsys_host.simulation import simulate
@@ -93,12 +94,17 @@ def realtime_permitted() -> bool:
 
 @pytest.mark.skipif(not realtime_permitted(), reason='SCHED_FIFO not permitted here')
 def test_realtime_wall_clock_run_gives_plant_and_servo_fifo_priority(tmp_path):
-    """--realtime: plant and servo run SCHED_FIFO (their ready lines say so), host does not."""
+    """--realtime: plant and servo run SCHED_FIFO, each on a CPU of its own (their ready
+    lines say so)."""
     code, summary, output = orchestrate(tmp_path, 'realtime', '--scenario', 'smoke',
                                         '--clock', 'wall', '--realtime')
     assert code == 0, output
-    assert 'scheduling SCHED_FIFO 50' in (tmp_path / 'realtime' / 'plant.err').read_text()
-    assert 'scheduling SCHED_FIFO 49' in (tmp_path / 'realtime' / 'servo.err').read_text()
+    cpus = realtime_cpus()
+    for node, priority in REALTIME_PRIORITY.items():
+        expected = f'scheduling SCHED_FIFO {priority}'
+        if cpus[node] is not None:
+            expected += f' on CPUs [{cpus[node]}]'
+        assert expected in (tmp_path / 'realtime' / f'{node}.err').read_text(), node
     (move,) = summary['results']['moves']
     assert move['settled']
 

@@ -49,16 +49,27 @@ _PR_SET_PDEATHSIG = 1
 BACKGROUND_NICENESS = 10
 
 #: --realtime: SCHED_FIFO priorities of the loop's nodes (the plant, the clock, first).
-#: Every thread they start inherits it, the middleware's receive threads included.
+#: Every thread they start inherits it, the middleware's receive threads included.  Each
+#: is also pinned to a CPU of its own (realtime_cpus): sharing or migrating between the
+#: two cores tripled the wall clock's period jitter and its late references.
 REALTIME_PRIORITY = {'plant': 50, 'servo': 49}
+
+
+def realtime_cpus() -> dict[str, int | None]:
+    """CPU of the plant and of the servo under --realtime (None: one CPU only, no pinning)."""
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2:
+        return {'plant': None, 'servo': None}
+    return {'plant': cpus[0], 'servo': cpus[1]}
 
 
 class RealtimeNotPermitted(RuntimeError):
     """SCHED_FIFO was asked for but this user may not use it."""
 
 
-def _child_setup(niceness: int, realtime_priority: int) -> object:
-    """What a node process runs before exec: die with the orchestrator, set its priority."""
+def _child_setup(niceness: int, realtime_priority: int, cpu: int | None) -> object:
+    """What a node process runs before exec: die with the orchestrator, set its
+    niceness or real-time priority and its CPU."""
     def setup() -> None:  # pragma: no cover - runs in the child
         libc = ctypes.CDLL('libc.so.6', use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
@@ -66,6 +77,8 @@ def _child_setup(niceness: int, realtime_priority: int) -> object:
             os.nice(niceness)
         if realtime_priority:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(realtime_priority))
+        if cpu is not None:
+            os.sched_setaffinity(0, {cpu})
     return setup
 
 
@@ -147,10 +160,12 @@ class Graph:
     nodes: list[NodeProcess] = field(default_factory=list)
 
     def start(self, name: str, package: str, exe: str, arguments: list[str], *,
-              niceness: int = 0, realtime_priority: int = 0) -> NodeProcess:
+              niceness: int = 0, realtime_priority: int = 0,
+              cpu: int | None = None) -> NodeProcess:
         """Start one node process with its output in log_dir/<name>.{out,err}.
 
-        realtime_priority: SCHED_FIFO at this priority (0: the normal scheduler).
+        realtime_priority: SCHED_FIFO at this priority (0: the normal scheduler);
+        cpu: pin the process to this CPU (None: any).
         """
         stdout, stderr = self.log_dir / f'{name}.out', self.log_dir / f'{name}.err'
         command = [str(executable(package, exe)), *arguments]
@@ -160,7 +175,7 @@ class Graph:
                                            stdin=subprocess.DEVNULL, env=self.environment,
                                            start_new_session=True,
                                            preexec_fn=_child_setup(niceness,
-                                                                   realtime_priority))
+                                                                   realtime_priority, cpu))
             except subprocess.SubprocessError as err:
                 if not realtime_priority:
                     raise
@@ -238,6 +253,13 @@ class Interrupted(Exception):
     """SIGINT or SIGTERM reached the orchestrator."""
 
 
+def realtime_options(node: str, realtime: bool) -> dict:
+    """Graph.start's keyword arguments for a loop node under --realtime (or none)."""
+    if not realtime:
+        return {}
+    return {'realtime_priority': REALTIME_PRIORITY[node], 'cpu': realtime_cpus()[node]}
+
+
 def _raise_interrupted(signal_number: int, _frame: object) -> None:
     raise Interrupted(signal.Signals(signal_number).name)
 
@@ -289,7 +311,7 @@ def run(args: argparse.Namespace) -> int:
             servo = graph.start('servo', 'ywagon_servo', 'servo', common + [
                 '-p', f'wait_for_log_subscribers:={1 + recording}',
                 '-p', f"wait_for_host:={str(args.clock == 'sim').lower()}"],
-                realtime_priority=REALTIME_PRIORITY['servo'] if args.realtime else 0)
+                **realtime_options('servo', args.realtime))
             _wait_connected(environment,
                             [('move_command', 'pub', 1), ('move_command', 'sub', 1),
                              ('servo_state_batch', 'sub', 1), ('servo_state', 'sub', recording),
@@ -300,7 +322,7 @@ def run(args: argparse.Namespace) -> int:
                             graph, CONNECT_TIMEOUT)
             plant = graph.start('plant', 'ywagon_plant', 'plant', common + [
                 '-p', f'wait_for_log_subscribers:={truth_subscribers}'],
-                realtime_priority=REALTIME_PRIORITY['plant'] if args.realtime else 0)
+                **realtime_options('plant', args.realtime))
             deadline = started + args.timeout
             while host.poll() is None:
                 dead = graph.dead(except_for=host)
@@ -382,8 +404,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--timeout', type=float, default=600.0,
                         help='give up after this many seconds (wall clock)')
     parser.add_argument('--realtime', action='store_true',
-                        help='run the plant and the servo with SCHED_FIFO priority (wall '
-                        'clock on a loaded machine; needs the permission to)')
+                        help='run the plant and the servo with SCHED_FIFO priority, each '
+                        'pinned to a CPU of its own (for the wall clock; needs the '
+                        'permission to)')
     parser.add_argument('--multi-host', action='store_true',
                         help='let DDS discover peers on the subnet (default: localhost only)')
     try:

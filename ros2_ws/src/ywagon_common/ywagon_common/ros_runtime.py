@@ -186,12 +186,18 @@ class _StopRequest:
 
 
 def scheduling() -> str:
-    """This process's scheduling, for the ready line: 'SCHED_FIFO 50', 'SCHED_OTHER nice 0'."""
+    """This process's scheduling, for the ready line: 'SCHED_FIFO 50 on CPUs [0]',
+    'SCHED_OTHER nice 0' (the CPUs only when pinned to fewer than all)."""
     policy = os.sched_getscheduler(0)
     if policy in (os.SCHED_FIFO, os.SCHED_RR):
         name = 'SCHED_FIFO' if policy == os.SCHED_FIFO else 'SCHED_RR'
-        return f'{name} {os.sched_getparam(0).sched_priority}'
-    return f'SCHED_OTHER nice {os.getpriority(os.PRIO_PROCESS, 0)}'
+        text = f'{name} {os.sched_getparam(0).sched_priority}'
+    else:
+        text = f'SCHED_OTHER nice {os.getpriority(os.PRIO_PROCESS, 0)}'
+    cpus = os.sched_getaffinity(0)
+    if len(cpus) < (os.cpu_count() or 1):
+        text += f' on CPUs {sorted(cpus)}'
+    return text
 
 
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
