@@ -3,7 +3,8 @@
     scripts/benchmark.sh [--runs N] [--executors events single] [--output FILE]
 
 (a) real-time factor of the three-process sim-clock graph on the ~1 s benchmark_1s
-    scenario (simulated time over the wall time between the host's first and last record);
+    scenario (simulated time over the wall time between the host's first and last record),
+    with the orchestrator's default CPU pinning of plant and servo and with --no-pin;
 (b) the same scenario through the in-process cores, and (b)/(a), the middleware's cost;
 (c) the servo control step's compute time (mean, p99, max in µs): inside the graph (the
     ServoState.compute_time of every cycle) and as a pure loop over ServoController.update;
@@ -71,24 +72,25 @@ def orchestrate(scenario: str, clock: str, executor: str, workdir: Path,
     return json.loads(results.read_text())
 
 
-def graph_lockstep(runs: int, executor: str, workdir: Path) -> dict:
+def graph_lockstep(runs: int, executor: str, workdir: Path,
+                   options: tuple[str, ...] = ()) -> dict:
     """(a), (c) in the graph and (e): the sim-clock graph on benchmark_1s."""
     period = load_rig(rig_file(RIG)).servo.sample_period
     factors, compute, short_runs = [], [], []
     for _ in range(runs):
-        summary = orchestrate('benchmark_1s', 'sim', executor, workdir)
+        summary = orchestrate('benchmark_1s', 'sim', executor, workdir, options)
         timing = summary['results']['timing']
         factors.append(timing['real_time_factor'])
         compute.append(timing['compute_time_us'])
         short_runs.append(summary)
-    long_run = orchestrate('benchmark_wall', 'sim', executor, workdir)
+    long_run = orchestrate('benchmark_wall', 'sim', executor, workdir, options)
     simulated = (long_run['results']['timing']['cycles']
                  - statistics.median(s['results']['timing']['cycles'] for s in short_runs)) \
         * period
     cpu = {node: round((seconds - statistics.median(s['cpu_time'][node] for s in short_runs))
                        / simulated, 3)
            for node, seconds in long_run['cpu_time'].items()}
-    return {'executor': executor, 'runs': runs,
+    return {'executor': executor, 'options': list(options), 'runs': runs,
             'real_time_factor': {'median': statistics.median(factors),
                                  'min': min(factors), 'max': max(factors)},
             'real_time_factor_long_run': long_run['results']['timing']['real_time_factor'],
@@ -138,7 +140,7 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
     def count(report: dict, key: str) -> int:
         return int(report.get(key, 0))
 
-    return {'executor': executor, 'cycles': cycles,
+    return {'executor': executor, 'options': list(options), 'cycles': cycles,
             'period_error_us': timing.get('period_error_us'),
             'servo_compute_time_us': timing['compute_time_us'],
             'servo_late_samples': count(servo, 'late_inputs'),
@@ -167,6 +169,8 @@ def main(argv: list[str] | None = None) -> int:
         report['c_core_step_times'] = core_step_times()
         report['a_graph_lockstep'] = [graph_lockstep(args.runs, e, workdir)
                                       for e in args.executors]
+        report['a_graph_lockstep'].append(graph_lockstep(args.runs, args.executors[0],
+                                                         workdir, ('--no-pin',)))
         first = report['a_graph_lockstep'][0]['real_time_factor']['median']
         report['b_over_a'] = round(report['b_in_process']['real_time_factor']['median']
                                    / first, 2)

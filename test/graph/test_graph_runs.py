@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 from ros_support import INSTALL
-from tpsys_host.orchestrator import REALTIME_PRIORITY, realtime_cpus
+from tpsys_host.orchestrator import REALTIME_PRIORITY, loop_cpus
 from tpsys_host.rigs import load_rig, rig_file, scenario_file
 from tpsys_host.scenario import load_scenario
 from tpsys_host.simulation import simulate
@@ -80,6 +80,9 @@ def test_wall_clock_run_completes(tmp_path):
     code, summary, output = orchestrate(tmp_path, 'wall', '--scenario', 'smoke',
                                         '--clock', 'wall')
     assert code == 0, output
+    plant_cpu = loop_cpus()['plant']
+    if plant_cpu is not None:  # pinned by default
+        assert f'on CPUs [{plant_cpu}]' in (tmp_path / 'wall' / 'plant.err').read_text()
     (move,) = summary['results']['moves']
     # Real time on a shared 2-core machine: late and missed cycles degrade the loop, so
     # only check that the move is executed and the wagon comes to rest near the target.
@@ -99,7 +102,7 @@ def test_realtime_wall_clock_run_gives_plant_and_servo_fifo_priority(tmp_path):
     code, summary, output = orchestrate(tmp_path, 'realtime', '--scenario', 'smoke',
                                         '--clock', 'wall', '--realtime')
     assert code == 0, output
-    cpus = realtime_cpus()
+    cpus = loop_cpus()
     for node, priority in REALTIME_PRIORITY.items():
         expected = f'scheduling SCHED_FIFO {priority}'
         if cpus[node] is not None:
@@ -107,6 +110,15 @@ def test_realtime_wall_clock_run_gives_plant_and_servo_fifo_priority(tmp_path):
         assert expected in (tmp_path / 'realtime' / f'{node}.err').read_text(), node
     (move,) = summary['results']['moves']
     assert move['settled']
+
+
+def test_no_pin_leaves_the_loop_nodes_on_every_cpu(tmp_path):
+    """--no-pin: plant and servo may run on any CPU (their ready lines name none)."""
+    code, _summary, output = orchestrate(tmp_path, 'free', '--scenario', 'smoke', '--no-pin')
+    assert code == 0, output
+    for node in ('plant', 'servo'):
+        ready = (tmp_path / 'free' / f'{node}.err').read_text()
+        assert 'scheduling SCHED_OTHER' in ready and 'on CPUs' not in ready, node
 
 
 def test_rejected_move_fails_the_scenario_with_the_reason(tmp_path):

@@ -2,6 +2,7 @@
 
     ros2 run tpsys_host orchestrate --rig air_y --scenario default [--clock sim|wall]
                                     [--record BAG_DIR] [--results FILE] [--realtime]
+                                    [--no-pin]
 
 Starts the host, the recorder (with --record), the servo and finally the plant, each
 as a separate process from its installed executable, with the rig's parameter file,
@@ -49,14 +50,18 @@ _PR_SET_PDEATHSIG = 1
 BACKGROUND_NICENESS = 10
 
 #: --realtime: SCHED_FIFO priorities of the loop's nodes (the plant, the clock, first).
-#: Every thread they start inherits it, the middleware's receive threads included.  Each
-#: is also pinned to a CPU of its own (realtime_cpus): sharing or migrating between the
-#: two cores tripled the wall clock's period jitter and its late references.
+#: Every thread they start inherits it, the middleware's receive threads included.
 REALTIME_PRIORITY = {'plant': 50, 'servo': 49}
 
 
-def realtime_cpus() -> dict[str, int | None]:
-    """CPU of the plant and of the servo under --realtime (None: one CPU only, no pinning)."""
+def loop_cpus() -> dict[str, int | None]:
+    """CPU of the plant and of the servo (None: one CPU only, no pinning).
+
+    Unless --no-pin each of the two loop nodes runs on a CPU of its own, the first two the
+    orchestrator may use; the host and the recorder go where the OS puts them.  Sharing
+    or migrating between the two cores cost the sim-clock lockstep 15 % of its speed and
+    tripled the wall clock's period jitter and late references.
+    """
     cpus = sorted(os.sched_getaffinity(0))
     if len(cpus) < 2:
         return {'plant': None, 'servo': None}
@@ -253,11 +258,12 @@ class Interrupted(Exception):
     """SIGINT or SIGTERM reached the orchestrator."""
 
 
-def realtime_options(node: str, realtime: bool) -> dict:
-    """Graph.start's keyword arguments for a loop node under --realtime (or none)."""
-    if not realtime:
-        return {}
-    return {'realtime_priority': REALTIME_PRIORITY[node], 'cpu': realtime_cpus()[node]}
+def loop_node_options(node: str, args: argparse.Namespace) -> dict:
+    """Graph.start's keyword arguments for a loop node: its CPU, its real-time priority."""
+    options = {} if args.no_pin else {'cpu': loop_cpus()[node]}
+    if args.realtime:
+        options['realtime_priority'] = REALTIME_PRIORITY[node]
+    return options
 
 
 def _raise_interrupted(signal_number: int, _frame: object) -> None:
@@ -311,7 +317,7 @@ def run(args: argparse.Namespace) -> int:
             servo = graph.start('servo', 'ywagon_servo', 'servo', common + [
                 '-p', f'wait_for_log_subscribers:={1 + recording}',
                 '-p', f"wait_for_host:={str(args.clock == 'sim').lower()}"],
-                **realtime_options('servo', args.realtime))
+                **loop_node_options('servo', args))
             _wait_connected(environment,
                             [('move_command', 'pub', 1), ('move_command', 'sub', 1),
                              ('servo_state_batch', 'sub', 1), ('servo_state', 'sub', recording),
@@ -322,7 +328,7 @@ def run(args: argparse.Namespace) -> int:
                             graph, CONNECT_TIMEOUT)
             plant = graph.start('plant', 'ywagon_plant', 'plant', common + [
                 '-p', f'wait_for_log_subscribers:={truth_subscribers}'],
-                **realtime_options('plant', args.realtime))
+                **loop_node_options('plant', args))
             deadline = started + args.timeout
             while host.poll() is None:
                 dead = graph.dead(except_for=host)
@@ -404,9 +410,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--timeout', type=float, default=600.0,
                         help='give up after this many seconds (wall clock)')
     parser.add_argument('--realtime', action='store_true',
-                        help='run the plant and the servo with SCHED_FIFO priority, each '
-                        'pinned to a CPU of its own (for the wall clock; needs the '
-                        'permission to)')
+                        help='run the plant and the servo with SCHED_FIFO priority (for '
+                        'the wall clock; needs the permission to)')
+    parser.add_argument('--no-pin', action='store_true',
+                        help='do not pin the plant and the servo to a CPU each')
     parser.add_argument('--multi-host', action='store_true',
                         help='let DDS discover peers on the subnet (default: localhost only)')
     try:
