@@ -81,6 +81,7 @@ class HostNode(Node):
         self._use_truth = self._config.use_truth and self._config.clock_mode == 'sim'
         self._runner = ScenarioRunner(scenario, self._config.sample_period,
                                       use_truth=self._use_truth,
+                                      late_start=self._config.clock_mode == 'wall',
                                       settle_window=self._config.settle_window)
         self._period_ns = seconds_to_ns(self._config.sample_period)
         self.finished = Future()

@@ -296,14 +296,20 @@ class ScenarioRunner:
 
     period: sample period in s.  use_truth: wait for the plant's truth before evaluating
     a move (velocity and acceleration errors from it); otherwise use the servo's
-    estimated velocity and report NaN acceleration errors.
+    estimated velocity and report NaN acceleration errors.  late_start: when the first
+    record comes too late for the scenario's start_time, start the first move at that
+    record's step plus the lead instead of failing (wall clock, where the first records
+    reach a host on a loaded machine whenever they do; in sim mode the lockstep waits
+    for the host, so a late first record is an error).
     """
 
     def __init__(self, scenario: Scenario, period: float, *, use_truth: bool = True,
+                 late_start: bool = False,
                  settle_window: float = 1e-6) -> None:
         self.scenario = scenario
         self._period = period
         self._use_truth = use_truth
+        self._late_start = late_start
         self._settle_window = settle_window
         self._lead_steps = self._steps(MINIMUM_LEAD)
         self._servo = _Channel(servo_record_bytes, _SERVO_ROW)
@@ -353,7 +359,7 @@ class ScenarioRunner:
         commands = []
         if not self._moves:
             first = max(self._steps(self.scenario.start_time), step + self._lead_steps)
-            if first > self._steps(self.scenario.start_time):
+            if first > self._steps(self.scenario.start_time) and not self._late_start:
                 self._fail(f'the host saw the servo first at step {step}, too late '
                            f'for a start at {self.scenario.start_time} s')
                 return []
