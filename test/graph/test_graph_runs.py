@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import sys
 
 import pytest
 
@@ -91,7 +92,8 @@ def test_wall_clock_run_completes(tmp_path):
 
 def realtime_permitted() -> bool:
     """Whether this user may give a process SCHED_FIFO (tried on a short-lived child)."""
-    probe = subprocess.run(['chrt', '-f', '1', 'true'], capture_output=True)
+    probe = subprocess.run([sys.executable, '-c', 'import os; os.sched_setscheduler(0, '
+                            'os.SCHED_FIFO, os.sched_param(1))'], capture_output=True)
     return probe.returncode == 0
 
 
