@@ -12,10 +12,11 @@ Topics (relative, under the node's namespace, default /ywagon):
 The two per-cycle logs come in batch messages (log_batch_size records each: one
 delivery per batch instead of one per period on the loop's critical path), taken every
 POLL_PERIOD (no callback per message: see PolledSubscription).  All sequencing is done
-by ScenarioRunner on step indices; a batch delays a command by at most its span plus
-POLL_PERIOD of wall time, far less than the lead time a scenario gives every move
-(scenario.MINIMUM_LEAD).  When the scenario ends the
-node writes the results JSON (results_file: metrics, signal digests, loop timing and the
+by ScenarioRunner on step indices; a batch delays a command by its span plus up to
+POLL_PERIOD of wall time, less than the lead a scenario gives every move
+(scenario.MINIMUM_LEAD).  In sim mode command_horizon makes that a guarantee: the servo
+waits for a host that falls further behind.  When the scenario ends the node writes the
+results JSON (results_file: metrics, signal digests, loop timing and the
 nodes' last diagnostics), logs the metrics table and exits: 0 when every move was
 executed and evaluated, 1 otherwise.
 """
