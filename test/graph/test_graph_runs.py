@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -97,10 +98,11 @@ def realtime_permitted() -> bool:
     return probe.returncode == 0
 
 
-@pytest.mark.skipif(not realtime_permitted(), reason='SCHED_FIFO not permitted here')
 def test_realtime_wall_clock_run_gives_plant_and_servo_fifo_priority(tmp_path):
     """--realtime: plant and servo run SCHED_FIFO, each on a CPU of its own (their ready
     lines say so)."""
+    if not realtime_permitted():
+        pytest.skip('SCHED_FIFO not permitted here')
     code, summary, output = orchestrate(tmp_path, 'realtime', '--scenario', 'smoke',
                                         '--clock', 'wall', '--realtime')
     assert code == 0, output
@@ -118,9 +120,11 @@ def test_no_pin_leaves_the_loop_nodes_on_every_cpu(tmp_path):
     """--no-pin: plant and servo may run on any CPU (their ready lines name none)."""
     code, _summary, output = orchestrate(tmp_path, 'free', '--scenario', 'smoke', '--no-pin')
     assert code == 0, output
+    unrestricted = len(os.sched_getaffinity(0)) == os.cpu_count()  # (not under taskset)
     for node in ('plant', 'servo'):
         ready = (tmp_path / 'free' / f'{node}.err').read_text()
-        assert 'scheduling SCHED_OTHER' in ready and 'on CPUs' not in ready, node
+        assert 'scheduling SCHED_OTHER' in ready, node
+        assert ('on CPUs' not in ready) or not unrestricted, node
 
 
 def test_rejected_move_fails_the_scenario_with_the_reason(tmp_path):

@@ -194,3 +194,42 @@ def test_rig_without_air_bearings_publishes_no_air_pressure_and_ignores_bad_faul
         step = samples[-1].step
         assert spin_until(executor, lambda: samples[-1].step > step + 5)  # the loop runs on
         assert not nodes['pressures']
+
+
+def test_wall_clock_integrates_each_answer_and_holds_through_a_late_one():
+    """Wall mode: a period answered before the next tick is integrated with its answer (the
+    wagon accelerates on 5 A); unanswered ticks are counted late and still advance.  (A
+    5 ms period: the driver shares the test's Python executor with the plant.)"""
+    with private_context() as (context, _domain):
+        plant = PlantNode(context=context, parameter_overrides=[
+            Parameter('clock_mode', value='wall'), Parameter('sample_period', value=0.005)])
+        driver = rclpy.create_node('driver', namespace='ywagon', context=context)
+        qos = control_qos('best_effort')
+        reference_pub = driver.create_publisher(CurrentReference, 'current_reference', qos)
+        samples: list[EncoderSample] = []
+        answering = [True]
+
+        def on_sample(sample: EncoderSample) -> None:
+            samples.append(sample)
+            if answering[0]:
+                reference_pub.publish(CurrentReference(step=sample.step, current=5.0,
+                                                       amplifier_enable=True))
+        driver.create_subscription(EncoderSample, 'encoder', on_sample, qos)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(plant)
+        executor.add_node(driver)
+        try:
+            assert spin_until(executor, lambda: len(samples) >= 100)
+            steps = [s.step for s in samples]
+            assert steps == list(range(steps[0], steps[0] + len(steps)))  # one per tick
+            answered_late = plant._stats.late
+            assert answered_late < len(samples) // 2, answered_late
+            assert samples[-1].ticks > samples[0].ticks + 1000  # 5 A moved it (> 0.5 mm)
+            answering[0] = False
+            count = len(samples)
+            assert spin_until(executor, lambda: len(samples) >= count + 20)
+            assert plant._stats.late >= answered_late + 19  # every tick without an answer
+        finally:
+            executor.shutdown()
+            plant.destroy_node()
+            driver.destroy_node()

@@ -196,7 +196,7 @@ def test_every_servo_state_field_is_filled():
     with private_context() as (context, _domain):
         servo, driver, executor = _servo_graph(
             context, velocity_estimator='dual_observer', feedforward_cogging=True,
-            log_batch_size=7)
+            log_batch_size=10)
         try:
             run_step(executor, driver, 0, 400_000)
             driver.command_pub.publish(MoveCommand(move_id=4, target_position=0.2005))
@@ -216,12 +216,12 @@ def test_every_servo_state_field_is_filled():
                          'current_feedback', 'current_command', 'compute_time'):
                 assert any(getattr(s, name) != 0.0 for s in moving), name
                 assert all(math.isfinite(getattr(s, name)) for s in moving), name
-            # servo_state_batch: the same records, up to 7 a message (the flush timer
+            # servo_state_batch: the same records, up to 10 a message (the flush timer
             # publishes the batches that are not full, the last one among them).
             assert spin_until(executor, lambda: driver.batches
                               and driver.batches[-1].step[-1] == 59)
             sizes = [len(b.step) for b in driver.batches]
-            assert sum(sizes) == 60 and max(sizes) == 7
+            assert sum(sizes) == 60 and max(sizes) == 10
             assert_batches_match(driver.batches, driver.states, range(60))
         finally:
             executor.shutdown()

@@ -132,15 +132,16 @@ def test_batch_with_a_frame_id_decodes():
 @pytest.mark.parametrize('batch, record', BATCH_OF, ids=['ServoState', 'PlantTruth'])
 @given(data=st.data())
 def test_batch_rows_are_the_per_cycle_records(batch, record, data):
-    """decode_records of a batch gives what decode_record gives for each message alone."""
+    """decode_records of a batch gives what decode gives for each message alone, as
+    records named stamp_ns and the message's fields."""
     rows = data.draw(st.lists(st.tuples(STAMP, field_values(record)), min_size=1, max_size=8))
     single = CdrLayout(record)
-    expected = [single.decode_record(single.encode(stamp, *values)) for stamp, values in rows]
+    expected = [single.decode(single.encode(stamp, *values)) for stamp, values in rows]
     columns = tuple(zip(*((stamp, *values) for stamp, values in rows)))
     layout = CdrColumns(batch)
     decoded = layout.decode_records(layout.encode(rows[-1][0], columns))
-    assert [tuple(row) for row in decoded] == [tuple(row) for row in expected]
-    assert decoded[0]._fields == expected[0]._fields
+    assert [tuple(row) for row in decoded] == expected
+    assert decoded[0]._fields == ('stamp_ns',) + single.field_names
     assert all(type(a) is type(b) for a, b in zip(decoded[0], expected[0]))
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import BREAKAWAY, CableChain, friction_coefficients, \
+from ywagon_plant.forces import BREAKAWAY, CableChain, chain_level, friction_coefficients, \
     sliding_friction, sliding_law
 from ywagon_plant.plant_model import WagonPlant
 
@@ -129,7 +129,8 @@ def test_cable_chain_levels_are_gaussian_bumps_per_direction():
     """Air rig defaults: 1.5 N at 0.8 m and 2 N at 1.3 m moving up, 2.5 N at 0.5 m moving down."""
     chain = CableChain(PlantConfig())
     for x in np.linspace(0.0, 1.3, 27):
-        up, down = chain.levels(float(x))
+        up = chain_level(float(x), chain.positive, chain.inverse_width)
+        down = chain_level(float(x), chain.negative, chain.inverse_width)
         assert up == pytest.approx(_bump(1.5, 0.8, x) + _bump(2.0, 1.3, x), rel=1e-12, abs=1e-15)
         assert down == pytest.approx(_bump(2.5, 0.5, x), rel=1e-12, abs=1e-15)
     assert not CableChain(replace(PlantConfig(), cable_chain_forces_positive=(0.0, 0.0),

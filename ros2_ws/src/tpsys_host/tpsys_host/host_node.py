@@ -128,12 +128,14 @@ class HostNode(Node):
     def _on_state(self, record: tuple) -> None:
         """One ServoState record (attributes named as the message's fields)."""
         for command in self._runner.on_servo_record(record):
-            if self._config.clock_mode == 'sim':
-                start_ns = record.stamp_ns + (command.start_step - record.step) * self._period_ns
-            else:
-                start_ns = self.get_clock().now().nanoseconds \
-                    + (command.start_step - record.step) * self._period_ns
+            # The record's stamp is its sample instant: sim time, or in wall mode the
+            # servo's system clock at that step (the batch brought it some ms later).
+            start_ns = record.stamp_ns + (command.start_step - record.step) * self._period_ns
             move = command.move
+            if self._command_pub.get_subscription_count() == 0:
+                self.get_logger().error(
+                    f'move {command.move_id}: no servo subscribed to move_command, the '
+                    'command is lost')
             self._planned_ids.add(command.move_id)
             self._commands_sent += 1
             self._command_pub.publish(MoveCommand(
@@ -145,7 +147,7 @@ class HostNode(Node):
                 window_end=move.window_end))
 
     def _publish_horizon(self) -> None:
-        """Promise: no command still to come starts before the newest record + the lead."""
+        """Promise: every command still to come starts after the newest record + the lead."""
         msg = CommandHorizon(last_step=self._last_step + self._runner.lead_steps,
                              commands_sent=self._commands_sent)
         msg.header.stamp = self.get_clock().now().to_msg()

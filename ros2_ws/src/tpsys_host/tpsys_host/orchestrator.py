@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import ctypes
 import fcntl
 import json
 import math
@@ -34,6 +33,7 @@ from pathlib import Path
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, load_rig, rig_file, scenario_file
 from tpsys_host.scenario import ScenarioError, load_scenario
+from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
 from ywagon_common.parameters import ParameterError
 
 NAMESPACE = '/ywagon'
@@ -41,7 +41,6 @@ NAMESPACE = '/ywagon'
 DOMAIN_RANGE = range(100, 200)
 STOP_TIMEOUT = 10.0
 CONNECT_TIMEOUT = 60.0
-_PR_SET_PDEATHSIG = 1
 
 
 #: Scheduling niceness of the nodes that are not in the control loop (host, recorder):
@@ -68,16 +67,15 @@ def loop_cpus() -> dict[str, int | None]:
     return {'plant': cpus[0], 'servo': cpus[1]}
 
 
-class RealtimeNotPermitted(RuntimeError):
-    """SCHED_FIFO was asked for but this user may not use it."""
+class SchedulingRefused(RuntimeError):
+    """A node's real-time priority or CPU could not be set (e.g. SCHED_FIFO not permitted)."""
 
 
 def _child_setup(niceness: int, realtime_priority: int, cpu: int | None) -> object:
     """What a node process runs before exec: die with the orchestrator, set its
     niceness or real-time priority and its CPU."""
     def setup() -> None:  # pragma: no cover - runs in the child
-        libc = ctypes.CDLL('libc.so.6', use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
         if niceness:
             os.nice(niceness)
         if realtime_priority:
@@ -182,12 +180,13 @@ class Graph:
                                            preexec_fn=_child_setup(niceness,
                                                                    realtime_priority, cpu))
             except subprocess.SubprocessError as err:
-                if not realtime_priority:
+                if not realtime_priority and cpu is None:
                     raise
-                raise RealtimeNotPermitted(
-                    f'--realtime: {name} may not use SCHED_FIFO priority {realtime_priority} '
-                    '(needs root, CAP_SYS_NICE or an rtprio limit, e.g. in '
-                    '/etc/security/limits.conf)') from err
+                raise SchedulingRefused(
+                    f'{name}: could not set its scheduling (SCHED_FIFO priority '
+                    f'{realtime_priority or "-"}, CPU {cpu if cpu is not None else "-"}): '
+                    '--realtime needs root, CAP_SYS_NICE or an rtprio limit (e.g. in '
+                    '/etc/security/limits.conf); --no-pin leaves the CPU free') from err
         node = NodeProcess(name, process, stdout, stderr)
         self.nodes.append(node)
         return node
@@ -410,8 +409,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--timeout', type=float, default=600.0,
                         help='give up after this many seconds (wall clock)')
     parser.add_argument('--realtime', action='store_true',
-                        help='run the plant and the servo with SCHED_FIFO priority (for '
-                        'the wall clock; needs the permission to)')
+                        help='run the plant and the servo with SCHED_FIFO priority (meant '
+                        'for the wall clock; needs the permission to)')
     parser.add_argument('--no-pin', action='store_true',
                         help='do not pin the plant and the servo to a CPU each')
     parser.add_argument('--multi-host', action='store_true',

@@ -372,7 +372,8 @@ class ScenarioRunner:
         if current.reference_end_step is None and step >= planned.start_step:
             if record.move_id == planned.move_id and record.state != STATE_MOVING:
                 current.reference_end_step = step
-                next_start = step + self._steps(planned.move.hold)
+                # (load_scenario already refuses a hold below the lead)
+                next_start = step + max(self._steps(planned.move.hold), self._lead_steps)
                 current.window_end_step = next_start - 1
                 if self._due is None:
                     self._due = current.window_end_step

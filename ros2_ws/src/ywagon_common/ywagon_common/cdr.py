@@ -64,9 +64,6 @@ class CdrLayout:
         self.field_names = tuple(name for name, _ in fields[1:])
         self._struct = struct.Struct('<I' + prefix + ''.join(codes))
         self._stamp_field = first_name
-        #: A named tuple of stamp_ns and the fields, what decode_record returns.
-        self.record_type = namedtuple(f'{msg_type.__name__}Record',
-                                      ('stamp_ns',) + self.field_names)
 
     @property
     def size(self) -> int:
@@ -87,10 +84,6 @@ class CdrLayout:
             start = 5 if self._header else 3
             return (unpacked[1] * _NANOSECONDS + unpacked[2], *unpacked[start:])
         return self._decode_general(raw)
-
-    def decode_record(self, raw: bytes) -> tuple:
-        """The decoded message as a record_type named tuple (attributes as the message's)."""
-        return self.record_type._make(self.decode(raw))
 
     def _decode_general(self, raw: bytes) -> tuple:
         from rclpy.serialization import deserialize_message
@@ -114,8 +107,8 @@ class CdrColumns:
     Each column is encoded with the array module and decoded with numpy.frombuffer, so a
     batch of many records costs about as much as one record.  Columns are passed and
     returned in the message's field order.  The first column is ``int64[] stamp`` (ns);
-    when the others mirror the fields of a per-cycle message (as in ywagon_msgs), rows
-    from decode_records equal CdrLayout.decode_record of the per-cycle messages.
+    when the others mirror the fields of a per-cycle message (as in ywagon_msgs), a row
+    from decode_records equals CdrLayout.decode of that per-cycle message.
     """
 
     def __init__(self, msg_type: type) -> None:

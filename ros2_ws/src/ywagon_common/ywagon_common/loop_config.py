@@ -29,7 +29,9 @@ class LoopConfig:
         'the subscribers of both topics are counted together)', minimum=0, maximum=100)
     log_batch_size: int = parameter(
         24, 'records per message on the batch log topics (servo_state_batch, '
-        'plant_truth_batch); 24 periods of 420 us are 10 ms', minimum=1, maximum=1000)
+        'plant_truth_batch); 24 periods of 420 us are 10 ms.  At least 10, so that the '
+        'topics\' 100 batches of history span as many records as the per-cycle logs',
+        minimum=10, maximum=100)
     diagnostics_period: float = parameter(
         1.0, 'period of the /diagnostics report (wall clock)', unit='s',
         minimum=0.05, maximum=3600.0)

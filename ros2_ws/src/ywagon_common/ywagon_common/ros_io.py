@@ -37,8 +37,8 @@ LOG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=LOG_DEPTH,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-#: Batches of the per-cycle logs (servo_state_batch, plant_truth_batch): like LOG_QOS,
-#: over about the same span of records.
+#: Batches of the per-cycle logs (servo_state_batch, plant_truth_batch): like LOG_QOS;
+#: with log_batch_size >= 10 the history spans at least LOG_DEPTH records.
 BATCH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -11,7 +11,6 @@
 
 from __future__ import annotations
 
-import ctypes
 import dataclasses
 import gc
 import os
@@ -29,6 +28,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from ywagon_common.linux import PR_SET_TIMERSLACK, prctl
 from ywagon_common.parameters import ParameterError, ParameterSpec, build_config, \
     coerce_value, parameter_fields
 
@@ -44,19 +44,6 @@ SPIN_SLICE = 0.1
 #: Timer slack of the node processes, ns.  Linux may end a thread's timed wait up to its
 #: slack late -- 50 us by default, an eighth of the sample period -- to batch wake-ups.
 TIMER_SLACK_NS = 1_000
-_PR_SET_TIMERSLACK = 29
-
-
-def set_timer_slack(nanoseconds: int) -> bool:
-    """Set the timer slack of this thread and of the threads it starts later (Linux).
-
-    Returns False where prctl is not available (the default slack then applies).
-    """
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        return libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(nanoseconds), 0, 0, 0) == 0
-    except (OSError, AttributeError):
-        return False
 
 
 def _descriptor(name: str, default: Any, spec: ParameterSpec) -> ParameterDescriptor:
@@ -206,7 +193,7 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     The node may define ``finished: rclpy.task.Future``; its result (an int) becomes the
     exit code.  Returns the exit code: 0 after a signal, 2 for a configuration error.
     """
-    set_timer_slack(TIMER_SLACK_NS)  # before rclpy starts the middleware's threads
+    prctl(PR_SET_TIMERSLACK, TIMER_SLACK_NS)  # before rclpy starts the middleware's threads
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _StopRequest()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}

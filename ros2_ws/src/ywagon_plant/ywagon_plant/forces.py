@@ -39,10 +39,6 @@ class MotorForce:
         self._fall_off = ((config.force_constant * config.peak_current - config.peak_force)
                           / (span * span) if span > 0.0 else 0.0)
 
-    def limit(self, current: float) -> float:
-        """The current the amplifier can drive: clipped at the peak current (A)."""
-        return max(-self.peak_current, min(self.peak_current, current))
-
     def force(self, current: float) -> float:
         """Motor force for a current inside the amplifier limit (N)."""
         excess = abs(current) - self.continuous_current
@@ -113,11 +109,6 @@ class CableChain:
 
     def __bool__(self) -> bool:
         return bool(np.any(self.positive[:, 0] != 0.0) or np.any(self.negative[:, 0] != 0.0))
-
-    def levels(self, position: float) -> tuple[float, float]:
-        """Extra friction magnitude for v > 0 and for v < 0 at position (N)."""
-        return (chain_level(position, self.positive, self.inverse_width),
-                chain_level(position, self.negative, self.inverse_width))
 
 
 @njit(cache=True)

@@ -116,6 +116,7 @@ class PlantNode(Node):
         else:
             self._last_tick: float | None = None
             self._integrated = False  # period of the current sample integrated already
+            self._integration_time = 0.0  # s, of that period, when the answer arrived
             self.create_timer((self._timebase.period_ns + 0.5) * 1e-9, self._on_wall_tick,
                               clock=steady)
         self._window_start = (time.monotonic(), self._plant.step)
@@ -192,7 +193,9 @@ class PlantNode(Node):
             self._latest_reference = reference
             if self._started and not self._integrated and reference[0] == self._plant.step:
                 self._integrated = True
+                started = time.perf_counter()
                 self._advance(reference)
+                self._integration_time = time.perf_counter() - started
             return
         if reference[0] != self._plant.step:
             return  # a duplicate of an answered step, or an answer to a resent sample
@@ -232,6 +235,7 @@ class PlantNode(Node):
             if not self._started:
                 return
         now = time.perf_counter()
+        integration = self._integration_time
         if self._last_tick is not None:  # (the first tick publishes sample 0 as it is)
             self._stats.missed += max(0, round((now - self._last_tick)
                                                / self._timebase.period) - 1)
@@ -240,8 +244,10 @@ class PlantNode(Node):
                 self._advance(self._latest_reference)
         self._last_tick = now
         self._integrated = False
+        self._integration_time = 0.0
         self._publish_sample(self._plant.truth())
-        self._stats.cycle(now, time.perf_counter() - now)
+        # compute time: the tick's own work plus the period's integration on arrival
+        self._stats.cycle(now, time.perf_counter() - now + integration)
 
     # --------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:

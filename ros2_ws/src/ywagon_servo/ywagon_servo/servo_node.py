@@ -199,13 +199,22 @@ class ServoNode(Node):
         return self._subscribers_ready
 
     def _host_allows(self, step: int) -> bool:
-        """True when the host's horizon covers step and all its commands are here."""
+        """True when the host's horizon covers step and all its commands are here.
+
+        When it does not, the records the host has not seen yet go out now: the host
+        needs them to move its horizon on.
+        """
         last_step, commands_sent = self._horizon
         if step <= last_step and self._commands_received >= commands_sent:
             return True
-        if self._sample is not None and self._sample[1] != self._waited_step:
-            self._waited_step = self._sample[1]
+        if step != self._waited_step:
+            self._waited_step = step
             self._host_waits += 1
+            self._state_batch.flush()
+        if self._commands_received < commands_sent:
+            self.get_logger().warning(
+                f'step {step} waits for a move command: the host has sent {commands_sent}, '
+                f'{self._commands_received} arrived', throttle_duration_sec=1.0)
         return False
 
     def _on_horizon(self, msg: CommandHorizon) -> None:
