@@ -184,16 +184,7 @@ class WagonPlant:
         self._state[STUCK] = sliding_law(self._model[FRICTION_COEFFICIENTS:TABLES],
                                          0.0, 0.0, 0.0)[BREAKAWAY] > 0.0
         self._state[COGGING] = self._cogging.value(config.initial_position)
-        # wagon state (copies of the kernel state for the read-out)
         self._step = 0
-        self._position = config.initial_position
-        self._velocity = 0.0
-        self._acceleration = 0.0
-        self._stuck = bool(self._state[STUCK])
-        self._friction_force = 0.0
-        self._cogging_force = float(self._state[COGGING])
-        self._payload_displacement = 0.0  # q (m)
-        self._frame_displacement = 0.0    # s (m), without the prescribed motion
         self._held_reference = 0.0
         self._motor_force = 0.0
         # faults and encoder
@@ -204,9 +195,8 @@ class WagonPlant:
         self._held_ticks: int | None = None
         self._lost_ticks = 0
         self._encoder_offset = 0.0 if self._yaw is None else self._yaw.encoder_offset  # m
-        self._scale_count = self._read_scale()
-        self._truth = self._sample(0.0)
-        self._latch()
+        self._enter_instant(config.initial_position, 0.0, 0.0, 0.0, float(self._state[COGGING]),
+                            0.0, 0.0, bool(self._state[STUCK]))
 
     def _kernel_model(self, config: PlantConfig) -> np.ndarray:
         """The kernels' constants; coupling: payload spring (k_p, c_p), frame mount (k_f, c_f)."""
@@ -267,15 +257,7 @@ class WagonPlant:
         return self._truth
 
     def latch(self) -> EncoderReading:
-        """Encoder counter at the current sample instant (floor of reading / resolution)."""
-        return self._reading
-
-    def _read_scale(self) -> int:
-        """The scale under the read head in counts: floor((x + head offset) / resolution)."""
-        return math.floor((self._position + self._encoder_offset) / self._resolution)
-
-    def _latch(self) -> None:
-        """Latch the counter of the current sample instant, once its faults are applied.
+        """Encoder counter at the current sample instant, its faults applied.
 
         Without a hold the counter is the scale count shifted by the (signed) counts lost
         while an earlier encoder fault held it.
@@ -283,20 +265,32 @@ class WagonPlant:
         held = self._held_ticks
         ticks = held if held is not None else self._scale_count + self._lost_ticks
         # tuple.__new__: a named tuple's own constructor costs twice as much
-        self._reading = tuple.__new__(EncoderReading, (self._step, ticks, not self._signal_lost))
+        return tuple.__new__(EncoderReading, (self._step, ticks, not self._signal_lost))
 
-    def _sample(self, acceleration: float) -> PlantSample:
-        scale, disturbance = self._frame_displacement, 0.0
+    def _enter_instant(self, position: float, velocity: float, acceleration: float,
+                       friction_force: float, cogging_force: float, payload_displacement: float,
+                       frame_displacement: float, stuck: bool) -> PlantSample:
+        """Make the wagon state (SI units) that of instant self._step: scale, faults, truth.
+
+        The scale count is floor((x + head offset) / resolution); frame_displacement is s
+        without the prescribed frame motion, payload_displacement q.
+        """
+        offset = self._encoder_offset
+        self._scale_count = math.floor((position + offset) / self._resolution)
+        if self._pending:
+            self._apply_due_faults()
+        step, disturbance = self._step, 0.0
         if self._sampled_sub_models:
-            time, disturbances = self._step * self._period, self._disturbances
+            time, disturbances = step * self._period, self._disturbances
             if disturbances.has_frame_motion:
-                scale += disturbances.frame_displacement(time)
+                frame_displacement += disturbances.frame_displacement(time)
             if disturbances.has_force:
                 disturbance = disturbances.force(time)
-        return tuple.__new__(PlantSample, (
-            self._step, self._position, self._velocity, acceleration, self._amplifier.current,
-            self._motor_force, self._friction_force, self._cogging_force, disturbance,
-            self._payload_displacement, scale, self._encoder_offset, self._stuck))
+        self._truth = truth = tuple.__new__(PlantSample, (
+            step, position, velocity, acceleration, self._amplifier.current, self._motor_force,
+            friction_force, cogging_force, disturbance, payload_displacement,
+            frame_displacement, offset, stuck))
+        return truth
 
     # --------------------------------------------------------------- faults
     def schedule_fault(self, step: int, kind: FaultKind, inject: bool = True) -> None:
@@ -310,7 +304,6 @@ class WagonPlant:
             raise ValueError('this rig has no air bearings (air_bearings is false)')
         bisect.insort(self._pending, (step, next(self._sequence), kind, inject))
         self._apply_due_faults()
-        self._latch()
 
     def _apply_due_faults(self) -> None:
         while self._pending and self._pending[0][0] <= self._step:
@@ -351,28 +344,23 @@ class WagonPlant:
             self._fill_drive(reference, output_on)
         if self._yaw is not None:
             self._encoder_offset = self._yaw.encoder_offset
+        air = self._air
         _advance_period(self._state, self._drive, self._model,
-                        0.0 if self._air is None else self._air.contact_friction(), force)
-        v_start = self._velocity
-        self._position, self._velocity, _, stuck, self._friction_force, \
-            self._payload_displacement, _, self._frame_displacement, _, \
-            self._cogging_force = self._state.tolist()
-        self._stuck = stuck != 0.0
-        self._scale_count = self._read_scale()
+                        0.0 if air is None else air.contact_friction(), force)
+        if air is not None:
+            air.advance()
         self._held_reference = reference
-        if self._air is not None:
-            self._air.advance()
         self._step += 1
-        if self._pending:
-            self._apply_due_faults()
-        self._acceleration = (self._velocity - v_start) / self._period
-        self._truth = self._sample(self._acceleration)
-        self._latch()
-        return self._truth
+        position, velocity, _, stuck, friction_force, payload_displacement, _, \
+            frame_displacement, _, cogging_force = self._state.tolist()
+        return self._enter_instant(position, velocity,
+                                   (velocity - self._truth.velocity) / self._period,
+                                   friction_force, cogging_force, payload_displacement,
+                                   frame_displacement, stuck != 0.0)
 
     def _fill_drive(self, reference: float, output_on: bool) -> None:
         """The drive rows of the period's sub-steps, segment by segment; advances the yaw."""
-        x_start, v_start = self._position, self._velocity
+        x_start, v_start = self._truth.position, self._truth.velocity
         period_start = self._step * self._period
         row = 0
         for segment in self._segments:
@@ -408,7 +396,7 @@ class WagonPlant:
         motor_force, offsets = self._motor.force, segment.offsets
         motor = [motor_force(current) for current in currents]
         if self._ripple:
-            ripple, half_acceleration = self._ripple.value, 0.5 * self._acceleration
+            ripple, half_acceleration = self._ripple.value, 0.5 * self._truth.acceleration
             motor = [force * (1.0 + ripple(x_start + (v_start + half_acceleration * t) * t))
                      for force, t in zip(motor, offsets)]
         mean = (sum(motor[0:-1:2]) + 4.0 * sum(motor[1::2]) + sum(motor[2::2])) \
