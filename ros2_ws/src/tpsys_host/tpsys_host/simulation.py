@@ -64,23 +64,24 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
     servo_records: list[ServoCycle] = []
     truth_records: list[PlantSample] = []
     # Bound methods in locals: the loop body runs some 10^4 times a simulated second.
-    truth, latch, advance = plant.truth, plant.latch, plant.update
+    latch, advance = plant.latch, plant.update
     control, on_truth, on_servo = servo.update, runner.on_truth_record, runner.on_servo_record
     started = time.perf_counter()
     step = 0
+    truth = plant.truth()
     while not runner.finished and step < max_steps:
         if use_truth:
-            on_truth(truth())
-        reading = latch()
-        cycle = control(step, reading.ticks, reading.signal_ok)
+            on_truth(truth)
+        _, ticks, signal_ok = latch()
+        cycle = control(step, ticks, signal_ok)
         if keep_records:
             servo_records.append(cycle)
-            truth_records.append(truth())
+            truth_records.append(truth)
         for command in on_servo(cycle):
             response = servo.submit(move_request(command), step)
             if not response.accepted:
                 runner.on_command_rejected(command.move_id, response.message)
-        advance(cycle.current_command, cycle.amplifier_enable)
+        truth = advance(cycle.current_command, cycle.amplifier_enable)
         step += 1
     return SimulationRun(runner.result(), step, time.perf_counter() - started,
                          rig.servo.sample_period, servo_records, truth_records)

@@ -51,7 +51,8 @@ from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
+from numba.core.dispatcher import Dispatcher
 
 from ywagon_plant.air_supply import AirSupply
 from ywagon_plant.amplifier import Amplifier
@@ -184,6 +185,8 @@ class WagonPlant:
         self._state[STUCK] = sliding_law(self._model[FRICTION_COEFFICIENTS:TABLES],
                                          0.0, 0.0, 0.0)[BREAKAWAY] > 0.0
         self._state[COGGING] = self._cogging.value(config.initial_position)
+        self._advance_period = _entry_point(_advance_period, self._state, self._drive,
+                                            self._model, 0.0, 0.0)
         self._step = 0
         self._held_reference = 0.0
         self._motor_force = 0.0
@@ -345,8 +348,8 @@ class WagonPlant:
         if self._yaw is not None:
             self._encoder_offset = self._yaw.encoder_offset
         air = self._air
-        _advance_period(self._state, self._drive, self._model,
-                        0.0 if air is None else air.contact_friction(), force)
+        self._advance_period(self._state, self._drive, self._model,
+                             0.0 if air is None else air.contact_friction(), force)
         if air is not None:
             air.advance()
         self._held_reference = reference
@@ -436,6 +439,18 @@ INVERSE_MASS, STICK_VELOCITY, END_STOP_MIN, END_STOP_MAX, CONSTANT_DRIVE, COUPLE
     CHAIN_INVERSE_WIDTH, COGGING_TERMS, CHAIN_POSITIVE_BUMPS, CHAIN_NEGATIVE_BUMPS, \
     FRICTION_COEFFICIENTS = range(19)
 TABLES = FRICTION_COEFFICIENTS + 8
+
+
+def _entry_point(kernel, *args):
+    """The kernel's machine code for the types of args, to be called past its dispatcher.
+
+    The dispatcher resolves the argument types anew at every call (0.3 us of the
+    period's ~8); a plain function (NUMBA_DISABLE_JIT, a test's stand-in) is returned
+    as it is.
+    """
+    if not isinstance(kernel, Dispatcher):
+        return kernel
+    return kernel.compile(tuple(typeof(arg) for arg in args))
 
 
 @njit(cache=True)
