@@ -30,17 +30,19 @@ class AirSupply:
         self.pressure = self._supply
         self.supply_on = True
 
-    def advance(self) -> None:
-        """Advance the pressure by one sample period."""
+    def advance(self) -> float:
+        """Advance the pressure by one sample period; return the period's contact friction.
+
+        That is the dry friction of the pads in contact at the pressure the period starts
+        with (N; 0 when flying).
+        """
+        pressure = self.pressure
         target = self._supply if self.supply_on else ATMOSPHERIC_PRESSURE
-        if self.pressure != target:
-            self.pressure = target + (self.pressure - target) * self._decay
+        if pressure != target:
+            self.pressure = target + (pressure - target) * self._decay
             if abs(self.pressure - target) < SETTLED:
                 self.pressure = target
-
-    def contact_friction(self) -> float:
-        """Dry friction of the pads in contact at the present pressure (N; 0 when flying)."""
-        if self.pressure >= self._lift:
+        if pressure >= self._lift:
             return 0.0
-        shortfall = (self._lift - self.pressure) / (self._lift - ATMOSPHERIC_PRESSURE)
+        shortfall = (self._lift - pressure) / (self._lift - ATMOSPHERIC_PRESSURE)
         return self._full_contact_friction * shortfall

@@ -347,11 +347,8 @@ class WagonPlant:
             self._fill_drive(reference, output_on)
         if self._yaw is not None:
             self._encoder_offset = self._yaw.encoder_offset
-        air = self._air
         self._advance_period(self._state, self._drive, self._model,
-                             0.0 if air is None else air.contact_friction(), force)
-        if air is not None:
-            air.advance()
+                             0.0 if self._air is None else self._air.advance(), force)
         self._held_reference = reference
         self._step += 1
         position, velocity, _, stuck, friction_force, payload_displacement, _, \
