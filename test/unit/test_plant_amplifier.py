@@ -11,16 +11,10 @@ from dataclasses import replace
 
 import pytest
 
+from plant_support import FREE, KF, PERIOD
 from ywagon_plant.amplifier import Amplifier
-from ywagon_plant.config import PlantConfig
 from ywagon_plant.plant_model import WagonPlant
 
-KF = 38.3                 # N/A
-PERIOD = 420e-6           # s
-FREE = replace(PlantConfig(), friction_coulomb_positive=0.0, friction_coulomb_negative=0.0,
-               friction_viscous_positive=0.0, friction_viscous_negative=0.0,
-               cable_chain_forces_positive=(0.0, 0.0), cable_chain_forces_negative=(0.0,),
-               cogging_amplitudes=(), cogging_harmonics=(), cogging_phases=())
 
 #: Per-phase winding of the Anorad motor (half the phase-to-phase R and L), Ke per phase.
 R_PHASE, L_PHASE, KE_PHASE = 1.3, 10e-3, 45.3 / math.sqrt(3.0)

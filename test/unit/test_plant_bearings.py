@@ -14,12 +14,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from plant_support import KF, without_friction_and_cogging
 from ywagon_plant.bearings import bearing_modes, encoder_offset
 from ywagon_plant.config import PlantConfig, squeeze_film_damping
 from ywagon_plant.plant_model import WagonPlant
 
-KF = 38.3                 # N/A
-PERIOD = 420e-6           # s
 #: Sec. 4.2.2: the motor force at the 10 m/s^2 of the Y-axis, "400 N".
 MAX_FORCE = 400.0
 #: Slocum's reduction of the pad dimensions for reflow through the porous pad (Sec. 3.1.1).
@@ -88,11 +87,8 @@ def test_force_offset_up_to_10_cm_keeps_the_encoder_offset_below_2_um(config, to
 
 def test_plant_encoder_reads_the_yaw_offset():
     """With r_F = 0.1 m the latched count includes r_enc sin(phi_static) for the applied force."""
-    config = replace(THEORETICAL, motor_force_offset=0.1, mass=500.0,
-                     friction_coulomb_positive=0.0, friction_coulomb_negative=0.0,
-                     friction_viscous_positive=0.0, friction_viscous_negative=0.0,
-                     cable_chain_forces_positive=(0.0, 0.0), cable_chain_forces_negative=(0.0,),
-                     cogging_amplitudes=(), cogging_harmonics=(), cogging_phases=())
+    config = replace(without_friction_and_cogging(THEORETICAL), motor_force_offset=0.1,
+                     mass=500.0)
     plant = WagonPlant(config)
     for _ in range(500):  # 0.2 s: the overdamped yaw's slow pole (8.3 ms) has settled
         sample = plant.update(5.0)

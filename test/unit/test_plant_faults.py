@@ -11,16 +11,11 @@ from dataclasses import replace
 
 import pytest
 
-from ywagon_plant.config import ATMOSPHERIC_PRESSURE, GRAVITY, PlantConfig
+from plant_support import FREE, KF, PERIOD
+from ywagon_plant.config import ATMOSPHERIC_PRESSURE, GRAVITY
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 
-KF = 38.3                 # N/A
-PERIOD = 420e-6           # s
 RESOLUTION = 0.5e-6       # m
-FREE = replace(PlantConfig(), friction_coulomb_positive=0.0, friction_coulomb_negative=0.0,
-               friction_viscous_positive=0.0, friction_viscous_negative=0.0,
-               cable_chain_forces_positive=(0.0, 0.0), cable_chain_forces_negative=(0.0,),
-               cogging_amplitudes=(), cogging_harmonics=(), cogging_phases=())
 
 
 def _coasting_plant(config=FREE) -> WagonPlant:

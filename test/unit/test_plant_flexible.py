@@ -13,18 +13,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from plant_support import FREE, KF, PERIOD
 from tpsys_host.rigs import load_rig, rig_file
 from tpsys_host.scenario import parse_scenario
 from tpsys_host.simulation import simulate
-from ywagon_plant.config import PlantConfig
 from ywagon_plant.plant_model import WagonPlant
 
-KF = 38.3                 # N/A
-PERIOD = 420e-6           # s
-FREE = replace(PlantConfig(), friction_coulomb_positive=0.0, friction_coulomb_negative=0.0,
-               friction_viscous_positive=0.0, friction_viscous_negative=0.0,
-               cable_chain_forces_positive=(0.0, 0.0), cable_chain_forces_negative=(0.0,),
-               cogging_amplitudes=(), cogging_harmonics=(), cogging_phases=())
 BALL_NO_COGGING = replace(FREE, mass=40.0, friction_model='stick_slip', friction_breakaway=40.0,
                           friction_coulomb_positive=27.92, friction_coulomb_negative=26.34,
                           air_bearings=False)

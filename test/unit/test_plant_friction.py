@@ -12,13 +12,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from plant_support import KF, PERIOD
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.forces import BREAKAWAY, CableChain, chain_level, friction_coefficients, \
     sliding_friction, sliding_law
 from ywagon_plant.plant_model import WagonPlant
 
-KF = 38.3                 # N/A
-PERIOD = 420e-6           # s
 NO_COGGING = {'cogging_amplitudes': (), 'cogging_harmonics': (), 'cogging_phases': ()}
 NO_CABLE_CHAIN = {'cable_chain_forces_positive': (), 'cable_chain_positions_positive': (),
                   'cable_chain_forces_negative': (), 'cable_chain_positions_negative': ()}

@@ -484,6 +484,12 @@ def _advance_period(state, drive, model, contact, constant_force):
 
 
 @njit(cache=True)
+def _no_reversal(velocity, direction, sticky):
+    """An RK4 stage velocity (m/s), zero where a sticky law's motion would reverse in it."""
+    return 0.0 if sticky and velocity * direction < 0.0 else velocity
+
+
+@njit(cache=True)
 def _integrate_rigid(state, drive, model, constant_force, law, cogging):
     """RK4 sub-steps of the wagon alone: m x'' = drive - F_fric(x') - F_cog(x)."""
     inverse_mass = model[INVERSE_MASS]
@@ -509,21 +515,15 @@ def _integrate_rigid(state, drive, model, constant_force, law, cogging):
             direction = 1.0 if applied > 0.0 else -1.0
         friction_force = sliding_friction(v, direction, law)
         a1 = (drive_start - friction_force - harmonic_series(x, cogging)) * inverse_mass
-        v2 = v + a1 * half_dt
-        if sticky and v2 * direction < 0.0:
-            v2 = 0.0
+        v2 = _no_reversal(v + a1 * half_dt, direction, sticky)
         x2 = x + v * half_dt
         a2 = (drive_mid - sliding_friction(v2, direction, law)
               - harmonic_series(x2, cogging)) * inverse_mass
-        v3 = v + a2 * half_dt
-        if sticky and v3 * direction < 0.0:
-            v3 = 0.0
+        v3 = _no_reversal(v + a2 * half_dt, direction, sticky)
         x3 = x + v2 * half_dt
         a3 = (drive_mid - sliding_friction(v3, direction, law)
               - harmonic_series(x3, cogging)) * inverse_mass
-        v4 = v + a3 * dt
-        if sticky and v4 * direction < 0.0:
-            v4 = 0.0
+        v4 = _no_reversal(v + a3 * dt, direction, sticky)
         x4 = x + v3 * dt
         a4 = (drive_end - sliding_friction(v4, direction, law)
               - harmonic_series(x4, cogging)) * inverse_mass
@@ -617,23 +617,17 @@ def _integrate_coupled(state, drive, model, constant_force, law, cogging):
         friction_force = sliding_friction(v, direction, law)
         ax1, aq1, as1 = _rates(drive_start, frame_start, friction_force, x, q, w, s, u,
                                model, cogging)
-        v2 = v + ax1 * half_dt
-        if sticky and v2 * direction < 0.0:
-            v2 = 0.0
+        v2 = _no_reversal(v + ax1 * half_dt, direction, sticky)
         x2, q2, w2, s2, u2 = (x + v * half_dt, q + w * half_dt, w + aq1 * half_dt,
                               s + u * half_dt, u + as1 * half_dt)
         ax2, aq2, as2 = _rates(drive_mid, frame_mid, sliding_friction(v2, direction, law),
                                x2, q2, w2, s2, u2, model, cogging)
-        v3 = v + ax2 * half_dt
-        if sticky and v3 * direction < 0.0:
-            v3 = 0.0
+        v3 = _no_reversal(v + ax2 * half_dt, direction, sticky)
         x3, q3, w3, s3, u3 = (x + v2 * half_dt, q + w2 * half_dt, w + aq2 * half_dt,
                               s + u2 * half_dt, u + as2 * half_dt)
         ax3, aq3, as3 = _rates(drive_mid, frame_mid, sliding_friction(v3, direction, law),
                                x3, q3, w3, s3, u3, model, cogging)
-        v4 = v + ax3 * dt
-        if sticky and v4 * direction < 0.0:
-            v4 = 0.0
+        v4 = _no_reversal(v + ax3 * dt, direction, sticky)
         x4, q4, w4, s4, u4 = x + v3 * dt, q + w3 * dt, w + aq3 * dt, s + u3 * dt, \
             u + as3 * dt
         ax4, aq4, as4 = _rates(drive_end, frame_end, sliding_friction(v4, direction, law),
