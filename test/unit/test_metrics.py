@@ -330,6 +330,49 @@ def test_runner_waits_for_truth_before_evaluating():
     assert move.acceleration_error.rms == pytest.approx(0.5)  # 0 reference, 0.5 true
 
 
+def test_runner_counts_a_gap_and_places_the_records_around_it():
+    """A missing servo record is a gap: the result says so, the window has NaN at its
+    step (so the moving-phase statistics are NaN) and the records after it keep their
+    steps (the overshoot and settling after the reference end are exact)."""
+    runner = ScenarioRunner(two_move_scenario(), PERIOD, use_truth=False)
+    for step in range(238):
+        runner.on_servo_record(servo_record(step))
+    for k in range(100):
+        if k != 50:  # step 288 is lost
+            runner.on_servo_record(servo_record(238 + k, 1, MOVING, 0.2 + 0.01 * k / 100))
+    after = [-2 * UM, 3 * UM, -1.5 * UM, 0.5 * UM]
+    for j, step in enumerate(range(338, 1052)):
+        deviation = after[j] if j < len(after) else 0.0
+        runner.on_servo_record(servo_record(step, 1, SETTLING, 0.21, 0.21 + deviation))
+    result = runner.result()
+    assert result.data_gaps == 1 and 'gaps' in result.errors[0]
+    move = result.moves[0]
+    assert math.isnan(move.position_error.rms)
+    assert move.overshoot == pytest.approx(3 * UM, abs=1e-15)
+    assert move.settling_time == pytest.approx(3 * PERIOD)
+
+
+def test_digests_cover_the_records_up_to_the_final_step():
+    """Servo records after the final step (taken while the truth catches up) are not
+    digested: the digest equals that of a run fed exactly up to the final step."""
+    scenario = parse_scenario({'start_time': 0.05, 'moves': [{'by': 0.01, 'hold': 0.05}]})
+
+    def servo_digest(extra_steps):
+        runner = ScenarioRunner(scenario, PERIOD, use_truth=True)
+        for step in range(119):
+            runner.on_servo_record(servo_record(step))
+        feed_move(runner, 119, 10, 1, 0.2, 0.21, 247 + extra_steps, after=[])
+        for step in range(248):
+            runner.on_truth_record(SimpleNamespace(
+                step=step, velocity=0.0, acceleration=0.0, position=0.0, current=0.0,
+                motor_force=0.0, friction_force=0.0, cogging_force=0.0,
+                disturbance_force=0.0, payload_displacement=0.0, scale_displacement=0.0,
+                encoder_offset=0.0, stuck=False))
+        assert runner.finished and runner.final_step == 247
+        return runner.result().servo_digest
+    assert servo_digest(5) == servo_digest(0)
+
+
 def test_runner_reports_a_servo_fault():
     """A FAULT record ends the scenario with an error."""
     runner = ScenarioRunner(two_move_scenario(), PERIOD, use_truth=False)

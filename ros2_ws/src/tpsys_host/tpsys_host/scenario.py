@@ -199,50 +199,46 @@ class _Channel:
     """One record stream: each new step's record packed once, a digest, a gap count.
 
     The packed records are both the rows that windows read back and what the digest
-    covers: those accepted up to the final step, a prefix of the rows (steps only grow),
-    hashed when the digest is asked for.
+    covers (those up to the scenario's final step: a prefix, as steps only grow).
     """
 
     def __init__(self, pack: Callable[[Any], bytes], row: np.dtype) -> None:
         self._pack = pack
         self._row = row
         self._rows = bytearray()
-        self._digested = 0          # length of the digested prefix of _rows, bytes
         self.first_step: int | None = None
         self.last_step: int | None = None
         self.gaps = 0
         self._skipped = 0           # steps missing in all gaps
 
-    def accept(self, record: Any, final_step: int | None) -> bool:
-        """Record a new step (digest it up to final_step); False for an old one.
-
-        Counts a gap when steps were skipped.
-        """
+    def accept(self, record: Any) -> bool:
+        """Record a new step; False for an old one.  Counts a gap when steps were skipped."""
         step = record.step
         last = self.last_step
         if last is None:
             self.first_step = step
-        elif step <= last:
-            return False
         elif step != last + 1:
+            if step <= last:
+                return False
             self.gaps += 1
             self._skipped += step - last - 1
         self.last_step = step
-        rows = self._rows
-        rows += self._pack(record)
-        if final_step is None or step <= final_step:
-            self._digested = len(rows)
+        self._rows += self._pack(record)
         return True
 
-    def digest(self) -> str:
-        """SHA-256 (hex) of the packed records accepted up to the final step."""
-        return hashlib.sha256(self._rows[:self._digested]).hexdigest()
+    def digest(self, final_step: int | None) -> str:
+        """SHA-256 (hex) of the packed records up to final_step (None: all of them)."""
+        rows = self._rows
+        if final_step is not None:
+            steps = np.frombuffer(rows, self._row)['step']
+            rows = rows[:int(np.searchsorted(steps, final_step, 'right')) * self._row.itemsize]
+        return hashlib.sha256(rows).hexdigest()
 
-    def window(self, name: str, first: int, last: int) -> np.ndarray:
-        """Column values for steps first..last (inclusive); NaN where not recorded."""
-        values = np.full(last - first + 1, math.nan)
+    def window(self, names: tuple[str, ...], first: int, last: int) -> dict[str, np.ndarray]:
+        """Columns (by name) for steps first..last (inclusive); NaN where not recorded."""
+        columns = {name: np.full(last - first + 1, math.nan) for name in names}
         if self.first_step is None:
-            return values
+            return columns
         # Row i holds a step in [first_step + i, first_step + i + skipped]: read only the
         # rows that can be in the window (a bytearray slice is a copy, not a view).
         size = self._row.itemsize
@@ -250,9 +246,18 @@ class _Channel:
         hi = max(lo, last - self.first_step + 1)
         rows = np.frombuffer(self._rows[lo * size:hi * size], self._row)
         steps = rows['step']
+        if steps.size == last - first + 1 and steps[0] == first and steps[-1] == last:
+            return {name: rows[name].astype(np.float64) for name in names}  # no gap
         inside = (steps >= first) & (steps <= last)
-        values[steps[inside] - first] = rows[name][inside]
-        return values
+        where = steps[inside] - first
+        for name, values in columns.items():
+            values[where] = rows[name][inside]
+        return columns
+
+#: The servo columns a move's evaluation reads.
+_WINDOW_SERVO_COLUMNS = ('reference_position', 'reference_velocity', 'reference_acceleration',
+                         'measured_position', 'estimated_velocity', 'current_command',
+                         'saturated')
 
 
 @dataclass
@@ -354,7 +359,7 @@ class ScenarioRunner:
     def on_servo_record(self, record: ServoRecord) -> list[PlannedCommand]:
         """Take one servo cycle; return the commands to send now."""
         step = record.step
-        if self._finished or not self._servo.accept(record, self._final_step):
+        if self._finished or not self._servo.accept(record):
             return []
         commands = []
         if not self._moves:
@@ -390,7 +395,7 @@ class ScenarioRunner:
 
     def on_truth_record(self, record: TruthRecord) -> None:
         """Take one sample of the plant's truth."""
-        if not self._finished and self._truth.accept(record, self._final_step) \
+        if not self._finished and self._truth.accept(record) \
                 and self._due is not None and record.step >= self._due:
             self._evaluate_ready()
 
@@ -413,22 +418,22 @@ class ScenarioRunner:
 
     def _evaluate(self, progress: _MoveProgress) -> MoveMetrics:
         first, last = progress.planned.start_step, progress.window_end_step
-        servo = self._servo
+        servo = self._servo.window(_WINDOW_SERVO_COLUMNS, first, last)
         if self._use_truth:
-            velocity = self._truth.window('velocity', first, last)
-            acceleration = self._truth.window('acceleration', first, last)
+            truth = self._truth.window(('velocity', 'acceleration'), first, last)
+            velocity, acceleration = truth['velocity'], truth['acceleration']
         else:
-            velocity = servo.window('estimated_velocity', first, last)
+            velocity = servo['estimated_velocity']
             acceleration = np.full(last - first + 1, math.nan)
         signals = MoveSignals(
             period=self._period,
-            reference_position=servo.window('reference_position', first, last),
-            reference_velocity=servo.window('reference_velocity', first, last),
-            reference_acceleration=servo.window('reference_acceleration', first, last),
-            measured_position=servo.window('measured_position', first, last),
+            reference_position=servo['reference_position'],
+            reference_velocity=servo['reference_velocity'],
+            reference_acceleration=servo['reference_acceleration'],
+            measured_position=servo['measured_position'],
             velocity=velocity, acceleration=acceleration,
-            current=servo.window('current_command', first, last),
-            saturated=servo.window('saturated', first, last) > 0.5,
+            current=servo['current_command'],
+            saturated=servo['saturated'] > 0.5,
             reference_end=progress.reference_end_step - first)
         return move_metrics(progress.planned.move_id, progress.start_position,
                             progress.planned.target_position, signals, self._settle_window)
@@ -443,7 +448,7 @@ class ScenarioRunner:
             scenario=self.scenario.name,
             moves=[m.metrics for m in self._moves if m.metrics is not None],
             errors=errors,
-            servo_digest=self._servo.digest(),
-            truth_digest=self._truth.digest() if self._use_truth else '',
+            servo_digest=self._servo.digest(self._final_step),
+            truth_digest=self._truth.digest(self._final_step) if self._use_truth else '',
             first_step=self._servo.first_step, last_step=self._final_step,
             data_gaps=gaps)

@@ -37,7 +37,11 @@ def move_request(command: PlannedCommand) -> MoveRequest:
 
 @dataclass(frozen=True)
 class SimulationRun:
-    """Outcome of an in-process run: the result, steps run, wall time (s), period (s)."""
+    """Outcome of an in-process run: the result, steps run, wall time of the loop (s), period (s).
+
+    The wall time covers the steps, not the digests and the result built after them
+    (as the graph's real-time factor covers its first to its last record).
+    """
 
     result: ScenarioResult
     steps: int
@@ -83,8 +87,9 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
                 runner.on_command_rejected(command.move_id, response.message)
         truth = advance(cycle.current_command, cycle.amplifier_enable)
         step += 1
-    return SimulationRun(runner.result(), step, time.perf_counter() - started,
-                         rig.servo.sample_period, servo_records, truth_records)
+    loop_time = time.perf_counter() - started
+    return SimulationRun(runner.result(), step, loop_time, rig.servo.sample_period,
+                         servo_records, truth_records)
 
 
 def main(argv: list[str] | None = None) -> int:
