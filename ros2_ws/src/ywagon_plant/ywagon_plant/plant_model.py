@@ -83,8 +83,13 @@ class EncoderReading(NamedTuple):
     signal_ok: bool = True
 
 
-class PlantSample(NamedTuple):
-    """The rig's true state at a sample instant (SI units); immutable and cheap to make."""
+@dataclass(slots=True)
+class PlantSample:
+    """The rig's true state at a sample instant (SI units).
+
+    A slotted class rather than a named tuple: the host reads every field of every
+    sample, and slot reads are about twice as fast as a named tuple's.
+    """
 
     step: int
     position: float
@@ -289,10 +294,10 @@ class WagonPlant:
                 frame_displacement += disturbances.frame_displacement(time)
             if disturbances.has_force:
                 disturbance = disturbances.force(time)
-        self._truth = truth = tuple.__new__(PlantSample, (
+        self._truth = truth = PlantSample(
             step, position, velocity, acceleration, self._amplifier.current, self._motor_force,
             friction_force, cogging_force, disturbance, payload_displacement,
-            frame_displacement, offset, stuck))
+            frame_displacement, offset, stuck)
         return truth
 
     # --------------------------------------------------------------- faults
