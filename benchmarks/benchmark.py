@@ -1,6 +1,7 @@
 """Performance benchmarks of the emulator (not tests): measure, print, write a results file.
 
-    scripts/benchmark.sh [--runs N] [--executors events single] [--output FILE]
+    scripts/benchmark.sh [--runs N] [--in-process-runs N] [--executors events single]
+                         [--output FILE]
 
 (a) real-time factor of the three-process sim-clock graph on the ~1 s benchmark_1s
     scenario (simulated time over the wall time between the host's first and last record),
@@ -100,9 +101,10 @@ def graph_lockstep(runs: int, executor: str, workdir: Path,
 
 
 def in_process(runs: int) -> dict:
-    """(b): the same scenario through the cores in this process."""
+    """(b): the same scenario through the cores in this process, after one warm-up run."""
     rig = load_rig(rig_file(RIG))
     scenario = load_scenario(scenario_file('benchmark_1s'))
+    simulate(rig, scenario)
     factors = [simulate(rig, scenario).real_time_factor for _ in range(runs)]
     return {'runs': runs, 'real_time_factor': {'median': statistics.median(factors),
                                                'min': min(factors), 'max': max(factors)}}
@@ -156,7 +158,9 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmarks, print the figures, write the results file."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--runs', type=int, default=3, help='repetitions of (a) and (b)')
+    parser.add_argument('--runs', type=int, default=3, help='repetitions of (a)')
+    parser.add_argument('--in-process-runs', type=int, default=9,
+                        help='repetitions of (b) (~0.06 s each)')
     parser.add_argument('--executors', nargs='+', default=['events'],
                         choices=['events', 'single'], help='executors to measure (a) with')
     parser.add_argument('--output', type=Path,
@@ -165,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     report = {'machine': machine()}
     with tempfile.TemporaryDirectory(prefix='ywagon-bench-') as work:
         workdir = Path(work)
-        report['b_in_process'] = in_process(args.runs)
+        report['b_in_process'] = in_process(args.in_process_runs)
         report['c_core_step_times'] = core_step_times()
         report['a_graph_lockstep'] = [graph_lockstep(args.runs, e, workdir)
                                       for e in args.executors]

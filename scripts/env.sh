@@ -25,3 +25,6 @@ else
   unset ROS_STATIC_PEERS  # static peers are contacted whatever the discovery range
 fi
 unset ROS_LOCALHOST_ONLY
+# The cores' matrices are 3x3: OpenBLAS's worker threads add nothing but spin a core
+# after each LAPACK call (measured: 1.2 CPUs busy during the unit tests, 1.0 with one).
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
