@@ -323,18 +323,15 @@ class ScenarioRunner:
         self._evaluated = 0         # the moves evaluated so far, in order
         self._due: int | None = None    # window end of the next move to evaluate, once known
         self._errors: list[str] = []
-        self._finished = False      # every move evaluated, or an error
+        #: True when every move is evaluated or the scenario failed (a plain attribute,
+        #: not a property: the in-process loop reads it every period).
+        self.finished = False
         self._final_step: int | None = None
-
-    @property
-    def finished(self) -> bool:
-        """True when every move is evaluated or the scenario failed."""
-        return self._finished
 
     def _fail(self, message: str) -> None:
         """The scenario fails with this error."""
         self._errors.append(message)
-        self._finished = True
+        self.finished = True
 
     @property
     def lead_steps(self) -> int:
@@ -359,7 +356,7 @@ class ScenarioRunner:
     def on_servo_record(self, record: ServoRecord) -> list[PlannedCommand]:
         """Take one servo cycle; return the commands to send now."""
         step = record.step
-        if self._finished or not self._servo.accept(record):
+        if self.finished or not self._servo.accept(record):
             return []
         commands = []
         if not self._moves:
@@ -395,7 +392,7 @@ class ScenarioRunner:
 
     def on_truth_record(self, record: TruthRecord) -> None:
         """Take one sample of the plant's truth."""
-        if not self._finished and self._truth.accept(record) \
+        if not self.finished and self._truth.accept(record) \
                 and self._due is not None and record.step >= self._due:
             self._evaluate_ready()
 
@@ -412,7 +409,7 @@ class ScenarioRunner:
             progress.metrics = self._evaluate(progress)
             self._evaluated += 1
             if self._evaluated == len(self.scenario.moves):
-                self._finished = True
+                self.finished = True
             following = self._moves[self._evaluated:self._evaluated + 1]
             self._due = following[0].window_end_step if following else None
 
