@@ -12,6 +12,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import FluidPressure
 from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, MoveCommand, \
     ServoState, ServoStateBatch, ServoStatus
 
@@ -188,6 +189,37 @@ def _servo_graph(context, **overrides):
                       and servo.count_subscribers('/clock') > 0
                       and driver.node.count_publishers('current_reference') > 0)
     return servo, driver, executor
+
+
+def test_an_air_supply_below_its_limit_latches_the_fault_and_keeps_the_output_on():
+    """air_pressure (sensor_msgs/FluidPressure) below air_pressure_min: the next step
+    latches FAULT_AIR_PRESSURE with a message saying why; the servo keeps driving (it
+    holds the wagon) and refuses moves."""
+    with private_context() as (context, _domain):
+        servo, driver, executor = _servo_graph(context, air_pressure_min=6.0e5)
+        pressure_pub = driver.node.create_publisher(FluidPressure, 'air_pressure', STATUS_QOS)
+        try:
+            assert run_step(executor, driver, 0, 400_000).amplifier_enable
+            assert spin_until(executor, lambda: pressure_pub.get_subscription_count() > 0)
+            pressure_pub.publish(FluidPressure(fluid_pressure=5.9e5))
+            spin_until(executor, lambda: False, timeout=0.2)  # deliver it
+            answer = run_step(executor, driver, 1, 400_000)
+            assert answer.amplifier_enable
+            assert spin_until(executor, lambda: any(
+                s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in driver.statuses))
+            status = next(s for s in driver.statuses
+                          if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
+            assert status.state == ServoStatus.STATE_FAULT and status.step == 1
+            assert 'air_pressure_min' in status.fault_message
+            driver.command_pub.publish(MoveCommand(move_id=6, target_position=0.25))
+            assert spin_until(executor, lambda: any(
+                s.command_move_id == 6 for s in driver.statuses))
+            answered = next(s for s in driver.statuses if s.command_move_id == 6)
+            assert answered.command_reason == ServoStatus.REASON_FAULT_ACTIVE
+        finally:
+            executor.shutdown()
+            servo.destroy_node()
+            driver.node.destroy_node()
 
 
 def test_every_servo_state_field_is_filled():

@@ -44,13 +44,13 @@ class DoubleIntegrator:
         self.v += self.h * acc
 
 
-def run(controller, plant, steps, first=0, force=0.0, on_step=None):
+def run(controller, plant, steps, first=0, force=0.0, on_step=None, air_pressure=None):
     """Close the loop for `steps` periods; returns the list of ServoCycle."""
     cycles = []
     for k in range(first, first + steps):
         if on_step is not None:
             on_step(k)
-        cycle = controller.update(k, plant.ticks())
+        cycle = controller.update(k, plant.ticks(), True, air_pressure)
         cycles.append(cycle)
         plant.step(cycle.current_command if cycle.amplifier_enable else 0.0, force)
     return cycles
@@ -413,6 +413,76 @@ def test_stop_while_moving_comes_to_rest_as_fast_as_the_limits_allow():
     assert after[-1].state is MotionState.STANDSTILL
     assert after[-1].target_position == after[stopped].reference_position
     assert abs(plant.x - after[-1].target_position) <= NO_FRICTION.in_position_window
+
+
+AIR = dataclasses.replace(NO_FRICTION, air_pressure_min=6.0e5)
+LOW, NORMAL = 5.9e5, 7.0e5   # Pa, below and above AIR's limit
+
+
+def test_air_pressure_loss_stops_the_wagon_under_control_and_holds_it():
+    """The supply drops below air_pressure_min at full speed: the fault latches, the
+    output stays on, the reference brakes as a STOP does (no jump, 0.215 s to rest from
+    2 m/s) and the wagon is held where it stops; moves are refused meanwhile."""
+    controller, plant = running(AIR, position=0.1)
+    assert controller.submit(move(1.2, move_id=1)).accepted
+    cycles = run(controller, plant, 700, first=1, air_pressure=NORMAL)
+    assert cycles[-1].fault is Fault.NONE
+    assert cycles[-1].reference_velocity == pytest.approx(2.0)
+    after = run(controller, plant, 1200, first=701, air_pressure=LOW)
+    first = after[0]
+    assert first.fault is Fault.AIR_PRESSURE and first.state is MotionState.FAULT
+    assert 'air_pressure_min' in controller.fault_message
+    _check_continuous(cycles[-1], first, AIR)
+    assert all(c.amplifier_enable and c.fault is Fault.AIR_PRESSURE for c in after)
+    velocities = [c.reference_velocity for c in after]
+    stopped = next(i for i, v in enumerate(velocities) if v == 0.0)
+    h = AIR.sample_period
+    assert stopped * h == pytest.approx(0.215, abs=h)
+    assert all(v >= 0.0 for v in velocities)
+    assert all(c.state is MotionState.FAULT for c in after)
+    assert abs(plant.x - after[-1].target_position) <= AIR.in_position_window
+    response = controller.submit(move(0.5, move_id=2))
+    assert (response.result, response.reason) == (CommandResult.REJECTED, Reason.FAULT_ACTIVE)
+
+
+def test_air_pressure_fault_clears_with_stop_only_once_the_pressure_is_back():
+    """STOP while the supply is still low: the fault latches again at once and the wagon
+    stays held; with the pressure back, STOP clears it and the hold goes on unchanged."""
+    controller, plant = running(AIR, position=0.3)
+    held = run(controller, plant, 100, first=1, air_pressure=LOW)[-1]
+    assert held.fault is Fault.AIR_PRESSURE and held.amplifier_enable
+    assert controller.submit(move(0.0, move_id=3, profile=Profile.STOP)).accepted
+    again = run(controller, plant, 10, first=101, air_pressure=LOW)
+    assert all(c.fault is Fault.AIR_PRESSURE for c in again)
+    assert all(c.reference_position == held.reference_position for c in again)
+    assert controller.submit(move(0.0, move_id=4, profile=Profile.STOP)).accepted
+    back = run(controller, plant, 10, first=111, air_pressure=NORMAL)
+    assert all(c.fault is Fault.NONE and c.amplifier_enable for c in back)
+    assert back[0].state is MotionState.STANDSTILL and controller.fault_message == ''
+    assert all(c.reference_position == held.reference_position for c in back)
+    assert controller.submit(move(0.4, move_id=5)).accepted
+
+
+def test_a_following_error_while_held_for_air_pressure_switches_the_output_off():
+    """Pushed hard while held after an air-pressure fault: following-error fault, output off."""
+    controller, plant = running(AIR, position=0.1)
+    run(controller, plant, 20, first=1, air_pressure=LOW)
+    for k in range(21, 400):
+        c = controller.update(k, plant.ticks(), True, LOW)
+        plant.step(c.current_command if c.amplifier_enable else 0.0, force=3000.0)
+        if c.fault is not Fault.AIR_PRESSURE:
+            break
+    assert c.fault is Fault.FOLLOWING_ERROR and not c.amplifier_enable
+    assert c.current_command == 0.0
+
+
+@pytest.mark.parametrize('config, pressure', [(NO_FRICTION, 0.0), (AIR, None)],
+                         ids=['no_limit', 'no_reading'])
+def test_no_air_pressure_fault_without_a_limit_or_a_reading(config, pressure):
+    """air_pressure_min 0 (the default, ball rigs) never faults, nor does a missing reading."""
+    controller, plant = running(config, position=0.1)
+    cycles = run(controller, plant, 50, first=1, air_pressure=pressure)
+    assert all(c.fault is Fault.NONE and c.amplifier_enable for c in cycles)
 
 
 def _check_continuous(before, after, config):

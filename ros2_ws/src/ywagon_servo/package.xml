@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>ywagon_msgs</exec_depend>
   <exec_depend>ywagon_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -83,6 +83,11 @@
     friction_coulomb_negative: 9.74
     friction_viscous_positive: 2.56
     friction_viscous_negative: 4.54
+    air_pressure_min: 651325.0       # Pa absolute: 5.5 bar gauge, the top of the pads'
+                                     #   rating (Sec. 8.2: detect a supply loss and stop):
+                                     #   reached 0.09 s after a cut, 0.32 s before the pads
+                                     #   touch down (plant: 4 bar lift, 1 s time constant),
+                                     #   room for the 0.215 s stop from 2 m/s
     # Truth vs belief: the seed's mismatches, one servo line each (the plant keeps the truth)
     # force_constant: 13.54          # Sec. 6: Kf set to the peak-to-peak value where the
     #                                #   RMS one was right, believed/true = 1 / (2 sqrt 2)

@@ -4,7 +4,9 @@
 uint8 STATE_STANDSTILL = 0   # no move active; holding the last target (see in_position)
 uint8 STATE_MOVING = 1       # following a reference trajectory
 uint8 STATE_SETTLING = 2     # the reference has ended; waiting for in-position
-uint8 STATE_FAULT = 3        # output disabled; see fault and fault_reason
+uint8 STATE_FAULT = 3        # a fault is latched (see fault, fault_message): the output
+                             # is off, except for FAULT_AIR_PRESSURE, where the servo
+                             # stops the wagon under control and holds it; STOP clears it
 
 uint8 COMMAND_NONE = 0       # no command answered yet
 uint8 COMMAND_ACCEPTED = 1
@@ -36,6 +38,6 @@ uint8 command_result         # COMMAND_*
 uint8 command_reason         # REASON_*
 string command_message       # human-readable: why it was rejected, or what was capped
 uint8 fault                  # FAULT_*
-string fault_message         # human-readable fault description
+string fault_message         # human-readable: what happened and what the servo does
 float64 position             # m, measured
 float64 target_position      # m, target of the active (or last) move

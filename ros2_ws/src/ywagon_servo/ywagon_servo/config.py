@@ -149,6 +149,10 @@ class ServoConfig:
     following_error_limit: float = parameter(
         2e-3, 'fault when |reference - measured| exceeds this', unit='m',
         minimum=1e-6, maximum=1.0, read_only=False)
+    air_pressure_min: float = parameter(
+        0.0, 'air-bearing supply pressure (absolute) below which the servo stops the wagon '
+        'and latches an air-pressure fault (thesis Sec. 8.2); 0: no check (ball rigs)',
+        unit='Pa', minimum=0.0, maximum=2e6, read_only=False)
 
     def _check(self) -> None:
         if self.travel_min >= self.travel_max:

@@ -16,6 +16,12 @@ observer's disturbance estimate when disturbance_compensation is on.  x_N integr
 -e_p exactly as the design model's third state does (ZOH, Eq. 5.3), so the implemented
 loop has the designed poles; it is frozen while the output saturates (anti-windup).
 
+Faults latch and are cleared by a STOP command.  A following-error or encoder fault
+switches the output off at once.  An air-pressure fault (the supply below
+air_pressure_min: the pads are about to touch down) stops the wagon under control
+instead, along the fastest stop the rig's limits allow from the reference at that
+period, and keeps holding it; a following error during that stop switches the output off.
+
 Commands form a timeline: each accepted command takes over the reference at its start
 step (the next period when that has passed), planned from the reference state the
 timeline has there, so a command during a move replans it without a jump in position,
@@ -98,6 +104,7 @@ class Fault(IntEnum):
 # The members the control step tests every period, as module constants: looking a
 # member up on its enum class costs about 0.2 us in Python 3.11.
 _NO_FAULT = Fault.NONE
+_AIR_PRESSURE = Fault.AIR_PRESSURE
 _SETTLING = MotionState.SETTLING
 _STANDSTILL = MotionState.STANDSTILL
 
@@ -209,6 +216,7 @@ class ServoController:
         self._move: _PlannedMove | None = None
         self._state = MotionState.STANDSTILL
         self._fault = Fault.NONE
+        self._fault_message = ''
         self._fault_count = 0
         self._last_fault: tuple[Fault, int] | None = None
         self._hold_position = 0.0
@@ -232,6 +240,11 @@ class ServoController:
     def state(self) -> MotionState:
         """Current motion state."""
         return self._state
+
+    @property
+    def fault_message(self) -> str:
+        """What the latched fault is and what the servo does about it ('' without one)."""
+        return self._fault_message
 
     def describe(self) -> dict:
         """The active configuration and the fault record, flat, for diagnostics."""
@@ -263,6 +276,7 @@ class ServoController:
         self._rig_limits = MotionLimits(config.max_velocity, config.max_acceleration,
                                         config.max_jerk)
         self._following_error_limit = config.following_error_limit
+        self._air_pressure_min = config.air_pressure_min
         self._in_position_window = config.in_position_window
         self._acc_gain = (config.mass / config.force_constant
                           if config.feedforward_acceleration else 0.0)
@@ -420,8 +434,12 @@ class ServoController:
         return MotionLimits(*limits), capped
 
     # ---------------------------------------------------------------- control step
-    def update(self, step: int, encoder_ticks: int, encoder_ok: bool = True) -> ServoCycle:
-        """Run the control step of sample period ``step`` from the latched encoder count."""
+    def update(self, step: int, encoder_ticks: int, encoder_ok: bool = True,
+               air_pressure: float | None = None) -> ServoCycle:
+        """Run the control step of sample period ``step`` from the latched encoder count.
+
+        air_pressure: the newest supply pressure reading (Pa absolute); None: none known.
+        """
         measured = encoder_ticks * self._resolution
         last_step = self._last_step
         if last_step is None:
@@ -435,8 +453,11 @@ class ServoController:
             if self._fault is not _NO_FAULT:
                 self._clear_fault(measured)
             self._fault_clear_requested = False
-        if not encoder_ok and self._fault is _NO_FAULT:
-            self._enter_fault(Fault.ENCODER, step)
+        if not encoder_ok and (self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE):
+            self._enter_fault(Fault.ENCODER, step, 'encoder signal lost: output off')
+        if air_pressure is not None and air_pressure < self._air_pressure_min \
+                and self._fault is _NO_FAULT:
+            self._stop_for_air_pressure(step, air_pressure)
 
         # Reference: a queued move takes over at its start step.
         queue = self._queue
@@ -452,7 +473,8 @@ class ServoController:
             if t >= profile.duration:
                 self._hold_position = profile.final_position
                 self._move = None
-                self._state = MotionState.SETTLING
+                if self._fault is _NO_FAULT:
+                    self._state = MotionState.SETTLING
         else:
             p_ref, v_ref, a_ref, j_ref = self._hold_position, 0.0, 0.0, 0.0
 
@@ -477,15 +499,18 @@ class ServoController:
             i_cog = self._cogging_force(p_ref) / force_constant
         i_ff = i_acc + i_fric + i_cog
 
-        # Supervision first, so that the period that detects a fault outputs nothing.
-        healthy = self._fault is _NO_FAULT
-        if healthy and abs(e_p) > self._following_error_limit:
-            self._enter_fault(Fault.FOLLOWING_ERROR, step)
-            healthy = False
+        # Supervision first, so that the period that detects a fault outputs nothing.  The
+        # output stays on without a fault and during an air-pressure fault's stop.
+        driving = self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
+        if driving and abs(e_p) > self._following_error_limit:
+            self._enter_fault(Fault.FOLLOWING_ERROR, step,
+                              f'|position error| {abs(e_p):.3g} m above following_error_limit '
+                              f'{self._following_error_limit:g} m: output off')
+            driving = False
 
         # Feedback, disturbance compensation and saturation (A).
         i_comp = 0.0
-        if healthy:
+        if driving:
             integral = self._integral
             l1, l2, l3 = self._gains
             i_fb = -(l1 * e_p + l2 * e_v + l3 * integral)
@@ -520,19 +545,46 @@ class ServoController:
         return ServoCycle(step, self._move_id, self._state, p_ref, v_ref, a_ref, j_ref,
                           measured, estimated_position, estimated_velocity, disturbance,
                           -e_p, -e_v, self._integral, i_acc, i_fric, i_cog, i_comp, i_fb,
-                          command, saturated, healthy, in_position, self._fault, target)
+                          command, saturated, driving, in_position, self._fault, target)
 
-    def _enter_fault(self, fault: Fault, step: int) -> None:
+    def _latch(self, fault: Fault, step: int, message: str) -> None:
         self._fault = fault
+        self._fault_message = message
         self._fault_count += 1
         self._last_fault = (fault, step)
         self._state = MotionState.FAULT
         self._queue.clear()
+
+    def _enter_fault(self, fault: Fault, step: int, message: str) -> None:
+        """Latch a fault that switches the output off."""
+        self._latch(fault, step, message)
         self._move = None
         self._integral = 0.0
 
+    def _stop_for_air_pressure(self, step: int, air_pressure: float) -> None:
+        """Latch the air-pressure fault and replace the reference by a stop from its state
+        at this step (nothing to plan when it is at rest: the servo holds it)."""
+        start = self._reference_at(step, [])
+        self._latch(Fault.AIR_PRESSURE, step,
+                    f'air supply {air_pressure:.0f} Pa below air_pressure_min '
+                    f'{self._air_pressure_min:.0f} Pa: stopping and holding the wagon')
+        if self._move is not None:
+            self._hold_position = start.position
+            self._move = None
+        if start.velocity != 0.0 or start.acceleration != 0.0:
+            plan = stop(start, self._rig_limits)
+            request = MoveRequest(self._move_id, Profile.STOP, plan.final_position, step)
+            self._move = _PlannedMove(request, plan, step)
+
     def _clear_fault(self, measured: float) -> None:
+        """Back to normal operation.  After an air-pressure fault the loop never stopped:
+        its stop (or hold) goes on.  After the others it restarts where the wagon is."""
+        was_driving = self._fault is _AIR_PRESSURE
         self._fault = Fault.NONE
+        self._fault_message = ''
+        if was_driving:
+            self._state = MotionState.STANDSTILL if self._move is None else MotionState.MOVING
+            return
         self._state = MotionState.STANDSTILL
         self._hold_position = measured
         self._integral = 0.0

@@ -4,6 +4,8 @@ Topics (relative, under the node's namespace, default /ywagon):
   sub encoder            (ywagon_msgs/EncoderSample)     latched counter from the plant
   sub move_command       (ywagon_msgs/MoveCommand)       from the host (TPSys)
   sub command_horizon    (ywagon_msgs/CommandHorizon)    the host's promise (wait_for_host)
+  sub air_pressure       (sensor_msgs/FluidPressure)     the air supply (air rigs): below
+                                                         air_pressure_min the servo stops
   pub current_reference  (ywagon_msgs/CurrentReference)  the +-10 V line, as a current
   pub servo_state        (ywagon_msgs/ServoState)        every term of every period
   pub servo_state_batch  (ywagon_msgs/ServoStateBatch)   the same records, log_batch_size
@@ -40,6 +42,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from sensor_msgs.msg import FluidPressure
 from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, MoveCommand, \
     ServoState, ServoStateBatch, ServoStatus
 
@@ -99,6 +102,10 @@ class ServoNode(Node):
         if self._wait_for_host:
             self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
                                      STATUS_QOS)
+        #: The newest air-supply pressure (Pa absolute); None until one arrives.
+        self._air_pressure: float | None = None
+        self.create_subscription(FluidPressure, 'air_pressure', self._on_air_pressure,
+                                 STATUS_QOS)
 
         self._encoder_layout = CdrLayout(EncoderSample)
         self._reference_layout = CdrLayout(CurrentReference)
@@ -138,6 +145,9 @@ class ServoNode(Node):
         self._core.reconfigure(config)
 
     # --------------------------------------------------------------- inputs
+    def _on_air_pressure(self, msg: FluidPressure) -> None:
+        self._air_pressure = msg.fluid_pressure
+
     def _on_encoder(self, raw: bytes) -> None:
         sample = self._encoder_layout.decode(raw)
         if self._sim:
@@ -255,7 +265,8 @@ class ServoNode(Node):
     def _run_cycle(self, step: int, sample: tuple[int, int, int, int], stamp_ns: int,
                    started: float) -> None:
         """The control step; stamp_ns stamps its output (the sample instant in sim mode)."""
-        cycle = self._core.update(step, sample[2], sample[3] == EncoderSample.STATUS_OK)
+        cycle = self._core.update(step, sample[2], sample[3] == EncoderSample.STATUS_OK,
+                                  self._air_pressure)
         compute = time.perf_counter() - started
         if compute > self._period_s:
             self._overruns += 1
@@ -272,7 +283,8 @@ class ServoNode(Node):
             if cycle.fault is not Fault.NONE and (self._status_key is None
                                                   or self._status_key[2] is not cycle.fault):
                 self.get_logger().error(
-                    f'fault {cycle.fault.name.lower()} at step {step}: position error '
+                    f'fault {cycle.fault.name.lower()} at step {step}: '
+                    f'{self._core.fault_message}; position error '
                     f'{cycle.position_error:.3g} m, current {cycle.current_command:.3g} A')
             self._status_key = key
             self._publish_status()
@@ -293,7 +305,7 @@ class ServoNode(Node):
             msg.in_position = cycle.in_position
             msg.active_move_id = cycle.move_id
             msg.fault = int(cycle.fault)
-            msg.fault_message = '' if cycle.fault is Fault.NONE else cycle.fault.name.lower()
+            msg.fault_message = self._core.fault_message
             msg.position = cycle.measured_position
             msg.target_position = cycle.target_position
         self._status_pub.publish(msg)
@@ -309,7 +321,8 @@ class ServoNode(Node):
         if cycle is None:
             level, message = DiagnosticStatus.WARN, 'waiting for encoder samples'
         elif cycle.fault is not Fault.NONE:
-            level, message = DiagnosticStatus.ERROR, f'fault: {cycle.fault.name.lower()}'
+            level, message = DiagnosticStatus.ERROR, \
+                f'fault: {cycle.fault.name.lower()}: {self._core.fault_message}'
         elif values['late_inputs'] or values['missed_cycles'] or values['compute_overruns']:
             level, message = DiagnosticStatus.WARN, \
                 'late inputs, missed cycles or control steps longer than the period'
