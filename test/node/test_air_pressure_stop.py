@@ -11,13 +11,9 @@ from ywagon_msgs.msg import CurrentReference, FaultCommand, MoveCommand, ServoSt
 
 from ros_support import private_context, spin_until
 from tpsys_host.rigs import rig_file
-from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos
+from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos, time_to_ns
 from ywagon_plant.plant_node import PlantNode
 from ywagon_servo.servo_node import ServoNode
-
-
-def _stamp_ns(header) -> int:
-    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
 
 
 def test_air_supply_loss_at_full_speed_stops_the_wagon_before_the_pads_touch_down():
@@ -69,7 +65,7 @@ def test_air_supply_loss_at_full_speed_stops_the_wagon_before_the_pads_touch_dow
             assert 0.15 <= stopped.reference_position - after[0].reference_position <= 0.25
             lift = plant.get_parameter('air_lift_pressure').value
             before_rest = [p for p in pressures
-                           if _stamp_ns(p.header) <= _stamp_ns(stopped.header)]
+                           if time_to_ns(p.header.stamp) <= time_to_ns(stopped.header.stamp)]
             assert before_rest[-1].fluid_pressure > lift  # at rest before the pads touch
             held = states[-1]
             assert abs(held.measured_position - held.reference_position) < 5e-6

@@ -192,24 +192,26 @@ def _servo_graph(context, **overrides):
 
 
 def test_an_air_supply_below_its_limit_latches_the_fault_and_keeps_the_output_on():
-    """air_pressure (sensor_msgs/FluidPressure) below air_pressure_min: the next step
-    latches FAULT_AIR_PRESSURE with a message saying why; the servo keeps driving (it
-    holds the wagon) and refuses moves."""
+    """An air_pressure reading (sensor_msgs/FluidPressure) below air_pressure_min, stamped
+    at step 2's instant: the first step after it (3) latches FAULT_AIR_PRESSURE with a
+    message saying why, whenever the reading arrived; the servo keeps driving (it holds
+    the wagon) and refuses moves."""
     with private_context() as (context, _domain):
         servo, driver, executor = _servo_graph(context, air_pressure_min=6.0e5)
         pressure_pub = driver.node.create_publisher(FluidPressure, 'air_pressure', STATUS_QOS)
         try:
             assert run_step(executor, driver, 0, 400_000).amplifier_enable
             assert spin_until(executor, lambda: pressure_pub.get_subscription_count() > 0)
-            pressure_pub.publish(FluidPressure(fluid_pressure=5.9e5))
-            spin_until(executor, lambda: False, timeout=0.2)  # deliver it
-            answer = run_step(executor, driver, 1, 400_000)
-            assert answer.amplifier_enable
+            low = FluidPressure(fluid_pressure=5.9e5)
+            low.header.stamp = time_from_ns(EPOCH_NS + 2 * PERIOD_NS)
+            pressure_pub.publish(low)
+            answers = [run_step(executor, driver, step, 400_000) for step in range(1, 8)]
+            assert all(answer.amplifier_enable for answer in answers)
             assert spin_until(executor, lambda: any(
                 s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in driver.statuses))
             status = next(s for s in driver.statuses
                           if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
-            assert status.state == ServoStatus.STATE_FAULT and status.step == 1
+            assert status.state == ServoStatus.STATE_FAULT and status.step == 3
             assert 'air_pressure_min' in status.fault_message
             driver.command_pub.publish(MoveCommand(move_id=6, target_position=0.25))
             assert spin_until(executor, lambda: any(

@@ -476,6 +476,45 @@ def test_a_following_error_while_held_for_air_pressure_switches_the_output_off()
     assert c.current_command == 0.0
 
 
+def test_an_encoder_loss_during_the_air_pressure_stop_switches_the_output_off():
+    """Braking for an air-pressure fault when the encoder signal goes: encoder fault,
+    output off and no current from that period on."""
+    controller, plant = running(AIR, position=0.1)
+    assert controller.submit(move(1.2, move_id=1)).accepted
+    run(controller, plant, 700, first=1, air_pressure=NORMAL)
+    braking = run(controller, plant, 50, first=701, air_pressure=LOW)[-1]
+    assert braking.fault is Fault.AIR_PRESSURE and braking.reference_velocity > 0.5
+    lost = controller.update(751, plant.ticks(), False, LOW)
+    assert lost.fault is Fault.ENCODER and not lost.amplifier_enable
+    assert lost.current_command == 0.0 and 'encoder' in controller.fault_message
+
+
+def test_stop_with_the_pressure_back_during_the_air_pressure_stop_lets_the_stop_run_on():
+    """The fault clears mid-stop: the stop goes on as a move (MOVING), without a jump, and
+    settles to STANDSTILL where it ends."""
+    controller, plant = running(AIR, position=0.1)
+    assert controller.submit(move(1.2, move_id=1)).accepted
+    run(controller, plant, 700, first=1, air_pressure=NORMAL)
+    braking = run(controller, plant, 50, first=701, air_pressure=LOW)[-1]
+    assert controller.submit(move(0.0, move_id=2, profile=Profile.STOP)).accepted
+    cleared = run(controller, plant, 1000, first=751, air_pressure=NORMAL)
+    assert cleared[0].fault is Fault.NONE and cleared[0].state is MotionState.MOVING
+    _check_continuous(braking, cleared[0], AIR)
+    assert all(c.amplifier_enable for c in cleared)
+    assert cleared[-1].state is MotionState.STANDSTILL and cleared[-1].reference_velocity == 0.0
+
+
+def test_lost_air_pressure_readings_stop_the_wagon_like_a_low_pressure():
+    """A NaN reading (SampledInput: the readings stopped) is an air-pressure fault that
+    says so; without a limit it is ignored."""
+    controller, plant = running(AIR, position=0.1)
+    cycle = run(controller, plant, 5, first=1, air_pressure=math.nan)[-1]
+    assert cycle.fault is Fault.AIR_PRESSURE and cycle.amplifier_enable
+    assert 'readings stopped' in controller.fault_message
+    controller, plant = running(NO_FRICTION, position=0.1)
+    assert run(controller, plant, 5, first=1, air_pressure=math.nan)[-1].fault is Fault.NONE
+
+
 @pytest.mark.parametrize('config, pressure', [(NO_FRICTION, 0.0), (AIR, None)],
                          ids=['no_limit', 'no_reading'])
 def test_no_air_pressure_fault_without_a_limit_or_a_reading(config, pressure):

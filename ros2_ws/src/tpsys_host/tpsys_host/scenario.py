@@ -254,6 +254,7 @@ class _Channel:
             values[where] = rows[name][inside]
         return columns
 
+
 #: The servo columns a move's evaluation reads.
 _WINDOW_SERVO_COLUMNS = ('reference_position', 'reference_velocity', 'reference_acceleration',
                          'measured_position', 'estimated_velocity', 'current_command',

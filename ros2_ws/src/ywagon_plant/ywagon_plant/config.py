@@ -348,5 +348,6 @@ class PlantLoopConfig:
         unit='s', minimum=1e-3, maximum=60.0)
     air_pressure_period: float = parameter(
         0.01, 'air_pressure is published every this much ROS time (rounded to whole sample '
-        'periods; in sim mode it is part of the deterministic lockstep)', unit='s',
+        'periods), stamped with its sample instant; the servo uses a reading from the next '
+        'step on, so sim runs stay reproducible', unit='s',
         minimum=1e-4, maximum=60.0)

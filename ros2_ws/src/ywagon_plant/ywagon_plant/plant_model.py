@@ -88,7 +88,8 @@ class PlantSample:
     """The rig's true state at a sample instant (SI units).
 
     A slotted class rather than a named tuple: the host reads every field of every
-    sample, and slot reads are about twice as fast as a named tuple's.
+    sample, and slot reads are about twice as fast as a named tuple's.  Treat it as
+    immutable: the plant keeps the sample it returned as its state at that instant.
     """
 
     step: int

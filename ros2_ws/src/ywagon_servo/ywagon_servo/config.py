@@ -199,3 +199,7 @@ class ServoLoopConfig:
         "command_horizon covers k (last_step >= k, every command it sent received), so "
         "the lockstep waits for a host that falls behind.  The orchestrator sets it; a "
         "servo without a host (ros2 run) leaves it off")
+    air_pressure_timeout: float = parameter(
+        0.1, 'once air_pressure readings have come, a control step whose newest reading is '
+        'older than this treats the supply as lost (air_pressure_min applies)', unit='s',
+        minimum=1e-3, maximum=60.0)

@@ -390,7 +390,8 @@ class ServoController:
         messages.insert(0, 'pending moves cleared')
         if self._fault is not Fault.NONE:
             self._fault_clear_requested = True
-            messages.append('the fault clears at the next period')
+            messages.append('the fault clears at the next period (and latches again if '
+                            'its cause persists)')
         else:
             start = self._reference_at(start_step, [])
             if start.velocity != 0.0 or start.acceleration != 0.0:
@@ -408,7 +409,8 @@ class ServoController:
                                '; '.join(messages))
 
     def _reference_at(self, step: int, queued: list[_PlannedMove]) -> KinematicState:
-        """The reference state at a future step, given the moves queued before it."""
+        """The reference state at a step (this one or a later), given the moves queued
+        before it."""
         move = queued[-1] if queued else self._move
         if move is None:
             return KinematicState(self._hold_position)
@@ -438,7 +440,8 @@ class ServoController:
                air_pressure: float | None = None) -> ServoCycle:
         """Run the control step of sample period ``step`` from the latched encoder count.
 
-        air_pressure: the newest supply pressure reading (Pa absolute); None: none known.
+        air_pressure: the supply pressure in force (Pa absolute); NaN: its readings were
+        lost (treated as below air_pressure_min); None: no such sensor.
         """
         measured = encoder_ticks * self._resolution
         last_step = self._last_step
@@ -455,8 +458,8 @@ class ServoController:
             self._fault_clear_requested = False
         if not encoder_ok and (self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE):
             self._enter_fault(Fault.ENCODER, step, 'encoder signal lost: output off')
-        if air_pressure is not None and air_pressure < self._air_pressure_min \
-                and self._fault is _NO_FAULT:
+        if air_pressure is not None and not air_pressure >= self._air_pressure_min \
+                and self._air_pressure_min > 0.0 and self._fault is _NO_FAULT:
             self._stop_for_air_pressure(step, air_pressure)
 
         # Reference: a queued move takes over at its start step.
@@ -565,9 +568,10 @@ class ServoController:
         """Latch the air-pressure fault and replace the reference by a stop from its state
         at this step (nothing to plan when it is at rest: the servo holds it)."""
         start = self._reference_at(step, [])
-        self._latch(Fault.AIR_PRESSURE, step,
-                    f'air supply {air_pressure:.0f} Pa below air_pressure_min '
-                    f'{self._air_pressure_min:.0f} Pa: stopping and holding the wagon')
+        cause = ('the air-pressure readings stopped' if math.isnan(air_pressure) else
+                 f'air supply {air_pressure:.0f} Pa below air_pressure_min '
+                 f'{self._air_pressure_min:.0f} Pa')
+        self._latch(Fault.AIR_PRESSURE, step, cause + ': stopping and holding the wagon')
         if self._move is not None:
             self._hold_position = start.position
             self._move = None
@@ -582,8 +586,8 @@ class ServoController:
         was_driving = self._fault is _AIR_PRESSURE
         self._fault = Fault.NONE
         self._fault_message = ''
-        if was_driving:
-            self._state = MotionState.STANDSTILL if self._move is None else MotionState.MOVING
+        if was_driving:  # in position, SETTLING turns STANDSTILL in this same period
+            self._state = MotionState.SETTLING if self._move is None else MotionState.MOVING
             return
         self._state = MotionState.STANDSTILL
         self._hold_position = measured

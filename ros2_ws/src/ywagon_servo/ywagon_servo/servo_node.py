@@ -5,7 +5,9 @@ Topics (relative, under the node's namespace, default /ywagon):
   sub move_command       (ywagon_msgs/MoveCommand)       from the host (TPSys)
   sub command_horizon    (ywagon_msgs/CommandHorizon)    the host's promise (wait_for_host)
   sub air_pressure       (sensor_msgs/FluidPressure)     the air supply (air rigs): below
-                                                         air_pressure_min the servo stops
+                                                         air_pressure_min the servo stops;
+                                                         a step uses the newest reading
+                                                         stamped before its sample instant
   pub current_reference  (ywagon_msgs/CurrentReference)  the +-10 V line, as a current
   pub servo_state        (ywagon_msgs/ServoState)        every term of every period
   pub servo_state_batch  (ywagon_msgs/ServoStateBatch)   the same records, log_batch_size
@@ -55,6 +57,7 @@ from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node
     scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
+from ywagon_servo.sampled_input import SampledInput
 from ywagon_servo.servo_core import CommandResponse, CommandResult, Fault, MoveRequest, \
     Reason, ServoController, ServoCycle
 
@@ -102,8 +105,7 @@ class ServoNode(Node):
         if self._wait_for_host:
             self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
                                      STATUS_QOS)
-        #: The newest air-supply pressure (Pa absolute); None until one arrives.
-        self._air_pressure: float | None = None
+        self._air_pressure = SampledInput(round(self._servo_loop.air_pressure_timeout * 1e9))
         self.create_subscription(FluidPressure, 'air_pressure', self._on_air_pressure,
                                  STATUS_QOS)
 
@@ -146,7 +148,7 @@ class ServoNode(Node):
 
     # --------------------------------------------------------------- inputs
     def _on_air_pressure(self, msg: FluidPressure) -> None:
-        self._air_pressure = msg.fluid_pressure
+        self._air_pressure.add(time_to_ns(msg.header.stamp), msg.fluid_pressure)
 
     def _on_encoder(self, raw: bytes) -> None:
         sample = self._encoder_layout.decode(raw)
@@ -266,7 +268,7 @@ class ServoNode(Node):
                    started: float) -> None:
         """The control step; stamp_ns stamps its output (the sample instant in sim mode)."""
         cycle = self._core.update(step, sample[2], sample[3] == EncoderSample.STATUS_OK,
-                                  self._air_pressure)
+                                  self._air_pressure.value_at(sample[0]))
         compute = time.perf_counter() - started
         if compute > self._period_s:
             self._overruns += 1

@@ -1,0 +1,41 @@
+"""A slow sensor read by the control step: the reading in force at each sample instant.
+
+The air-supply pressure arrives as its own message, a few times a second of ROS time,
+not with the encoder sample.  Which reading a control step uses must not depend on when
+the message happened to arrive, or sim runs would not be reproducible: a reading
+stamped at instant s is used by the steps whose sample instants come after s, never by
+the step at s itself (its message leaves the plant after that step's encoder sample, so
+in the lockstep it has always arrived before the next one).
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class SampledInput:
+    """The newest reading stamped before an instant; NaN once readings stop coming.
+
+    timeout_ns: a reading older than this at a sample instant is stale (the sensor or
+    its publisher is lost): value_at() then returns NaN, which the servo treats as a
+    reading below any limit.  Before the first reading value_at() returns None: no such
+    sensor (a rig without air bearings publishes none).
+    """
+
+    def __init__(self, timeout_ns: int) -> None:
+        self._timeout_ns = timeout_ns
+        self._readings: list[tuple[int, float]] = []  # (stamp ns, value), oldest first
+
+    def add(self, stamp_ns: int, value: float) -> None:
+        """Take a reading (they may come out of order); the three newest are kept."""
+        self._readings.append((stamp_ns, value))
+        self._readings.sort()
+        del self._readings[:-3]
+
+    def value_at(self, instant_ns: int) -> float | None:
+        """The reading in force at a sample instant (ns): the newest stamped before it,
+        NaN when that one is older than the timeout, None when there is none."""
+        for stamp_ns, value in reversed(self._readings):
+            if stamp_ns < instant_ns:
+                return value if instant_ns - stamp_ns <= self._timeout_ns else math.nan
+        return None
