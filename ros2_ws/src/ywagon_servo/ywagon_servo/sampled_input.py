@@ -35,7 +35,11 @@ class SampledInput:
     def value_at(self, instant_ns: int) -> float | None:
         """The reading in force at a sample instant (ns): the newest stamped before it,
         NaN when that one is older than the timeout, None when there is none."""
-        for stamp_ns, value in reversed(self._readings):
+        readings = self._readings
+        index = len(readings) - 1
+        while index >= 0:  # almost always the newest, at once: this runs every period
+            stamp_ns, value = readings[index]
             if stamp_ns < instant_ns:
                 return value if instant_ns - stamp_ns <= self._timeout_ns else math.nan
+            index -= 1
         return None
