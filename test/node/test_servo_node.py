@@ -293,6 +293,8 @@ def test_diagnostics_report_cycle_statistics_configuration_and_faults():
             assert _value(report, 'feedforward.cogging') == 'False'
             assert _value(report, 'fault') == 'none'
             assert _value(report, 'faults_since_start') == '0'
+            assert _value(report, 'air_pressure_min') == '0.0'
+            assert _value(report, 'air_pressure') == 'none'  # no reading (a ball rig)
         finally:
             executor.shutdown()
             servo.destroy_node()

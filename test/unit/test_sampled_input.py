@@ -11,7 +11,8 @@ MS = 1_000_000  # ns
 
 def test_no_reading_is_none():
     """Before the first reading there is no such sensor."""
-    assert SampledInput(100 * MS).value_at(5 * MS) is None
+    readings = SampledInput(100 * MS)
+    assert readings.value_at(5 * MS) is None and readings.newest is None
 
 
 def test_a_reading_applies_after_its_stamp_not_at_it():
@@ -31,6 +32,7 @@ def test_readings_out_of_order_are_placed_by_stamp():
     readings = SampledInput(100 * MS)
     readings.add(20 * MS, 6e5)
     readings.add(10 * MS, 7e5)
+    assert readings.newest == 6e5
     assert readings.value_at(15 * MS) == 7e5
     assert readings.value_at(30 * MS) == 6e5
 

@@ -26,6 +26,11 @@ class SampledInput:
         self._timeout_ns = timeout_ns
         self._readings: list[tuple[int, float]] = []  # (stamp ns, value), oldest first
 
+    @property
+    def newest(self) -> float | None:
+        """The newest reading's value (None before the first)."""
+        return self._readings[-1][1] if self._readings else None
+
     def add(self, stamp_ns: int, value: float) -> None:
         """Take a reading (they may come out of order); the three newest are kept."""
         self._readings.append((stamp_ns, value))

@@ -264,6 +264,7 @@ class ServoController:
                            'feedforward.cogging_harmonics': list(config.cogging_harmonics),
                            'feedforward.cogging_phases': list(config.cogging_phases),
                            'feedforward.cogging_table_size': config.cogging_table_size})
+        values['air_pressure_min'] = config.air_pressure_min
         last_fault, last_fault_step = self._last_fault or (Fault.NONE, -1)
         values.update({'fault': self._fault.name.lower(),
                        'faults_since_start': self._fault_count,

@@ -314,9 +314,11 @@ class ServoNode(Node):
 
     def _publish_diagnostics(self) -> None:
         cycle = self._last_cycle
+        air_pressure = self._air_pressure.newest
         values = {'clock_mode': self._loop.clock_mode, 'step': cycle.step if cycle else -1,
                   **self._stats.report(), 'compute_overruns': self._overruns,
-                  **self._core.describe()}
+                  **self._core.describe(),
+                  'air_pressure': 'none' if air_pressure is None else air_pressure}
         if self._wait_for_host:
             values['host_waits'] = self._host_waits
         level, message = DiagnosticStatus.OK, 'running'
