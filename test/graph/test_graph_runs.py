@@ -15,6 +15,7 @@ from tpsys_host.orchestrator import REALTIME_PRIORITY, loop_cpus
 from tpsys_host.rigs import load_rig, rig_file, scenario_file
 from tpsys_host.scenario import load_scenario
 from tpsys_host.simulation import simulate
+from ywagon_plant.config import ATMOSPHERIC_PRESSURE
 
 ORCHESTRATE = INSTALL / 'tpsys_host' / 'lib' / 'tpsys_host' / 'orchestrate'
 
@@ -75,6 +76,33 @@ def test_graph_equals_in_process_loop(two_sim_runs):
     assert run.result.truth_digest == summary['results']['truth_digest']
     assert run.result.last_step == summary['results']['last_step']
     assert [m.as_dict() for m in run.result.moves] == summary['results']['moves']
+
+
+def test_an_air_supply_loss_is_stopped_in_the_graph_as_in_process(tmp_path):
+    """air_loss (thesis §8.2): the scenario cuts the supply at full speed; the servo
+    detects it and stops the wagon before the pads touch down.  The graph's run equals
+    the in-process loop bit for bit (the fault, the pressure readings and the stop), and
+    the wagon is at rest (reference) before the pressure reaches the lift pressure."""
+    code, summary, output = orchestrate(tmp_path, 'air_loss', '--scenario', 'air_loss')
+    assert code == 0, output
+    results = summary['results']
+    rig = load_rig(rig_file('air_y'))
+    run = simulate(rig, load_scenario(scenario_file('air_loss')), keep_records=True)
+    assert results['ok'] and run.result.ok, output
+    assert results['servo_fault_step'] == run.result.servo_fault_step is not None
+    assert results['servo_digest'] == run.result.servo_digest
+    assert results['truth_digest'] == run.result.truth_digest
+    assert results['moves'] == []  # the move was interrupted: no metrics
+    fault_step = run.result.servo_fault_step
+    records = run.servo_records[fault_step:]
+    at_rest = next(r.step for r in records if r.reference_velocity == 0.0)
+    injected = round(0.3 / rig.servo.sample_period)
+    touchdown = injected + math.log(
+        (rig.plant.air_supply_pressure - ATMOSPHERIC_PRESSURE)
+        / (rig.plant.air_lift_pressure - ATMOSPHERIC_PRESSURE)
+    ) * rig.plant.air_pressure_time_constant / rig.servo.sample_period
+    assert injected < fault_step < at_rest < touchdown
+    assert all(r.reference_velocity >= 0.0 for r in records)
 
 
 def test_wall_clock_run_completes(tmp_path):

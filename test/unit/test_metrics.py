@@ -11,8 +11,8 @@ import pytest
 from tpsys_host.metrics import ErrorStatistic, MoveSignals, format_table, move_metrics, \
     settling_time
 from tpsys_host.rigs import scenario_file
-from tpsys_host.scenario import PlannedCommand, ScenarioError, ScenarioMove, \
-    ScenarioRunner, load_scenario, parse_scenario
+from tpsys_host.scenario import FAULTS, PlannedCommand, PlannedFault, ScenarioError, \
+    ScenarioFault, ScenarioMove, ScenarioRunner, load_scenario, parse_scenario
 
 PERIOD = 420e-6
 UM = 1e-6
@@ -380,6 +380,92 @@ def test_runner_reports_a_servo_fault():
     runner.on_servo_record(servo_record(1, state=FAULT))
     assert runner.finished and not runner.result().ok
     assert 'fault' in runner.result().errors[0]
+
+
+def fault_scenario(at=0.2, observe=0.1):
+    """One 10 mm move from 0.1 s, an air-pressure loss at `at`."""
+    return parse_scenario({'name': 'fault', 'start_time': 0.1, 'observe': observe,
+                           'moves': [{'by': 0.01, 'hold': 0.3}],
+                           'faults': [{'at': at, 'fault': 'air_pressure_loss'}]})
+
+
+def test_a_servo_fault_after_the_injection_ends_the_scenario_after_observe():
+    """The servo faults (step 600) after the injected fault (step 476): no error, the
+    interrupted move has no metrics, the records go on for observe (0.1 s, 238 steps)."""
+    runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False)
+    assert runner.faults == [PlannedFault(FAULTS['air_pressure_loss'], True, 476)]
+    runner.on_servo_record(servo_record(0))
+    for step in range(1, 238):
+        runner.on_servo_record(servo_record(step))
+    for step in range(238, 600):
+        runner.on_servo_record(servo_record(step, 1, MOVING))
+    for step in range(600, 838):
+        assert runner.on_servo_record(servo_record(step, 1, FAULT)) == []
+        assert not runner.finished
+    runner.on_servo_record(servo_record(838, 1, FAULT))
+    assert runner.finished
+    result = runner.result()
+    assert result.ok and result.moves == []
+    assert result.servo_fault_step == 600 and result.last_step == 838
+    assert result.as_dict()['servo_fault_step'] == 600
+
+
+def test_a_servo_fault_before_the_injection_still_fails():
+    """A servo fault before any injected fault is an error, as without faults."""
+    runner = ScenarioRunner(fault_scenario(at=0.3), PERIOD, use_truth=False)
+    for step in range(300):
+        runner.on_servo_record(servo_record(step))
+    runner.on_servo_record(servo_record(300, 0, FAULT))
+    assert runner.finished and not runner.result().ok
+    assert 'fault at step 300' in runner.result().errors[0]
+    assert runner.result().servo_fault_step is None
+
+
+def test_a_move_evaluated_before_the_fault_keeps_its_metrics():
+    """The fault comes in the second move: the first, evaluated before, keeps its metrics."""
+    scenario = parse_scenario({'start_time': 0.05, 'observe': 0.05,
+                               'moves': [{'by': 0.01, 'hold': 0.05}, {'by': 0.01, 'hold': 0.05}],
+                               'faults': [{'at': 0.2, 'fault': 'encoder_signal_lost'}]})
+    runner = ScenarioRunner(scenario, PERIOD, use_truth=False)
+    for step in range(119):
+        runner.on_servo_record(servo_record(step))
+    sent = feed_move(runner, 119, 10, 1, 0.2, 0.21, 247, after=[])
+    assert [c.move_id for c in sent[129]] == [2] and runner.result().moves[0].move_id == 1
+    for step in range(248, 500):
+        runner.on_servo_record(servo_record(step, 2, MOVING if step < 480 else FAULT, 0.21))
+    assert runner.result().servo_fault_step == 480
+    assert [m.move_id for m in runner.result().moves] == [1]
+
+
+@pytest.mark.parametrize('faults, words', [
+    ('air', ['faults', 'list']),
+    ([{'at': 0.2, 'fault': 'vacuum_loss'}], ['fault 1', 'air_pressure_loss']),
+    ([{'at': 0.05, 'fault': 'encoder_frozen'}], ['fault 1', 'at', '0.1']),
+    ([{'at': 0.2, 'fault': 'encoder_frozen', 'inject': 'yes'}], ['inject']),
+    ([{'at': 0.2, 'fault': 'encoder_frozen', 'when': 1}], ['fault 1', 'mapping']),
+], ids=['not_a_list', 'unknown_fault', 'too_early', 'inject_not_bool', 'unknown_key'])
+def test_parse_scenario_rejects_bad_faults(faults, words):
+    """Each invalid fault entry is rejected with a message naming it and the problem."""
+    with pytest.raises(ScenarioError) as caught:
+        parse_scenario({'moves': [GOOD], 'faults': faults}, 'bad')
+    for word in words:
+        assert word in str(caught.value)
+
+
+def test_parse_scenario_reads_faults_and_observe():
+    """faults and observe as given; a clear is inject: false."""
+    scenario = parse_scenario({'moves': [GOOD], 'observe': 0.4, 'faults': [
+        {'at': 0.3, 'fault': 'air_pressure_loss'},
+        {'at': 0.9, 'fault': 'air_pressure_loss', 'inject': False}]})
+    assert scenario.faults == (ScenarioFault(0.3, 'air_pressure_loss'),
+                               ScenarioFault(0.9, 'air_pressure_loss', False))
+    assert scenario.observe == 0.4
+
+
+def test_parse_scenario_rejects_unknown_top_level_keys():
+    """A misspelt top-level key (e.g. fault for faults) is an error, not ignored."""
+    with pytest.raises(ScenarioError, match='fault'):
+        parse_scenario({'moves': [GOOD], 'fault': []})
 
 
 def test_servo_digest_depends_on_every_packed_field():

@@ -2,6 +2,8 @@
 
 Topics (relative, under the node's namespace, default /ywagon):
   pub move_command  (ywagon_msgs/MoveCommand)   one per move, with its start time
+  pub fault_command (ywagon_msgs/FaultCommand)  the scenario's faults, each with its start
+                    time, sent once the plant subscribes and a servo record has come
   pub command_horizon (ywagon_msgs/CommandHorizon)  after each batch: the steps the servo
                     may run (a servo with wait_for_host waits for it in sim mode)
   sub servo_state_batch  (ywagon_msgs/ServoStateBatch)  the servo's per-cycle log
@@ -29,8 +31,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
-from ywagon_msgs.msg import CommandHorizon, MoveCommand, PlantTruthBatch, ServoStateBatch, \
-    ServoStatus
+from ywagon_msgs.msg import CommandHorizon, FaultCommand, MoveCommand, PlantTruthBatch, \
+    ServoStateBatch, ServoStatus
 
 from ywagon_common.cdr import CdrColumns
 from ywagon_common.loop_config import CLOCK_MODES
@@ -41,7 +43,7 @@ from ywagon_common.ros_runtime import EXIT_FAILURE, EXIT_OK, declare_config, run
 from ywagon_common.timebase import seconds_to_ns
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_SCENARIO, scenario_file
-from tpsys_host.scenario import PROFILES, ScenarioRunner, load_scenario
+from tpsys_host.scenario import PROFILES, ScenarioRunner, load_scenario, servo_fault_line
 from tpsys_host.timing import LoopTiming
 
 #: How often the host takes the queued per-cycle records (wall clock), s.
@@ -90,6 +92,8 @@ class HostNode(Node):
         self._diagnostics: dict[str, dict[str, str]] = {}
         self._planned_ids: set[int] = set()
         self._command_pub = self.create_publisher(MoveCommand, 'move_command', COMMAND_QOS)
+        self._fault_pub = self.create_publisher(FaultCommand, 'fault_command', COMMAND_QOS)
+        self._faults_sent = False
         self._horizon_pub = self.create_publisher(CommandHorizon, 'command_horizon',
                                                   STATUS_QOS)
         self._commands_sent = 0
@@ -113,6 +117,8 @@ class HostNode(Node):
         for raw, received_ns in self._states.take_all():
             records = self._state_layout.decode_records(raw)
             self._timing.add_records(records, received_ns * 1e-9)
+            if records and not self._faults_sent:
+                self._send_faults(records[-1])
             for record in records:
                 self._on_state(record)
             if records and records[-1].step > self._last_step:
@@ -146,6 +152,25 @@ class HostNode(Node):
                 cruise_velocity=move.cruise_velocity, window_start=move.window_start,
                 window_end=move.window_end))
 
+    def _send_faults(self, record: tuple) -> None:
+        """The scenario's fault commands, timed from a servo record's stamp (as moves are),
+        once the plant subscribes; the scenario fails if that is too late for one."""
+        faults = self._runner.faults
+        if faults and self._fault_pub.get_subscription_count() == 0:
+            return  # try again with the next records
+        self._faults_sent = True
+        # the servo may run up to a lead past the newest record (command_horizon)
+        late = [fault.step for fault in faults
+                if fault.step <= record.step + self._runner.lead_steps]
+        if late:
+            self._runner.abort(f'the plant subscribed to fault_command only at step '
+                               f'{record.step}, too late for the fault at step {late[0]}')
+            return
+        for fault in faults:
+            start_ns = record.stamp_ns + (fault.step - record.step) * self._period_ns
+            self._fault_pub.publish(FaultCommand(fault=fault.fault, inject=fault.inject,
+                                                 start_time=time_from_ns(start_ns)))
+
     def _publish_horizon(self) -> None:
         """Promise: every command still to come starts after the newest record + the lead."""
         msg = CommandHorizon(last_step=self._last_step + self._runner.lead_steps,
@@ -175,7 +200,9 @@ class HostNode(Node):
             document['diagnostics'] = self._diagnostics
             with open(self._config.results_file, 'w', encoding='utf-8') as stream:
                 json.dump(document, stream, indent=2)
-        self.get_logger().info('scenario finished\n' + format_table(result.moves))
+        fault_line = servo_fault_line(result.servo_fault_step, self._config.sample_period)
+        self.get_logger().info('scenario finished\n' + format_table(result.moves)
+                               + (f'\n{fault_line}' if fault_line else ''))
         for error in result.errors:
             self.get_logger().error(error)
         self.finished.set_result(EXIT_OK if result.ok else EXIT_FAILURE)

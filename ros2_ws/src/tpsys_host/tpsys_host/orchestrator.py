@@ -32,7 +32,7 @@ from pathlib import Path
 
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, load_rig, rig_file, scenario_file
-from tpsys_host.scenario import ScenarioError, load_scenario
+from tpsys_host.scenario import ScenarioError, load_scenario, servo_fault_line
 from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
 from ywagon_common.parameters import ParameterError
 
@@ -359,6 +359,10 @@ def run(args: argparse.Namespace) -> int:
     if results_path.exists():
         summary['results'] = json.loads(results_path.read_text())
         print(format_table_from_dict(summary['results']))
+        fault_line = servo_fault_line(summary['results'].get('servo_fault_step'),
+                                      rig.servo.sample_period)
+        if fault_line:
+            print(fault_line)
     if failure:
         summary['failure'] = failure
         print(f'FAILED: {failure}', file=sys.stderr)

@@ -14,6 +14,17 @@ A scenario file (YAML):
 ``hold`` is the time from the end of the move's reference trajectory to the start of
 the next move: the window in which overshoot, undershoot and settling are measured.
 
+A scenario may also inject faults into the rig (FaultCommands to the plant), at times
+from step 0, and then expects the servo to react:
+
+    faults:
+      - {at: 0.3, fault: air_pressure_loss}          # inject: true (default) or false
+    observe: 0.6              # s of records after the servo's fault, then the end
+
+A servo fault after the first injection is then no error: the scenario ends ``observe``
+after it, the move it interrupted has no metrics, and the result gives its step
+(``servo_fault_step``).
+
 :class:`ScenarioRunner` is the TPSys side as a plain class: it is fed the servo's
 per-cycle records (and optionally the plant's truth), says which commands to send
 with which start step, and computes each move's metrics when its window closes.  All
@@ -46,6 +57,12 @@ STATE_FAULT = 3
 MINIMUM_LEAD = 0.05
 #: A move whose reference has not ended after this long (sim time) fails the scenario, s.
 MAXIMUM_MOVE_TIME = 60.0
+#: Earliest time of a scenario fault, s: the host sends the faults a lead ahead of the
+#: first batch of records it sees.
+EARLIEST_FAULT = 2 * MINIMUM_LEAD
+#: Scenario fault names -> ywagon_msgs/FaultCommand FAULT_* values.
+FAULTS = {'encoder_signal_lost': 1, 'encoder_frozen': 2, 'air_pressure_loss': 3,
+          'amplifier_disabled': 4}
 
 
 class ScenarioError(ValueError):
@@ -69,12 +86,27 @@ class ScenarioMove:
 
 
 @dataclass(frozen=True)
+class ScenarioFault:
+    """A fault injected into (or cleared from) the rig at a time after step 0 (s)."""
+
+    at: float
+    fault: str
+    inject: bool = True
+
+
+@dataclass(frozen=True)
 class Scenario:
-    """A named sequence of moves; the first starts start_time (s) after step 0."""
+    """A named sequence of moves; the first starts start_time (s) after step 0.
+
+    faults: injected into the rig; observe: with faults, how long the records go on
+    after the servo's fault (s).
+    """
 
     name: str
     moves: tuple[ScenarioMove, ...]
     start_time: float = 0.1
+    faults: tuple[ScenarioFault, ...] = ()
+    observe: float = 0.5
 
 
 _MOVE_KEYS = {'hold', 'target', 'by', 'profile', 'max_velocity', 'max_acceleration',
@@ -115,8 +147,37 @@ def parse_scenario(document: dict[str, Any], source: str = 'scenario') -> Scenar
         if values['hold'] < MINIMUM_LEAD:
             raise ScenarioError(f'{where}: hold must be at least {MINIMUM_LEAD} s')
         moves.append(ScenarioMove(profile=profile, **values))
+    faults = _parse_faults(document.get('faults', []), source)
+    observe = _number(source, 'observe', document.get('observe', 0.5))
+    if observe < MINIMUM_LEAD:
+        raise ScenarioError(f'{source}: observe must be at least {MINIMUM_LEAD} s')
+    unknown = set(document) - {'name', 'start_time', 'moves', 'faults', 'observe'}
+    if unknown:
+        raise ScenarioError(f'{source}: unknown keys {sorted(unknown)}')
     return Scenario(name=str(document.get('name', source)), moves=tuple(moves),
-                    start_time=start_time)
+                    start_time=start_time, faults=faults, observe=observe)
+
+
+def _parse_faults(entries: Any, source: str) -> tuple[ScenarioFault, ...]:
+    """The scenario's faults, validated."""
+    if not isinstance(entries, list):
+        raise ScenarioError(f'{source}: faults must be a list')
+    faults = []
+    for index, entry in enumerate(entries):
+        where = f'{source}: fault {index + 1}'
+        if not isinstance(entry, dict) or set(entry) - {'at', 'fault', 'inject'}:
+            raise ScenarioError(f'{where}: must be a mapping of at, fault and inject')
+        fault = entry.get('fault')
+        if not isinstance(fault, str) or fault not in FAULTS:
+            raise ScenarioError(f'{where}: fault must be one of {sorted(FAULTS)}')
+        at = _number(where, 'at', entry.get('at'))
+        if at < EARLIEST_FAULT:
+            raise ScenarioError(f'{where}: at must be at least {EARLIEST_FAULT} s')
+        inject = entry.get('inject', True)
+        if not isinstance(inject, bool):
+            raise ScenarioError(f'{where}: inject must be true or false')
+        faults.append(ScenarioFault(at, fault, inject))
+    return tuple(faults)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -134,6 +195,16 @@ class PlannedCommand:
     target_position: float
     start_step: int
     move: ScenarioMove
+
+
+@dataclass(frozen=True)
+class PlannedFault:
+    """A fault command to send: ywagon_msgs/FaultCommand FAULT_* value, inject or clear,
+    and the step it takes effect at."""
+
+    fault: int
+    inject: bool
+    step: int
 
 
 class ServoRecord(Protocol):
@@ -261,6 +332,14 @@ _WINDOW_SERVO_COLUMNS = ('reference_position', 'reference_velocity', 'reference_
                          'saturated')
 
 
+def servo_fault_line(servo_fault_step: int | None, period: float) -> str:
+    """One line on the servo's fault in a scenario that injected faults ('' without one)."""
+    if servo_fault_step is None:
+        return ''
+    return (f'servo fault at step {servo_fault_step} ({servo_fault_step * period:.4f} s), '
+            'after the injected fault: the moves it interrupted have no metrics')
+
+
 @dataclass
 class _MoveProgress:
     planned: PlannedCommand
@@ -282,6 +361,7 @@ class ScenarioResult:
     first_step: int | None
     last_step: int | None
     data_gaps: int
+    servo_fault_step: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -294,7 +374,7 @@ class ScenarioResult:
                 'moves': [m.as_dict() for m in self.moves],
                 'servo_digest': self.servo_digest, 'truth_digest': self.truth_digest,
                 'first_step': self.first_step, 'last_step': self.last_step,
-                'data_gaps': self.data_gaps}
+                'data_gaps': self.data_gaps, 'servo_fault_step': self.servo_fault_step}
 
 
 class ScenarioRunner:
@@ -318,6 +398,13 @@ class ScenarioRunner:
         self._late_start = late_start
         self._settle_window = settle_window
         self._lead_steps = self._steps(MINIMUM_LEAD)
+        #: The scenario's fault commands, to send before their steps.
+        self.faults = [PlannedFault(FAULTS[f.fault], f.inject, self._steps(f.at))
+                       for f in scenario.faults]
+        injections = [f.step for f in self.faults if f.inject]
+        self._first_injection = min(injections) if injections else None
+        #: The step of the servo's first fault record, when the scenario injected one.
+        self.servo_fault_step: int | None = None
         self._servo = _Channel(servo_record_bytes, _SERVO_ROW)
         self._truth = _Channel(truth_record_bytes, _TRUTH_ROW)
         self._moves: list[_MoveProgress] = []
@@ -367,8 +454,14 @@ class ScenarioRunner:
                            f'for a start at {self.scenario.start_time} s')
                 return []
             commands.append(self._plan(0, first, record.reference_position))
+        if self.servo_fault_step is not None:
+            self._end_after_fault()
+            return commands
         if record.state == STATE_FAULT:
-            self._fail(f'servo fault at step {step} during move {len(self._moves)}')
+            if self._first_injection is None or step < self._first_injection:
+                self._fail(f'servo fault at step {step} during move {len(self._moves)}')
+            else:
+                self._observe_fault(step)
             return commands
         current = self._moves[-1]
         planned = current.planned
@@ -393,13 +486,35 @@ class ScenarioRunner:
 
     def on_truth_record(self, record: TruthRecord) -> None:
         """Take one sample of the plant's truth."""
-        if not self.finished and self._truth.accept(record) \
-                and self._due is not None and record.step >= self._due:
-            self._evaluate_ready()
+        if not self.finished and self._truth.accept(record):
+            if self._due is not None and record.step >= self._due:
+                self._evaluate_ready()
+            if self.servo_fault_step is not None:
+                self._end_after_fault()
 
     def on_command_rejected(self, move_id: int, message: str) -> None:
         """The servo rejected a command: the scenario fails with its reason."""
         self._fail(f'move {move_id} rejected: {message}')
+
+    def abort(self, reason: str) -> None:
+        """The host could not carry the scenario out: it fails with this reason."""
+        self._fail(reason)
+
+    def _observe_fault(self, step: int) -> None:
+        """The servo reacted to an injected fault at step: record for scenario.observe
+        more, no further moves; the move it interrupted is not evaluated."""
+        self.servo_fault_step = step
+        self._final_step = step + self._steps(self.scenario.observe)
+        self._due = self._next_due()
+        self._end_after_fault()
+
+    def _end_after_fault(self) -> None:
+        """Finished once the records (and the truth) cover the observation."""
+        final = self._final_step
+        if self._due is None and self._servo.last_step >= final and (
+                not self._use_truth or (self._truth.last_step is not None
+                                        and self._truth.last_step >= final)):
+            self.finished = True
 
     def _evaluate_ready(self) -> None:
         """Evaluate, in order, the moves whose windows the records now cover."""
@@ -411,8 +526,17 @@ class ScenarioRunner:
             self._evaluated += 1
             if self._evaluated == len(self.scenario.moves):
                 self.finished = True
-            following = self._moves[self._evaluated:self._evaluated + 1]
-            self._due = following[0].window_end_step if following else None
+            self._due = self._next_due()
+
+    def _next_due(self) -> int | None:
+        """Window end of the next move to evaluate; None when unknown, or when the
+        window reaches the servo's fault (that move is not evaluated)."""
+        following = self._moves[self._evaluated:self._evaluated + 1]
+        due = following[0].window_end_step if following else None
+        if due is not None and self.servo_fault_step is not None \
+                and due >= self.servo_fault_step:
+            return None
+        return due
 
     def _evaluate(self, progress: _MoveProgress) -> MoveMetrics:
         first, last = progress.planned.start_step, progress.window_end_step
@@ -449,4 +573,4 @@ class ScenarioRunner:
             servo_digest=self._servo.digest(self._final_step),
             truth_digest=self._truth.digest(self._final_step) if self._use_truth else '',
             first_step=self._servo.first_step, last_step=self._final_step,
-            data_gaps=gaps)
+            data_gaps=gaps, servo_fault_step=self.servo_fault_step)

@@ -3,8 +3,11 @@
 The data flow per sample period k is the graph's: the plant's truth and encoder latch
 of k, the servo's control step k, the host's reaction to that step (commands queued
 for a later start step), then the plant's advance to k+1 with the servo's current.
-In sim-clock mode the graph must give bit-identical signals; test_equivalence checks it
-through the signal digests.
+An air rig's supply pressure reaches the servo as the plant node publishes it, a reading
+every air_pressure_period stamped with its instant (the servo uses a reading from the
+next step on), and the scenario's faults are scheduled in the plant as the host's
+FaultCommands would.  In sim-clock mode the graph must give bit-identical signals;
+test_graph_equals_in_process_loop checks it through the signal digests.
 """
 
 from __future__ import annotations
@@ -13,14 +16,17 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, load_rig, rig_file, \
     scenario_file
-from tpsys_host.scenario import PROFILES, PlannedCommand, Scenario, ScenarioResult, \
-    ScenarioRunner, load_scenario
-from ywagon_plant.plant_model import PlantSample, WagonPlant
+from tpsys_host.scenario import FAULTS, PROFILES, PlannedCommand, Scenario, ScenarioResult, \
+    ScenarioRunner, load_scenario, servo_fault_line
+from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
+from ywagon_servo.config import ServoLoopConfig
+from ywagon_servo.sampled_input import SampledInput
 from ywagon_servo.servo_core import MoveRequest, ServoController, ServoCycle
 
 
@@ -56,6 +62,28 @@ class SimulationRun:
         return 0.0 if self.wall_time <= 0.0 else self.steps * self.period / self.wall_time
 
 
+def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
+                  runner: ScenarioRunner) -> Callable[[int, int, bool], ServoCycle]:
+    """servo.update(step, ticks, signal_ok), given the air_pressure readings the plant node
+    would publish (every air_pressure_period, stamped with the instant) where they can
+    matter: an air supply that an injected loss lowers, or one below the servo's limit.
+    Otherwise the readings would all be the full supply and are left out (they cost 3 %
+    of the loop)."""
+    supply_can_fall = any(f.fault == FAULTS['air_pressure_loss'] for f in runner.faults) \
+        or rig.plant.air_supply_pressure < rig.servo.air_pressure_min
+    if plant.air_pressure is None or not supply_can_fall:
+        return servo.update
+    every = max(1, round(rig.plant_loop.air_pressure_period / rig.plant.sample_period))
+    period_ns = round(rig.servo.sample_period * 1e9)
+    readings = SampledInput(round(ServoLoopConfig().air_pressure_timeout * 1e9))
+
+    def control(step: int, ticks: int, signal_ok: bool) -> ServoCycle:
+        if step % every == 0:
+            readings.add(step * period_ns, plant.air_pressure)
+        return servo.update(step, ticks, signal_ok, readings.value_at(step * period_ns))
+    return control
+
+
 def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
              max_steps: int = 10_000_000, keep_records: bool = False) -> SimulationRun:
     """Run a scenario on a rig with the plant, servo and host cores in this process.
@@ -65,11 +93,14 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
     plant = WagonPlant(rig.plant)
     servo = ServoController(rig.servo)
     runner = ScenarioRunner(scenario, rig.servo.sample_period, use_truth=use_truth)
+    for fault in runner.faults:
+        plant.schedule_fault(fault.step, FaultKind(fault.fault), fault.inject)
+    control = _control_step(rig, plant, servo, runner)
     servo_records: list[ServoCycle] = []
     truth_records: list[PlantSample] = []
     # Bound methods in locals: the loop body runs some 10^4 times a simulated second.
     latch, advance = plant.latch, plant.update
-    control, on_truth, on_servo = servo.update, runner.on_truth_record, runner.on_servo_record
+    on_truth, on_servo = runner.on_truth_record, runner.on_servo_record
     started = time.perf_counter()
     step = 0
     truth = plant.truth()
@@ -101,6 +132,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     run = simulate(load_rig(rig_file(args.rig)), load_scenario(scenario_file(args.scenario)))
     print(format_table(run.result.moves))
+    fault_line = servo_fault_line(run.result.servo_fault_step, run.period)
+    if fault_line:
+        print(fault_line)
     print(f'{run.steps} steps in {run.wall_time:.2f} s: '
           f'{run.real_time_factor:.1f} x real time')
     for error in run.result.errors:
