@@ -8,7 +8,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 # shellcheck disable=SC1091
 . "$root/scripts/env.sh"
 orchestrate="$root/ros2_ws/install/tpsys_host/lib/tpsys_host/orchestrate"
-for case in "air_y smoke" "ball_y smoke"; do
+for case in "air_y smoke" "ball_y smoke" "air_y air_loss"; do
   read -r rig scenario <<< "$case"
   out="$root/test/bags/data/${rig}_${scenario}"
   rm -rf "$out"

@@ -18,7 +18,7 @@ from tpsys_host.simulation import simulate
 
 DATA = Path(__file__).resolve().parent / 'data'
 ORCHESTRATE = INSTALL / 'tpsys_host' / 'lib' / 'tpsys_host' / 'orchestrate'
-REGRESSION_CASES = [('air_y', 'smoke'), ('ball_y', 'smoke')]
+REGRESSION_CASES = [('air_y', 'smoke'), ('ball_y', 'smoke'), ('air_y', 'air_loss')]
 RERECORD = 'scripts/record_regression_bags.sh'
 
 
