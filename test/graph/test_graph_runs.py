@@ -15,7 +15,6 @@ from tpsys_host.orchestrator import REALTIME_PRIORITY, loop_cpus
 from tpsys_host.rigs import load_rig, rig_file, scenario_file
 from tpsys_host.scenario import load_scenario
 from tpsys_host.simulation import simulate
-from ywagon_plant.config import ATMOSPHERIC_PRESSURE
 
 ORCHESTRATE = INSTALL / 'tpsys_host' / 'lib' / 'tpsys_host' / 'orchestrate'
 
@@ -79,30 +78,21 @@ def test_graph_equals_in_process_loop(two_sim_runs):
 
 
 def test_an_air_supply_loss_is_stopped_in_the_graph_as_in_process(tmp_path):
-    """air_loss (thesis §8.2): the scenario cuts the supply at full speed; the servo
-    detects it and stops the wagon before the pads touch down.  The graph's run equals
-    the in-process loop bit for bit (the fault, the pressure readings and the stop), and
-    the wagon is at rest (reference) before the pressure reaches the lift pressure."""
+    """air_loss (thesis §8.2): the scenario's FaultCommand cuts the supply at full speed,
+    the servo detects it from the plant's air_pressure readings and stops the wagon.  The
+    graph equals the in-process loop bit for bit, the fault's step included (what the
+    stop does is checked on the in-process loop: test_fault_scenarios)."""
     code, summary, output = orchestrate(tmp_path, 'air_loss', '--scenario', 'air_loss')
     assert code == 0, output
     results = summary['results']
-    rig = load_rig(rig_file('air_y'))
-    run = simulate(rig, load_scenario(scenario_file('air_loss')), keep_records=True)
+    run = simulate(load_rig(rig_file('air_y')), load_scenario(scenario_file('air_loss')))
     assert results['ok'] and run.result.ok, output
     assert results['servo_fault_step'] == run.result.servo_fault_step is not None
     assert results['servo_digest'] == run.result.servo_digest
     assert results['truth_digest'] == run.result.truth_digest
+    assert results['last_step'] == run.result.last_step
     assert results['moves'] == []  # the move was interrupted: no metrics
-    fault_step = run.result.servo_fault_step
-    records = run.servo_records[fault_step:]
-    at_rest = next(r.step for r in records if r.reference_velocity == 0.0)
-    injected = round(0.3 / rig.servo.sample_period)
-    touchdown = injected + math.log(
-        (rig.plant.air_supply_pressure - ATMOSPHERIC_PRESSURE)
-        / (rig.plant.air_lift_pressure - ATMOSPHERIC_PRESSURE)
-    ) * rig.plant.air_pressure_time_constant / rig.servo.sample_period
-    assert injected < fault_step < at_rest < touchdown
-    assert all(r.reference_velocity >= 0.0 for r in records)
+    assert 'servo fault at step' in output
 
 
 def test_wall_clock_run_completes(tmp_path):

@@ -11,8 +11,8 @@ import pytest
 from tpsys_host.metrics import ErrorStatistic, MoveSignals, format_table, move_metrics, \
     settling_time
 from tpsys_host.rigs import scenario_file
-from tpsys_host.scenario import FAULTS, PlannedCommand, PlannedFault, ScenarioError, \
-    ScenarioFault, ScenarioMove, ScenarioRunner, load_scenario, parse_scenario
+from tpsys_host.scenario import FAULTS, REASON_FAULT_ACTIVE, PlannedCommand, PlannedFault, \
+    ScenarioError, ScenarioFault, ScenarioMove, ScenarioRunner, load_scenario, parse_scenario
 
 PERIOD = 420e-6
 UM = 1e-6
@@ -435,6 +435,75 @@ def test_a_move_evaluated_before_the_fault_keeps_its_metrics():
         runner.on_servo_record(servo_record(step, 2, MOVING if step < 480 else FAULT, 0.21))
     assert runner.result().servo_fault_step == 480
     assert [m.move_id for m in runner.result().moves] == [1]
+
+
+def test_a_command_refused_for_an_injected_fault_is_no_error_once_the_fault_shows():
+    """The next move's command was in flight when the injected fault came: the servo
+    refuses it (REASON_FAULT_ACTIVE); the fault records then end the scenario normally.
+    Without a fault in the records the refusal is an error."""
+    for fault_seen in (True, False):
+        runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False)
+        for step in range(500):
+            runner.on_servo_record(servo_record(step, 1 if step >= 238 else 0,
+                                                MOVING if step >= 238 else STANDSTILL))
+        runner.on_command_rejected(2, 'servo in fault (ENCODER); send STOP to clear it',
+                                   REASON_FAULT_ACTIVE)
+        assert not runner.finished
+        if fault_seen:
+            for step in range(500, 739):
+                runner.on_servo_record(servo_record(step, 1, FAULT))
+            assert runner.finished and runner.result().ok
+        else:
+            assert 'move 2 rejected' in runner.result().errors[0]
+
+
+def test_other_refusals_still_fail_a_fault_scenario():
+    """A refusal for another reason fails the scenario at once, faults or not."""
+    runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False)
+    runner.on_servo_record(servo_record(0))
+    runner.on_command_rejected(1, 'target outside travel', 3)
+    assert runner.finished and 'target outside travel' in runner.result().errors[0]
+
+
+def test_a_servo_fault_after_the_final_step_does_not_move_the_end():
+    """Servo records run ahead of the truth; a fault record past the final step (the
+    scenario is over once the truth catches up) is not observed."""
+    scenario = parse_scenario({'start_time': 0.05, 'moves': [{'by': 0.01, 'hold': 0.05}],
+                               'faults': [{'at': 0.5, 'fault': 'encoder_signal_lost'}]})
+    runner = ScenarioRunner(scenario, PERIOD, use_truth=True)
+    for step in range(119):
+        runner.on_servo_record(servo_record(step))
+    feed_move(runner, 119, 10, 1, 0.2, 0.21, 247, after=[])
+    runner.on_servo_record(servo_record(248, 1, FAULT, 0.21))
+    for step in range(249):
+        runner.on_truth_record(SimpleNamespace(
+            step=step, velocity=0.0, acceleration=0.0, position=0.0, current=0.0,
+            motor_force=0.0, friction_force=0.0, cogging_force=0.0, disturbance_force=0.0,
+            payload_displacement=0.0, scale_displacement=0.0, encoder_offset=0.0, stuck=False))
+    result = runner.result()
+    assert runner.finished and result.ok and result.servo_fault_step is None
+    assert result.last_step == 247 and [m.move_id for m in result.moves] == [1]
+
+
+def test_only_clearing_faults_leaves_a_servo_fault_an_error():
+    """A fault list that only clears injects nothing: a servo fault still fails."""
+    scenario = parse_scenario({'moves': [GOOD], 'faults': [
+        {'at': 0.2, 'fault': 'encoder_frozen', 'inject': False}]})
+    runner = ScenarioRunner(scenario, PERIOD, use_truth=False)
+    for step in range(500):
+        runner.on_servo_record(servo_record(step))
+    runner.on_servo_record(servo_record(500, 0, FAULT))
+    assert runner.finished and not runner.result().ok
+
+
+def test_a_late_start_shifts_the_faults_with_the_first_move():
+    """Wall clock, first record at step 300: the first move starts at 300 + lead instead
+    of 238, and the fault (planned at 476) moves by the same 181 steps."""
+    runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False, late_start=True)
+    (command,) = runner.on_servo_record(servo_record(300))
+    assert command.start_step == 300 + runner.lead_steps
+    assert runner.faults == [PlannedFault(FAULTS['air_pressure_loss'], True,
+                                          476 + command.start_step - 238)]
 
 
 @pytest.mark.parametrize('faults, words', [

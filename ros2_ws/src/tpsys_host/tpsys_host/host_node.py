@@ -4,6 +4,7 @@ Topics (relative, under the node's namespace, default /ywagon):
   pub move_command  (ywagon_msgs/MoveCommand)   one per move, with its start time
   pub fault_command (ywagon_msgs/FaultCommand)  the scenario's faults, each with its start
                     time, sent once the plant subscribes and a servo record has come
+                    (in sim mode command_horizon holds the servo until then)
   pub command_horizon (ywagon_msgs/CommandHorizon)  after each batch: the steps the servo
                     may run (a servo with wait_for_host waits for it in sim mode)
   sub servo_state_batch  (ywagon_msgs/ServoStateBatch)  the servo's per-cycle log
@@ -94,6 +95,7 @@ class HostNode(Node):
         self._command_pub = self.create_publisher(MoveCommand, 'move_command', COMMAND_QOS)
         self._fault_pub = self.create_publisher(FaultCommand, 'fault_command', COMMAND_QOS)
         self._faults_sent = False
+        self._newest_record: tuple | None = None
         self._horizon_pub = self.create_publisher(CommandHorizon, 'command_horizon',
                                                   STATUS_QOS)
         self._commands_sent = 0
@@ -117,12 +119,15 @@ class HostNode(Node):
         for raw, received_ns in self._states.take_all():
             records = self._state_layout.decode_records(raw)
             self._timing.add_records(records, received_ns * 1e-9)
-            if records and not self._faults_sent:
-                self._send_faults(records[-1])
             for record in records:
                 self._on_state(record)
             if records and records[-1].step > self._last_step:
-                self._last_step = records[-1].step
+                self._last_step, self._newest_record = records[-1].step, records[-1]
+                if self._faults_sent:  # else the servo waits (at most a lead past step 0)
+                    self._publish_horizon()
+        if not self._faults_sent and self._newest_record is not None:
+            self._send_faults(self._newest_record)
+            if self._faults_sent:
                 self._publish_horizon()
         if self._truths is not None:
             on_truth_record = self._runner.on_truth_record
@@ -134,9 +139,7 @@ class HostNode(Node):
     def _on_state(self, record: tuple) -> None:
         """One ServoState record (attributes named as the message's fields)."""
         for command in self._runner.on_servo_record(record):
-            # The record's stamp is its sample instant: sim time, or in wall mode the
-            # servo's system clock at that step (the batch brought it some ms later).
-            start_ns = record.stamp_ns + (command.start_step - record.step) * self._period_ns
+            start_ns = self._start_ns(record, command.start_step)
             move = command.move
             if self._command_pub.get_subscription_count() == 0:
                 self.get_logger().error(
@@ -152,6 +155,11 @@ class HostNode(Node):
                 cruise_velocity=move.cruise_velocity, window_start=move.window_start,
                 window_end=move.window_end))
 
+    def _start_ns(self, record: tuple, step: int) -> int:
+        """Time of a later step from a record's stamp, its sample instant: sim time, or in
+        wall mode the servo's system clock at that step (the batch came some ms later)."""
+        return record.stamp_ns + (step - record.step) * self._period_ns
+
     def _send_faults(self, record: tuple) -> None:
         """The scenario's fault commands, timed from a servo record's stamp (as moves are),
         once the plant subscribes; the scenario fails if that is too late for one."""
@@ -159,17 +167,19 @@ class HostNode(Node):
         if faults and self._fault_pub.get_subscription_count() == 0:
             return  # try again with the next records
         self._faults_sent = True
-        # the servo may run up to a lead past the newest record (command_horizon)
+        # the plant may be up to a lead past the newest record
         late = [fault.step for fault in faults
                 if fault.step <= record.step + self._runner.lead_steps]
         if late:
-            self._runner.abort(f'the plant subscribed to fault_command only at step '
-                               f'{record.step}, too late for the fault at step {late[0]}')
+            self._runner.abort(
+                f'the faults could not be sent a lead ahead of the loop: the newest record '
+                f'is step {record.step}, the first fault step {late[0]} (the host saw the '
+                'servo or the plant subscribed too late)')
             return
         for fault in faults:
-            start_ns = record.stamp_ns + (fault.step - record.step) * self._period_ns
-            self._fault_pub.publish(FaultCommand(fault=fault.fault, inject=fault.inject,
-                                                 start_time=time_from_ns(start_ns)))
+            self._fault_pub.publish(FaultCommand(
+                fault=fault.fault, inject=fault.inject,
+                start_time=time_from_ns(self._start_ns(record, fault.step))))
 
     def _publish_horizon(self) -> None:
         """Promise: every command still to come starts after the newest record + the lead."""
@@ -182,7 +192,8 @@ class HostNode(Node):
         if (msg.command_result == ServoStatus.COMMAND_REJECTED
                 and msg.command_move_id in self._planned_ids):
             self._planned_ids.discard(msg.command_move_id)
-            self._runner.on_command_rejected(msg.command_move_id, msg.command_message)
+            self._runner.on_command_rejected(msg.command_move_id, msg.command_message,
+                                             msg.command_reason)
             self._finish_if_done()
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:

@@ -31,7 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tpsys_host.metrics import format_table
-from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, load_rig, rig_file, scenario_file
+from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, check_scenario_on_rig, load_rig, \
+    rig_file, scenario_file
 from tpsys_host.scenario import ScenarioError, load_scenario, servo_fault_line
 from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
 from ywagon_common.parameters import ParameterError
@@ -275,6 +276,7 @@ def run(args: argparse.Namespace) -> int:
     scenario_path = scenario_file(args.scenario)
     rig = load_rig(rig_path, NAMESPACE)  # fail early, with the parameter's name
     scenario = load_scenario(scenario_path)
+    check_scenario_on_rig(scenario, rig)
     log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='ywagon-run-'))
     log_dir.mkdir(parents=True, exist_ok=True)
     results_path = log_dir / 'host_results.json'

@@ -14,8 +14,9 @@ from pathlib import Path
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.parameters import ParameterError, build_config, load_parameters_file, \
     parameter_fields
+from tpsys_host.scenario import Scenario, ScenarioError
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
-from ywagon_servo.config import ServoConfig
+from ywagon_servo.config import ServoConfig, ServoLoopConfig
 
 RIGS = ('air_y', 'ball_y', 'x_axis')
 DEFAULT_RIG = 'air_y'
@@ -73,6 +74,7 @@ class Rig:
     plant: PlantConfig
     plant_loop: PlantLoopConfig
     servo: ServoConfig
+    servo_loop: ServoLoopConfig
     loop: LoopConfig
 
 
@@ -85,7 +87,7 @@ def load_rig(path: str | Path, namespace: str = '/ywagon') -> Rig:
     servo_values = load_parameters_file(path, f'{namespace}/servo')
     for node, values, known in (
             ('plant', plant_values, _names(PlantConfig, PlantLoopConfig, LoopConfig)),
-            ('servo', servo_values, _names(ServoConfig, LoopConfig))):
+            ('servo', servo_values, _names(ServoConfig, ServoLoopConfig, LoopConfig))):
         unknown = sorted(set(values) - known - _ROS_PARAMETERS)
         if unknown:
             raise ParameterError(unknown[0], values[unknown[0]],
@@ -98,4 +100,14 @@ def load_rig(path: str | Path, namespace: str = '/ywagon') -> Rig:
     return Rig(plant=subset(PlantConfig, plant_values),
                plant_loop=subset(PlantLoopConfig, plant_values),
                servo=subset(ServoConfig, servo_values),
+               servo_loop=subset(ServoLoopConfig, servo_values),
                loop=subset(LoopConfig, servo_values))
+
+
+def check_scenario_on_rig(scenario: Scenario, rig: Rig) -> None:
+    """Raise ScenarioError for a scenario fault the rig cannot have (an air-supply loss
+    without air bearings: the plant would ignore it and the scenario run without it)."""
+    if not rig.plant.air_bearings and any(f.fault == 'air_pressure_loss'
+                                          for f in scenario.faults):
+        raise ScenarioError(f"scenario '{scenario.name}' cuts the air supply, but the rig "
+                            'has no air bearings (air_bearings is false)')

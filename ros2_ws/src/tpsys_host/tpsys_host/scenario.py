@@ -21,9 +21,11 @@ from step 0, and then expects the servo to react:
       - {at: 0.3, fault: air_pressure_loss}          # inject: true (default) or false
     observe: 0.6              # s of records after the servo's fault, then the end
 
-A servo fault after the first injection is then no error: the scenario ends ``observe``
-after it, the move it interrupted has no metrics, and the result gives its step
-(``servo_fault_step``).
+Faults come at least EARLIEST_FAULT after step 0.  A servo fault after the first
+injection (and before the scenario's end) is then no error: the scenario ends
+``observe`` after it, the move whose window it falls in (its motion or its hold) has no
+metrics, later moves are not sent, and the result gives its step (``servo_fault_step``).
+With a late start (wall clock) the faults shift with the first move.
 
 :class:`ScenarioRunner` is the TPSys side as a plain class: it is fed the servo's
 per-cycle records (and optionally the plant's truth), says which commands to send
@@ -46,6 +48,7 @@ import numpy as np
 import yaml
 
 from tpsys_host.metrics import MoveMetrics, MoveSignals, move_metrics
+from ywagon_plant.plant_model import FaultKind
 
 #: Scenario profile names -> ywagon_msgs/MoveCommand PROFILE_* values.
 PROFILES = {'point_to_point': 0, 'constant_velocity': 1, 'cat_ear': 2}
@@ -60,9 +63,10 @@ MAXIMUM_MOVE_TIME = 60.0
 #: Earliest time of a scenario fault, s: the host sends the faults a lead ahead of the
 #: first batch of records it sees.
 EARLIEST_FAULT = 2 * MINIMUM_LEAD
-#: Scenario fault names -> ywagon_msgs/FaultCommand FAULT_* values.
-FAULTS = {'encoder_signal_lost': 1, 'encoder_frozen': 2, 'air_pressure_loss': 3,
-          'amplifier_disabled': 4}
+#: Scenario fault names -> ywagon_msgs/FaultCommand FAULT_* values (= FaultKind's).
+FAULTS = {kind.name.lower(): int(kind) for kind in FaultKind}
+#: ServoStatus.REASON_FAULT_ACTIVE: a command refused because the servo is in fault.
+REASON_FAULT_ACTIVE = 6
 
 
 class ScenarioError(ValueError):
@@ -405,6 +409,9 @@ class ScenarioRunner:
         self._first_injection = min(injections) if injections else None
         #: The step of the servo's first fault record, when the scenario injected one.
         self.servo_fault_step: int | None = None
+        #: Commands the servo refused for a fault, after an injection: an error unless
+        #: its fault shows in the records (a command in flight when the fault came).
+        self._refused_in_fault: list[str] = []
         self._servo = _Channel(servo_record_bytes, _SERVO_ROW)
         self._truth = _Channel(truth_record_bytes, _TRUTH_ROW)
         self._moves: list[_MoveProgress] = []
@@ -448,16 +455,23 @@ class ScenarioRunner:
             return []
         commands = []
         if not self._moves:
-            first = max(self._steps(self.scenario.start_time), step + self._lead_steps)
-            if first > self._steps(self.scenario.start_time) and not self._late_start:
+            planned_start = self._steps(self.scenario.start_time)
+            first = max(planned_start, step + self._lead_steps)
+            if first > planned_start and not self._late_start:
                 self._fail(f'the host saw the servo first at step {step}, too late '
                            f'for a start at {self.scenario.start_time} s')
                 return []
+            if first > planned_start:  # a late start: the faults move with the first move
+                self.faults = [PlannedFault(f.fault, f.inject, f.step + first - planned_start)
+                               for f in self.faults]
+                injections = [f.step for f in self.faults if f.inject]
+                self._first_injection = min(injections) if injections else None
             commands.append(self._plan(0, first, record.reference_position))
         if self.servo_fault_step is not None:
             self._end_after_fault()
             return commands
-        if record.state == STATE_FAULT:
+        if record.state == STATE_FAULT and (self._final_step is None
+                                            or step <= self._final_step):
             if self._first_injection is None or step < self._first_injection:
                 self._fail(f'servo fault at step {step} during move {len(self._moves)}')
             else:
@@ -492,9 +506,16 @@ class ScenarioRunner:
             if self.servo_fault_step is not None:
                 self._end_after_fault()
 
-    def on_command_rejected(self, move_id: int, message: str) -> None:
-        """The servo rejected a command: the scenario fails with its reason."""
-        self._fail(f'move {move_id} rejected: {message}')
+    def on_command_rejected(self, move_id: int, message: str, reason: int = 0) -> None:
+        """The servo rejected a command (reason: ServoStatus REASON_*): the scenario fails
+        with its message.  Not yet when the servo refused it for a fault after an
+        injection: the command was in flight when an injected fault came, and the
+        records show the fault (an error only if they never do)."""
+        refusal = f'move {move_id} rejected: {message}'
+        if reason == REASON_FAULT_ACTIVE and self._first_injection is not None:
+            self._refused_in_fault.append(refusal)
+            return
+        self._fail(refusal)
 
     def abort(self, reason: str) -> None:
         """The host could not carry the scenario out: it fails with this reason."""
@@ -510,17 +531,18 @@ class ScenarioRunner:
 
     def _end_after_fault(self) -> None:
         """Finished once the records (and the truth) cover the observation."""
-        final = self._final_step
-        if self._due is None and self._servo.last_step >= final and (
-                not self._use_truth or (self._truth.last_step is not None
-                                        and self._truth.last_step >= final)):
+        if self._due is None and self._covered(self._final_step):
             self.finished = True
+
+    def _covered(self, step: int) -> bool:
+        """True when the servo records (and the truth, if used) have reached step."""
+        return self._servo.last_step >= step and (
+            not self._use_truth or (self._truth.last_step is not None
+                                    and self._truth.last_step >= step))
 
     def _evaluate_ready(self) -> None:
         """Evaluate, in order, the moves whose windows the records now cover."""
-        while self._due is not None and self._servo.last_step >= self._due and (
-                not self._use_truth or (self._truth.last_step is not None
-                                        and self._truth.last_step >= self._due)):
+        while self._due is not None and self._covered(self._due):
             progress = self._moves[self._evaluated]
             progress.metrics = self._evaluate(progress)
             self._evaluated += 1
@@ -564,6 +586,8 @@ class ScenarioRunner:
         """The outcome so far (complete once finished); missing records are an error."""
         gaps = self._servo.gaps + self._truth.gaps
         errors = list(self._errors)
+        if self.servo_fault_step is None:
+            errors += self._refused_in_fault
         if gaps:
             errors.append(f'{gaps} gaps in the recorded signals: metrics are incomplete')
         return ScenarioResult(

@@ -20,12 +20,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from tpsys_host.metrics import format_table
-from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, load_rig, rig_file, \
-    scenario_file
-from tpsys_host.scenario import FAULTS, PROFILES, PlannedCommand, Scenario, ScenarioResult, \
-    ScenarioRunner, load_scenario, servo_fault_line
+from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_on_rig, \
+    load_rig, rig_file, scenario_file
+from tpsys_host.scenario import FAULTS, PROFILES, PlannedCommand, Scenario, ScenarioError, \
+    ScenarioResult, ScenarioRunner, load_scenario, servo_fault_line
+from ywagon_common.parameters import ParameterError
 from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
-from ywagon_servo.config import ServoLoopConfig
 from ywagon_servo.sampled_input import SampledInput
 from ywagon_servo.servo_core import MoveRequest, ServoController, ServoCycle
 
@@ -66,16 +66,17 @@ def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
                   runner: ScenarioRunner) -> Callable[[int, int, bool], ServoCycle]:
     """servo.update(step, ticks, signal_ok), given the air_pressure readings the plant node
     would publish (every air_pressure_period, stamped with the instant) where they can
-    matter: an air supply that an injected loss lowers, or one below the servo's limit.
-    Otherwise the readings would all be the full supply and are left out (they cost 3 %
-    of the loop)."""
+    matter: an air supply that an injected loss lowers, one below the servo's limit, or
+    readings further apart than the servo's timeout.  Otherwise they would all be the
+    full supply, fresh, and are left out (they cost 3 % of the loop)."""
+    readings = SampledInput(round(rig.servo_loop.air_pressure_timeout * 1e9))
     supply_can_fall = any(f.fault == FAULTS['air_pressure_loss'] for f in runner.faults) \
-        or rig.plant.air_supply_pressure < rig.servo.air_pressure_min
+        or rig.plant.air_supply_pressure < rig.servo.air_pressure_min \
+        or rig.plant_loop.air_pressure_period > rig.servo_loop.air_pressure_timeout
     if plant.air_pressure is None or not supply_can_fall:
         return servo.update
     every = max(1, round(rig.plant_loop.air_pressure_period / rig.plant.sample_period))
     period_ns = round(rig.servo.sample_period * 1e9)
-    readings = SampledInput(round(ServoLoopConfig().air_pressure_timeout * 1e9))
 
     def control(step: int, ticks: int, signal_ok: bool) -> ServoCycle:
         if step % every == 0:
@@ -89,7 +90,9 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
     """Run a scenario on a rig with the plant, servo and host cores in this process.
 
     keep_records: also return every servo cycle and plant sample (for comparisons).
+    Raises ScenarioError for a fault the rig cannot have.
     """
+    check_scenario_on_rig(scenario, rig)
     plant = WagonPlant(rig.plant)
     servo = ServoController(rig.servo)
     runner = ScenarioRunner(scenario, rig.servo.sample_period, use_truth=use_truth)
@@ -115,7 +118,8 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
         for command in on_servo(cycle):
             response = servo.submit(move_request(command), step)
             if not response.accepted:
-                runner.on_command_rejected(command.move_id, response.message)
+                runner.on_command_rejected(command.move_id, response.message,
+                                           int(response.reason))
         truth = advance(cycle.current_command, cycle.amplifier_enable)
         step += 1
     loop_time = time.perf_counter() - started
@@ -130,7 +134,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--scenario', default=DEFAULT_SCENARIO, help='scenario name or file')
     parser.add_argument('--results', help='write the results JSON here')
     args = parser.parse_args(argv)
-    run = simulate(load_rig(rig_file(args.rig)), load_scenario(scenario_file(args.scenario)))
+    try:
+        run = simulate(load_rig(rig_file(args.rig)),
+                       load_scenario(scenario_file(args.scenario)))
+    except (ParameterError, ScenarioError, FileNotFoundError) as err:
+        print(f'error: {err}', file=sys.stderr)
+        return 2
     print(format_table(run.result.moves))
     fault_line = servo_fault_line(run.result.servo_fault_step, run.period)
     if fault_line:

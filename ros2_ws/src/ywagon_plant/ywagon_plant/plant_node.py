@@ -169,7 +169,12 @@ class PlantNode(Node):
         start_ns = time_to_ns(msg.start_time)
         if start_ns > 0:
             if self._sim:
-                step = max(step, self._timebase.first_step_at_or_after(start_ns))
+                wanted = self._timebase.first_step_at_or_after(start_ns)
+                if wanted < step:
+                    self.get_logger().warning(
+                        f'fault command {kind.name} for step {wanted} arrived at step {step}: '
+                        'applied late (a sim run with it is not reproducible)')
+                step = max(step, wanted)
             else:
                 delay_ns = start_ns - self.get_clock().now().nanoseconds
                 step += max(0, -(-delay_ns // self._timebase.period_ns))
