@@ -165,7 +165,9 @@ class HostNode(Node):
         once the plant subscribes; the scenario fails if that is too late for one."""
         faults = self._runner.faults
         if faults and self._fault_pub.get_subscription_count() == 0:
-            return  # try again with the next records
+            self.get_logger().warning('waiting for the plant to subscribe to fault_command',
+                                      throttle_duration_sec=1.0)
+            return  # try again at the next poll
         self._faults_sent = True
         # the plant may be up to a lead past the newest record
         late = [fault.step for fault in faults
