@@ -416,7 +416,7 @@ class ScenarioRunner:
         self._truth = _Channel(truth_record_bytes, _TRUTH_ROW)
         self._moves: list[_MoveProgress] = []
         self._evaluated = 0         # the moves evaluated so far, in order
-        self._due: int | None = None    # window end of the next move to evaluate, once known
+        self._due: int | None = None    # the next step to evaluate at (see _next_due)
         self._errors: list[str] = []
         #: True when every move is evaluated or the scenario failed (a plain attribute,
         #: not a property: the in-process loop reads it every period).
@@ -467,11 +467,9 @@ class ScenarioRunner:
                 injections = [f.step for f in self.faults if f.inject]
                 self._first_injection = min(injections) if injections else None
             commands.append(self._plan(0, first, record.reference_position))
-        if self.servo_fault_step is not None:
-            self._end_after_fault()
-            return commands
-        if record.state == STATE_FAULT and (self._final_step is None
-                                            or step <= self._final_step):
+        observing = self.servo_fault_step is not None  # only the end is awaited then
+        if record.state == STATE_FAULT and not observing and (
+                self._final_step is None or step <= self._final_step):
             if self._first_injection is None or step < self._first_injection:
                 self._fail(f'servo fault at step {step} during move {len(self._moves)}')
             else:
@@ -479,7 +477,8 @@ class ScenarioRunner:
             return commands
         current = self._moves[-1]
         planned = current.planned
-        if current.reference_end_step is None and step >= planned.start_step:
+        if current.reference_end_step is None and step >= planned.start_step \
+                and not observing:
             if record.move_id == planned.move_id and record.state != STATE_MOVING:
                 current.reference_end_step = step
                 # (load_scenario already refuses a hold below the lead)
@@ -500,11 +499,9 @@ class ScenarioRunner:
 
     def on_truth_record(self, record: TruthRecord) -> None:
         """Take one sample of the plant's truth."""
-        if not self.finished and self._truth.accept(record):
-            if self._due is not None and record.step >= self._due:
-                self._evaluate_ready()
-            if self.servo_fault_step is not None:
-                self._end_after_fault()
+        if not self.finished and self._truth.accept(record) \
+                and self._due is not None and record.step >= self._due:
+            self._evaluate_ready()
 
     def on_command_rejected(self, move_id: int, message: str, reason: int = 0) -> None:
         """The servo rejected a command (reason: ServoStatus REASON_*): the scenario fails
@@ -527,12 +524,6 @@ class ScenarioRunner:
         self.servo_fault_step = step
         self._final_step = step + self._steps(self.scenario.observe)
         self._due = self._next_due()
-        self._end_after_fault()
-
-    def _end_after_fault(self) -> None:
-        """Finished once the records (and the truth) cover the observation."""
-        if self._due is None and self._covered(self._final_step):
-            self.finished = True
 
     def _covered(self, step: int) -> bool:
         """True when the servo records (and the truth, if used) have reached step."""
@@ -541,8 +532,12 @@ class ScenarioRunner:
                                     and self._truth.last_step >= step))
 
     def _evaluate_ready(self) -> None:
-        """Evaluate, in order, the moves whose windows the records now cover."""
+        """Evaluate, in order, the moves whose windows the records now cover; after the
+        servo's fault, end the scenario once they cover its observation."""
         while self._due is not None and self._covered(self._due):
+            if self.servo_fault_step is not None and self._due == self._final_step:
+                self.finished = True
+                return
             progress = self._moves[self._evaluated]
             progress.metrics = self._evaluate(progress)
             self._evaluated += 1
@@ -551,13 +546,14 @@ class ScenarioRunner:
             self._due = self._next_due()
 
     def _next_due(self) -> int | None:
-        """Window end of the next move to evaluate; None when unknown, or when the
-        window reaches the servo's fault (that move is not evaluated)."""
+        """The next step at which to evaluate: the next move's window end (None while
+        unknown), or after the servo's fault the end of its observation (a move whose
+        window reaches the fault is not evaluated)."""
         following = self._moves[self._evaluated:self._evaluated + 1]
         due = following[0].window_end_step if following else None
-        if due is not None and self.servo_fault_step is not None \
-                and due >= self.servo_fault_step:
-            return None
+        if self.servo_fault_step is not None and (due is None
+                                                  or due >= self.servo_fault_step):
+            return self._final_step
         return due
 
     def _evaluate(self, progress: _MoveProgress) -> MoveMetrics:
