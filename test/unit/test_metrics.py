@@ -11,8 +11,9 @@ import pytest
 from tpsys_host.metrics import ErrorStatistic, MoveSignals, format_table, move_metrics, \
     settling_time
 from tpsys_host.rigs import scenario_file
-from tpsys_host.scenario import FAULTS, REASON_FAULT_ACTIVE, PlannedCommand, PlannedFault, \
-    ScenarioError, ScenarioFault, ScenarioMove, ScenarioRunner, load_scenario, parse_scenario
+from tpsys_host.scenario import FAULTS, PlannedCommand, PlannedFault, ScenarioError, \
+    ScenarioFault, ScenarioMove, ScenarioRunner, load_scenario, parse_scenario
+from ywagon_servo.servo_core import Reason
 
 PERIOD = 420e-6
 UM = 1e-6
@@ -447,7 +448,7 @@ def test_a_command_refused_for_an_injected_fault_is_no_error_once_the_fault_show
             runner.on_servo_record(servo_record(step, 1 if step >= 238 else 0,
                                                 MOVING if step >= 238 else STANDSTILL))
         runner.on_command_rejected(2, 'servo in fault (ENCODER); send STOP to clear it',
-                                   REASON_FAULT_ACTIVE)
+                                   Reason.FAULT_ACTIVE)
         assert not runner.finished
         if fault_seen:
             for step in range(500, 739):

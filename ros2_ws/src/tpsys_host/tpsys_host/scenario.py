@@ -49,6 +49,7 @@ import yaml
 
 from tpsys_host.metrics import MoveMetrics, MoveSignals, move_metrics
 from ywagon_plant.plant_model import FaultKind
+from ywagon_servo.servo_core import Reason
 
 #: Scenario profile names -> ywagon_msgs/MoveCommand PROFILE_* values.
 PROFILES = {'point_to_point': 0, 'constant_velocity': 1, 'cat_ear': 2}
@@ -65,8 +66,6 @@ MAXIMUM_MOVE_TIME = 60.0
 EARLIEST_FAULT = 2 * MINIMUM_LEAD
 #: Scenario fault names -> ywagon_msgs/FaultCommand FAULT_* values (= FaultKind's).
 FAULTS = {kind.name.lower(): int(kind) for kind in FaultKind}
-#: ServoStatus.REASON_FAULT_ACTIVE: a command refused because the servo is in fault.
-REASON_FAULT_ACTIVE = 6
 
 
 class ScenarioError(ValueError):
@@ -402,11 +401,7 @@ class ScenarioRunner:
         self._late_start = late_start
         self._settle_window = settle_window
         self._lead_steps = self._steps(MINIMUM_LEAD)
-        #: The scenario's fault commands, to send before their steps.
-        self.faults = [PlannedFault(FAULTS[f.fault], f.inject, self._steps(f.at))
-                       for f in scenario.faults]
-        injections = [f.step for f in self.faults if f.inject]
-        self._first_injection = min(injections) if injections else None
+        self._plan_faults(0)
         #: The step of the servo's first fault record, when the scenario injected one.
         self.servo_fault_step: int | None = None
         #: Commands the servo refused for a fault, after an injection: an error unless
@@ -438,6 +433,14 @@ class ScenarioRunner:
         """Last step of the scenario, once known."""
         return self._final_step
 
+    def _plan_faults(self, delay: int) -> None:
+        """The scenario's fault commands (self.faults, to send before their steps), delay
+        steps after their times, and the first injection's step."""
+        self.faults = [PlannedFault(FAULTS[f.fault], f.inject, self._steps(f.at) + delay)
+                       for f in self.scenario.faults]
+        injections = [f.step for f in self.faults if f.inject]
+        self._first_injection = min(injections) if injections else None
+
     def _steps(self, seconds: float) -> int:
         return max(1, round(seconds / self._period))
 
@@ -462,10 +465,7 @@ class ScenarioRunner:
                            f'for a start at {self.scenario.start_time} s')
                 return []
             if first > planned_start:  # a late start: the faults move with the first move
-                self.faults = [PlannedFault(f.fault, f.inject, f.step + first - planned_start)
-                               for f in self.faults]
-                injections = [f.step for f in self.faults if f.inject]
-                self._first_injection = min(injections) if injections else None
+                self._plan_faults(first - planned_start)
             commands.append(self._plan(0, first, record.reference_position))
         observing = self.servo_fault_step is not None  # only the end is awaited then
         if record.state == STATE_FAULT and not observing and (
@@ -509,7 +509,7 @@ class ScenarioRunner:
         injection: the command was in flight when an injected fault came, and the
         records show the fault (an error only if they never do)."""
         refusal = f'move {move_id} rejected: {message}'
-        if reason == REASON_FAULT_ACTIVE and self._first_injection is not None:
+        if reason == Reason.FAULT_ACTIVE and self._first_injection is not None:
             self._refused_in_fault.append(refusal)
             return
         self._fail(refusal)

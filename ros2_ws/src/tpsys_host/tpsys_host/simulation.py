@@ -69,7 +69,6 @@ def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
     matter: an air supply that an injected loss lowers, one below the servo's limit, or
     readings further apart than the servo's timeout.  Otherwise they would all be the
     full supply, fresh, and are left out (they cost 3 % of the loop)."""
-    readings = SampledInput(round(rig.servo_loop.air_pressure_timeout * 1e9))
     supply_can_fall = any(f.fault == FAULTS['air_pressure_loss'] for f in runner.faults) \
         or rig.plant.air_supply_pressure < rig.servo.air_pressure_min \
         or rig.plant_loop.air_pressure_period > rig.servo_loop.air_pressure_timeout
@@ -77,6 +76,7 @@ def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
         return servo.update
     every = max(1, round(rig.plant_loop.air_pressure_period / rig.plant.sample_period))
     period_ns = round(rig.servo.sample_period * 1e9)
+    readings = SampledInput(round(rig.servo_loop.air_pressure_timeout * 1e9))
 
     def control(step: int, ticks: int, signal_ok: bool) -> ServoCycle:
         if step % every == 0:
