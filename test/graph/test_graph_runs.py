@@ -154,6 +154,9 @@ def test_rejected_move_fails_the_scenario_with_the_reason(tmp_path):
     errors = summary['results']['errors']
     assert errors and 'outside travel' in errors[0], errors
     assert summary['exit_codes']['servo'] == 0 and summary['exit_codes']['plant'] == 0
+    # the orchestrator passes on what the nodes logged as errors, naming the node
+    assert any(line.startswith('host: [ERROR]') and 'outside travel' in line
+               for line in output.splitlines()), output
 
 
 def test_bad_rig_parameter_is_reported_before_any_node_starts(tmp_path):

@@ -49,9 +49,9 @@ class Driver:
         self.node.create_subscription(ServoStatus, 'servo_status', self.statuses.append,
                                       STATUS_QOS)
 
-    def sample(self, step: int, ticks: int) -> None:
-        """Publish the clock of step, then its encoder sample."""
-        stamp = time_from_ns(EPOCH_NS + step * PERIOD_NS)
+    def sample(self, step: int, ticks: int, delay_ns: int = 0) -> None:
+        """Publish the clock of step, then its encoder sample (stamped delay_ns late)."""
+        stamp = time_from_ns(EPOCH_NS + step * PERIOD_NS + delay_ns)
         self.clock_pub.publish(Clock(clock=stamp))
         msg = EncoderSample(step=step, ticks=ticks)
         msg.header.stamp = stamp
@@ -71,11 +71,11 @@ def graph():
             driver.node.destroy_node()
 
 
-def run_step(executor, driver, step: int, ticks: int) -> CurrentReference:
+def run_step(executor, driver, step: int, ticks: int, delay_ns: int = 0) -> CurrentReference:
     """Send one sample (resending while DDS matches) and wait for the servo's answer."""
     count = len(driver.references)
     for _ in range(50):
-        driver.sample(step, ticks)
+        driver.sample(step, ticks, delay_ns)
         if spin_until(executor, lambda: len(driver.references) > count, timeout=0.2):
             break
     assert len(driver.references) > count, f'no answer to step {step}'
@@ -218,6 +218,43 @@ def test_an_air_supply_below_its_limit_latches_the_fault_and_keeps_the_output_on
                 s.command_move_id == 6 for s in driver.statuses))
             answered = next(s for s in driver.statuses if s.command_move_id == 6)
             assert answered.command_reason == ServoStatus.REASON_FAULT_ACTIVE
+        finally:
+            executor.shutdown()
+            servo.destroy_node()
+            driver.node.destroy_node()
+
+
+def test_in_wall_mode_air_readings_age_in_control_steps_not_in_stamps():
+    """Wall mode: a reading counts from the step after its arrival and is stale once it is
+    older than air_pressure_timeout in control steps.  The plant stalls 0.4 s (forty
+    timeouts) after step 0: by the stamps the reading would be stale at step 1, but the
+    rig's time paused with the plant.  It is stale at the step by which the timeout's
+    worth of steps (10 ms: 23.8 periods) has passed since its arrival before step 0: 23."""
+    with private_context() as (context, _domain):
+        servo = ServoNode(context=context, parameter_overrides=[
+            Parameter('clock_mode', value='wall'), Parameter('air_pressure_min', value=6.0e5),
+            Parameter('air_pressure_timeout', value=0.01)])
+        driver = Driver(context)
+        pressure_pub = driver.node.create_publisher(FluidPressure, 'air_pressure', STATUS_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(servo)
+        executor.add_node(driver.node)
+        try:
+            assert spin_until(executor, lambda: driver.encoder_pub.get_subscription_count() > 0
+                              and pressure_pub.get_subscription_count() > 0
+                              and driver.node.count_publishers('current_reference') > 0)
+            good = FluidPressure(fluid_pressure=7.0e5)
+            good.header.stamp = time_from_ns(EPOCH_NS)
+            pressure_pub.publish(good)
+            assert spin_until(executor, lambda: servo._air_pressure.newest == 7.0e5)
+            run_step(executor, driver, 0, 0)
+            for step in range(1, 26):
+                run_step(executor, driver, step, 0, delay_ns=400_000_000)
+            assert spin_until(executor, lambda: any(
+                s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in driver.statuses))
+            status = next(s for s in driver.statuses
+                          if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
+            assert status.step == 23 and 'readings stopped' in status.fault_message
         finally:
             executor.shutdown()
             servo.destroy_node()

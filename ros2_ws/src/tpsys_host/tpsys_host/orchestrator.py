@@ -148,6 +148,11 @@ class NodeProcess:
             time.sleep(0.02)
         return self.exit_code
 
+    def errors(self, limit: int = 5) -> list[str]:
+        """The node's first ERROR and FATAL log lines (at most limit)."""
+        lines = self.stderr.read_text(errors='replace').splitlines()
+        return [line for line in lines if line.startswith(('[ERROR]', '[FATAL]'))][:limit]
+
     def tail(self, lines: int = 20) -> str:
         """The last lines of the node's stderr (and stdout if stderr is empty)."""
         text = self.stderr.read_text(errors='replace').strip() \
@@ -375,6 +380,11 @@ def run(args: argparse.Namespace) -> int:
     if summary.get('results') and not summary['results']['ok']:
         for error in summary['results']['errors']:
             print(f'scenario error: {error}', file=sys.stderr)
+    if not ok:  # what the nodes said went wrong (a crashed node's tail is printed above)
+        for node in graph.nodes:
+            if node not in crashed:
+                for line in node.errors():
+                    print(f'{node.name}: {line}', file=sys.stderr)
     if args.results:
         Path(args.results).write_text(json.dumps(summary, indent=2))
     print(f'{"ok" if ok else "FAILED"} in {wall_time:.1f} s', flush=True)

@@ -5,7 +5,9 @@ not with the encoder sample.  Which reading a control step uses must not depend 
 the message happened to arrive, or sim runs would not be reproducible: a reading
 stamped at instant s is used by the steps whose sample instants come after s, never by
 the step at s itself (its message leaves the plant after that step's encoder sample, so
-in the lockstep it has always arrived before the next one).
+in the lockstep it has always arrived before the next one).  Instants are ns on one
+clock, whichever the caller keeps (the servo node: sample stamps in sim mode, its count
+of control steps in wall mode).
 """
 
 from __future__ import annotations

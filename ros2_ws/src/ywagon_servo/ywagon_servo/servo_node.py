@@ -4,10 +4,11 @@ Topics (relative, under the node's namespace, default /ywagon):
   sub encoder            (ywagon_msgs/EncoderSample)     latched counter from the plant
   sub move_command       (ywagon_msgs/MoveCommand)       from the host (TPSys)
   sub command_horizon    (ywagon_msgs/CommandHorizon)    the host's promise (wait_for_host)
-  sub air_pressure       (sensor_msgs/FluidPressure)     the air supply (air rigs): below
-                                                         air_pressure_min the servo stops;
-                                                         a step uses the newest reading
-                                                         stamped before its sample instant
+  sub air_pressure       (sensor_msgs/FluidPressure)     the air supply (air rigs, best
+                                                         effort): below air_pressure_min
+                                                         the servo stops; a step uses the
+                                                         newest reading from before its
+                                                         sample instant
   pub current_reference  (ywagon_msgs/CurrentReference)  the +-10 V line, as a current
   pub servo_state        (ywagon_msgs/ServoState)        every term of every period
   pub servo_state_batch  (ywagon_msgs/ServoStateBatch)   the same records, log_batch_size
@@ -31,6 +32,16 @@ latch interrupt), so that its reference reaches the plant within the same period
 servo's timer, on the system clock, supervises: a period in which no new sample came is
 counted as a late input, samples the plant skipped as missed cycles.
 
+Which air_pressure reading a step uses, and whether it is stale, is judged on the
+servo's own clock.  In sim mode that is the sample instant: a reading counts from its
+stamp on (sim runs stay reproducible, see sampled_input).  In wall mode it is the
+count of control steps: a reading counts from the step after its arrival on.  The
+plant, a Python process, can stall for a few hundred ms (measured: once in some 30
+--realtime starts a publish inside Fast DDS slept 333 ms); its ticks and readings
+then pause together, and wall-clock stamps would call the next reading stale although
+the rig's time never passed.  Readings that stop while the steps go on are stale on
+both clocks.
+
 The per-cycle messages are taken and published serialized, with ywagon_common.cdr.  A
 batch that is not full is flushed by a wall-clock timer (BATCH_FLUSH_PERIOD).
 """
@@ -44,6 +55,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import FluidPressure
 from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, MoveCommand, \
     ServoState, ServoStateBatch, ServoStatus
@@ -106,8 +118,11 @@ class ServoNode(Node):
             self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
                                      STATUS_QOS)
         self._air_pressure = SampledInput(round(self._servo_loop.air_pressure_timeout * 1e9))
+        # Best effort (the sensor-data profile): a lost reading is replaced by the next one
+        # in air_pressure_period, while a reliable one blocks the readings behind it until
+        # it is repaired -- measured: ~340 ms, once in six --realtime wall runs.
         self.create_subscription(FluidPressure, 'air_pressure', self._on_air_pressure,
-                                 STATUS_QOS)
+                                 qos_profile_sensor_data)
 
         self._encoder_layout = CdrLayout(EncoderSample)
         self._reference_layout = CdrLayout(CurrentReference)
@@ -148,7 +163,9 @@ class ServoNode(Node):
 
     # --------------------------------------------------------------- inputs
     def _on_air_pressure(self, msg: FluidPressure) -> None:
-        self._air_pressure.add(time_to_ns(msg.header.stamp), msg.fluid_pressure)
+        instant_ns = time_to_ns(msg.header.stamp) if self._sim \
+            else self._servo_step * self._period_ns  # after this step, before the next
+        self._air_pressure.add(instant_ns, msg.fluid_pressure)
 
     def _on_encoder(self, raw: bytes) -> None:
         sample = self._encoder_layout.decode(raw)
@@ -267,8 +284,9 @@ class ServoNode(Node):
     def _run_cycle(self, step: int, sample: tuple[int, int, int, int], stamp_ns: int,
                    started: float) -> None:
         """The control step; stamp_ns stamps its output (the sample instant in sim mode)."""
+        instant_ns = sample[0] if self._sim else step * self._period_ns
         cycle = self._core.update(step, sample[2], sample[3] == EncoderSample.STATUS_OK,
-                                  self._air_pressure.value_at(sample[0]))
+                                  self._air_pressure.value_at(instant_ns))
         compute = time.perf_counter() - started
         if compute > self._period_s:
             self._overruns += 1
