@@ -37,6 +37,17 @@ def test_readings_out_of_order_are_placed_by_stamp():
     assert readings.value_at(30 * MS) == 6e5
 
 
+def test_of_readings_at_one_instant_the_last_taken_counts():
+    """Wall mode gives readings that arrive within one control step the same instant:
+    the one that came last is the newest, whatever its value."""
+    readings = SampledInput(100 * MS)
+    readings.add(10 * MS, 7e5)
+    readings.add(10 * MS, 5e5)
+    assert readings.newest == 5e5 and readings.value_at(11 * MS) == 5e5
+    readings.add(10 * MS, 6e5)
+    assert readings.newest == 6e5 and readings.value_at(11 * MS) == 6e5
+
+
 def test_a_reading_older_than_the_timeout_is_nan():
     """Readings that stop coming: NaN once the newest is older than the timeout."""
     readings = SampledInput(100 * MS)

@@ -13,6 +13,9 @@ of control steps in wall mode).
 from __future__ import annotations
 
 import math
+from operator import itemgetter
+
+_instant = itemgetter(0)
 
 
 class SampledInput:
@@ -34,9 +37,10 @@ class SampledInput:
         return self._readings[-1][1] if self._readings else None
 
     def add(self, stamp_ns: int, value: float) -> None:
-        """Take a reading (they may come out of order); the three newest are kept."""
+        """Take a reading (they may come out of order); the three newest are kept.  Of
+        readings at the same instant the one taken last counts."""
         self._readings.append((stamp_ns, value))
-        self._readings.sort()
+        self._readings.sort(key=_instant)  # stable: equal instants stay in arrival order
         del self._readings[:-3]
 
     def value_at(self, instant_ns: int) -> float | None:
