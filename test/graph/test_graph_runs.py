@@ -154,8 +154,24 @@ def test_rejected_move_fails_the_scenario_with_the_reason(tmp_path):
     errors = summary['results']['errors']
     assert errors and 'outside travel' in errors[0], errors
     assert summary['exit_codes']['servo'] == 0 and summary['exit_codes']['plant'] == 0
-    # the orchestrator passes on what the nodes logged as errors, naming the node
-    assert any(line.startswith('host: [ERROR]') and 'outside travel' in line
+    # the host's error line says the same as the scenario error: printed once
+    assert output.count('outside travel') == 1, output
+
+
+def test_a_servo_fault_is_reported_with_the_servo_s_own_log_line(tmp_path):
+    """A following-error limit of 1 um faults the servo in the first move: the run fails,
+    and its output has the servo's ERROR line saying which limit, under its name."""
+    rig = tmp_path / 'tight_rig.yaml'
+    text = rig_file('air_y').read_text()
+    assert text.count('/**/servo:\n  ros__parameters:\n') == 1
+    rig.write_text(text.replace('/**/servo:\n  ros__parameters:\n',
+                                '/**/servo:\n  ros__parameters:\n'
+                                '    following_error_limit: 1.0e-6\n'))
+    code, summary, output = orchestrate(tmp_path, 'tight', '--rig', str(rig),
+                                        '--scenario', 'smoke')
+    assert code == 1
+    assert any('servo fault at step' in error for error in summary['results']['errors'])
+    assert any(line.startswith('servo: [ERROR]') and 'following_error_limit 1e-06 m' in line
                for line in output.splitlines()), output
 
 

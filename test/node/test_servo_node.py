@@ -245,8 +245,12 @@ def test_in_wall_mode_air_readings_age_in_control_steps_not_in_stamps():
                               and driver.node.count_publishers('current_reference') > 0)
             good = FluidPressure(fluid_pressure=7.0e5)
             good.header.stamp = time_from_ns(EPOCH_NS)
-            pressure_pub.publish(good)
-            assert spin_until(executor, lambda: servo._air_pressure.newest == 7.0e5)
+            for _ in range(50):  # best effort: a reading sent before the match is lost
+                pressure_pub.publish(good)
+                if spin_until(executor, lambda: servo._air_pressure.newest == 7.0e5,
+                              timeout=0.2):
+                    break
+            assert servo._air_pressure.newest == 7.0e5
             run_step(executor, driver, 0, 0)
             for step in range(1, 26):
                 run_step(executor, driver, step, 0, delay_ns=400_000_000)

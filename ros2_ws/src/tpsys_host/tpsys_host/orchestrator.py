@@ -22,6 +22,7 @@ import fcntl
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -120,6 +121,11 @@ def domain_lease(requested: int | None):
     raise RuntimeError(f'no free ROS domain among {candidates}')
 
 
+#: A log line's severity tag for an error (rcutils' default format) and a terminal colour.
+_SEVERE = re.compile(r'\[(ERROR|FATAL)\]')
+_COLOUR_CODE = re.compile(r'\x1b\[[0-9;]*m')
+
+
 @dataclass
 class NodeProcess:
     """A started node: its process, log files, and once reaped its exit code and CPU time."""
@@ -149,9 +155,10 @@ class NodeProcess:
         return self.exit_code
 
     def errors(self, limit: int = 5) -> list[str]:
-        """The node's first ERROR and FATAL log lines (at most limit)."""
-        lines = self.stderr.read_text(errors='replace').splitlines()
-        return [line for line in lines if line.startswith(('[ERROR]', '[FATAL]'))][:limit]
+        """The node's first ERROR and FATAL log lines (at most limit), colour codes removed."""
+        lines = (_COLOUR_CODE.sub('', line)
+                 for line in self.stderr.read_text(errors='replace').splitlines())
+        return [line for line in lines if _SEVERE.search(line)][:limit]
 
     def tail(self, lines: int = 20) -> str:
         """The last lines of the node's stderr (and stdout if stderr is empty)."""
@@ -381,10 +388,12 @@ def run(args: argparse.Namespace) -> int:
         for error in summary['results']['errors']:
             print(f'scenario error: {error}', file=sys.stderr)
     if not ok:  # what the nodes said went wrong (a crashed node's tail is printed above)
+        reported = summary.get('results', {}).get('errors', [])
         for node in graph.nodes:
             if node not in crashed:
                 for line in node.errors():
-                    print(f'{node.name}: {line}', file=sys.stderr)
+                    if not any(error in line for error in reported):  # not said twice
+                        print(f'{node.name}: {line}', file=sys.stderr)
     if args.results:
         Path(args.results).write_text(json.dumps(summary, indent=2))
     print(f'{"ok" if ok else "FAILED"} in {wall_time:.1f} s', flush=True)

@@ -4,11 +4,11 @@ Topics (relative, under the node's namespace, default /ywagon):
   sub encoder            (ywagon_msgs/EncoderSample)     latched counter from the plant
   sub move_command       (ywagon_msgs/MoveCommand)       from the host (TPSys)
   sub command_horizon    (ywagon_msgs/CommandHorizon)    the host's promise (wait_for_host)
-  sub air_pressure       (sensor_msgs/FluidPressure)     the air supply (air rigs, best
-                                                         effort): below air_pressure_min
-                                                         the servo stops; a step uses the
-                                                         newest reading from before its
-                                                         sample instant
+  sub air_pressure       (sensor_msgs/FluidPressure)     the air supply (air rigs; best
+                                                         effort in wall mode): below
+                                                         air_pressure_min the servo stops;
+                                                         a step uses the newest reading
+                                                         from before its sample instant
   pub current_reference  (ywagon_msgs/CurrentReference)  the +-10 V line, as a current
   pub servo_state        (ywagon_msgs/ServoState)        every term of every period
   pub servo_state_batch  (ywagon_msgs/ServoStateBatch)   the same records, log_batch_size
@@ -33,9 +33,10 @@ servo's timer, on the system clock, supervises: a period in which no new sample 
 counted as a late input, samples the plant skipped as missed cycles.
 
 Which air_pressure reading a step uses, and whether it is stale, is judged on the
-servo's own clock.  In sim mode that is the sample instant: a reading counts from its
-stamp on (sim runs stay reproducible, see sampled_input).  In wall mode it is the
-count of control steps: a reading counts from the step after its arrival on.  The
+servo's own clock.  In sim mode that is the sample instant: a reading counts from the
+first step after its stamp (sim runs stay reproducible, see sampled_input).  In wall
+mode it is the count of control steps: a reading counts from the step after its
+arrival.  The
 plant, a Python process, can stall for a few hundred ms (measured: once in some 30
 --realtime starts a publish inside Fast DDS slept 333 ms); its ticks and readings
 then pause together, and wall-clock stamps would call the next reading stale although
@@ -118,11 +119,13 @@ class ServoNode(Node):
             self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
                                      STATUS_QOS)
         self._air_pressure = SampledInput(round(self._servo_loop.air_pressure_timeout * 1e9))
-        # Best effort (the sensor-data profile): a lost reading is replaced by the next one
-        # in air_pressure_period, while a reliable one blocks the readings behind it until
-        # it is repaired -- measured: ~340 ms, once in six --realtime wall runs.
+        # Wall mode: best effort (the sensor-data profile), a lost reading is replaced by
+        # the next one an air_pressure_period later, while a reliable one holds back the
+        # readings behind it until it is repaired -- measured: ~340 ms, once in six
+        # --realtime wall runs.  Sim mode: reliable, every reading arrives (in the lockstep
+        # before the next sample) and the run stays reproducible.
         self.create_subscription(FluidPressure, 'air_pressure', self._on_air_pressure,
-                                 qos_profile_sensor_data)
+                                 STATUS_QOS if self._sim else qos_profile_sensor_data)
 
         self._encoder_layout = CdrLayout(EncoderSample)
         self._reference_layout = CdrLayout(CurrentReference)
