@@ -36,12 +36,11 @@ Which air_pressure reading a step uses, and whether it is stale, is judged on th
 servo's own clock.  In sim mode that is the sample instant: a reading counts from the
 first step after its stamp (sim runs stay reproducible, see sampled_input).  In wall
 mode it is the count of control steps: a reading counts from the step after its
-arrival.  The
-plant, a Python process, can stall for a few hundred ms (measured: once in some 30
---realtime starts a publish inside Fast DDS slept 333 ms); its ticks and readings
-then pause together, and wall-clock stamps would call the next reading stale although
-the rig's time never passed.  Readings that stop while the steps go on are stale on
-both clocks.
+arrival.  The plant, a Python process, can stall for a few hundred ms (measured: in
+about one of 25 --realtime starts a publish inside Fast DDS slept 333 ms); its ticks
+and readings then pause together, and wall-clock stamps would call the next reading
+stale although the rig's time never passed.  Readings that stop while the steps go on
+are stale on both clocks.
 
 The per-cycle messages are taken and published serialized, with ywagon_common.cdr.  A
 batch that is not full is flushed by a wall-clock timer (BATCH_FLUSH_PERIOD).
