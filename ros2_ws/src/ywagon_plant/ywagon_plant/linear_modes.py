@@ -1,7 +1,9 @@
 """Linear sub-models advanced exactly over a fixed step (zero-order hold on the inputs).
 
-The matrices are computed once, at construction (scipy); the per-step update is plain
-float arithmetic, so a mode costs a few multiplications per step.
+The matrices are computed once, at construction, in plain Python floats
+(ywagon_common.small_matrix: the same bits on every CPU, where scipy's expm would go
+through a CPU-dependent BLAS kernel); the per-step update is plain float arithmetic, so
+a mode costs a few multiplications per step.
 """
 
 from __future__ import annotations
@@ -10,7 +12,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
+
+from ywagon_common.small_matrix import expm
 
 Matrix = tuple[tuple[float, ...], ...]
 
@@ -18,13 +21,11 @@ Matrix = tuple[tuple[float, ...], ...]
 def zero_order_hold(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[Matrix, Matrix]:
     """(Phi, Gamma) of x' = A x + B u over dt, u held: Phi = e^{A dt}, Gamma = int e^{As} ds B."""
     n, m = b.shape
-    augmented = np.zeros((n + m, n + m))
-    augmented[:n, :n] = a
-    augmented[:n, n:] = b
-    exponential = expm(augmented * dt)
-    phi, gamma = exponential[:n, :n], exponential[:n, n:]
-    return (tuple(tuple(float(v) for v in row) for row in phi),
-            tuple(tuple(float(v) for v in row) for row in gamma))
+    augmented = [[float(v) * dt for v in row_a] + [float(v) * dt for v in row_b]
+                 for row_a, row_b in zip(a.tolist(), b.tolist())] + [[0.0] * (n + m)] * m
+    exponential = expm(augmented)
+    return (tuple(tuple(row[:n]) for row in exponential[:n]),
+            tuple(tuple(row[n:]) for row in exponential[:n]))
 
 
 @dataclass(frozen=True)
@@ -34,11 +35,6 @@ class SecondOrderMode:
     mass: float
     damping: float
     stiffness: float
-
-    @property
-    def natural_frequency(self) -> float:
-        """Undamped natural frequency sqrt(k / m) / 2 pi, Hz."""
-        return math.sqrt(self.stiffness / self.mass) / (2.0 * math.pi)
 
     @property
     def damping_ratio(self) -> float:

@@ -5,6 +5,8 @@ integrator x'' = (Kf/m) i, sampled with zero-order hold at period h, augmented w
 integral of the position error x_N' = -x.  Continuous poles s_i = 2*pi*p_i (p_i in Hz,
 negative) are mapped to z_i = exp(s_i h) and placed with Ackermann's formula, which also
 handles the repeated observer poles (-100, -100 Hz) that scipy's place_poles refuses.
+The formula runs in plain Python floats, not numpy's BLAS: the gains are the same to the
+last bit on every host, so a recorded run reproduces anywhere.
 
 Notes
 -----
@@ -18,6 +20,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+
+from ywagon_common import small_matrix
 
 
 def discrete_double_integrator(period: float, gain: float) -> tuple[np.ndarray, np.ndarray]:
@@ -45,6 +49,8 @@ def discrete_poles(poles_hz: Sequence[float], period: float) -> np.ndarray:
     """Map continuous poles given in Hz (s = 2*pi*p) to z = exp(s h).
 
     Raises ValueError unless every pole is finite and strictly in the left half plane.
+    The exponential is math.exp (the C library's), not numpy's: numpy picks a SIMD
+    implementation per CPU, whose last bit can differ.
     """
     poles = np.asarray(poles_hz, dtype=float)
     if poles.ndim != 1 or poles.size == 0:
@@ -53,32 +59,37 @@ def discrete_poles(poles_hz: Sequence[float], period: float) -> np.ndarray:
         raise ValueError(f'poles must be finite, got {list(poles_hz)}')
     if np.any(poles >= 0.0):
         raise ValueError(f'poles must be strictly negative (stable), got {list(poles_hz)} Hz')
-    return np.exp(2.0 * math.pi * poles * period)
+    return np.array([math.exp(2.0 * math.pi * pole * period) for pole in poles.tolist()])
 
 
 def ackermann(phi: np.ndarray, gamma: np.ndarray, z_poles: Sequence[float]) -> np.ndarray:
     """State-feedback gain L placing eig(Phi - Gamma L) at z_poles (single input).
 
-    Raises ValueError if (Phi, Gamma) is not reachable.
+    Computed in plain Python floats (ywagon_common.small_matrix), so the gains have the
+    same bits on every CPU and with every BLAS kernel.  Raises ValueError if
+    (Phi, Gamma) is not reachable.
     """
-    n = phi.shape[0]
+    phi_rows = small_matrix.as_matrix(phi)
+    n = len(phi_rows)
     if len(z_poles) != n:
         raise ValueError(f'need {n} poles for a {n}-state model, got {len(z_poles)}')
-    columns = [gamma]
+    columns = [[float(v) for v in np.asarray(gamma, dtype=float).ravel()]]
     for _ in range(n - 1):
-        columns.append(phi @ columns[-1])
-    reachability = np.column_stack(columns)
+        columns.append(small_matrix.matvec(phi_rows, columns[-1]))
     # Scale columns before the rank test: the entries range over powers of h.
-    norms = np.linalg.norm(reachability, axis=0)
-    if not np.all(np.isfinite(norms)) or np.any(norms == 0.0) \
-            or np.linalg.matrix_rank(reachability / norms, tol=1e-9) < n:
+    norms = [math.sqrt(sum(v * v for v in column)) for column in columns]
+    if not all(math.isfinite(norm) and norm > 0.0 for norm in norms) or small_matrix.rank(
+            small_matrix.transpose([[v / norm for v in column]
+                                    for column, norm in zip(columns, norms)]), 1e-9) < n:
         raise ValueError('the model is not reachable: its poles cannot be placed')
-    characteristic = np.poly(np.asarray(z_poles, dtype=float))
-    alpha = np.zeros_like(phi)
+    characteristic = small_matrix.polynomial_from_roots([float(z) for z in z_poles])
+    alpha = [[0.0] * n for _ in range(n)]
     for coefficient in characteristic:
-        alpha = alpha @ phi + coefficient * np.eye(n)
-    last_row = np.linalg.solve(reachability.T, np.eye(n)[-1])
-    return last_row @ alpha
+        alpha = small_matrix.add(small_matrix.matmul(alpha, phi_rows),
+                                 small_matrix.identity(n), coefficient)
+    # The last row of the inverse reachability matrix W^-1: W^T x = e_n, W = columns.
+    last_row = small_matrix.solve(columns, [0.0] * (n - 1) + [1.0])
+    return np.array(small_matrix.vecmat(last_row, alpha))
 
 
 def state_feedback_gains(poles_hz: Sequence[float], period: float, force_constant: float,

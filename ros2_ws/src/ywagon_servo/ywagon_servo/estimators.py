@@ -24,6 +24,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from ywagon_common import small_matrix
 from ywagon_servo.config import ServoConfig, default_integral_gains, naming_parameter
 from ywagon_servo.control_design import discrete_double_integrator, observer_gains
 
@@ -57,7 +58,8 @@ class Estimator(Protocol):
 
 
 def _spectral_radius(matrix: np.ndarray) -> float:
-    return float(np.max(np.abs(np.linalg.eigvals(matrix))))
+    """Largest eigenvalue magnitude, in plain Python (the same on every CPU, no LAPACK)."""
+    return small_matrix.spectral_radius(matrix.tolist())
 
 
 class _Predictor(NamedTuple):

@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1797158728536346008
+    nanoseconds: 1797536497786886334
   files:
   - duration:
-      nanoseconds: 1797158728536346008
-    message_count: 10159
+      nanoseconds: 1797536497786886334
+    message_count: 10180
     path: air_y_air_loss.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 10159
+  message_count: 10180
   relative_file_paths:
   - air_y_air_loss.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 2505
+  - message_count: 2496
     topic_metadata:
       name: /ywagon/encoder
       offered_qos_profiles: []
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/EncoderSample
       type_description_hash: 
         RIHS01_e9dd76f30fcb70cf2d134a72d863136d9c876594e8820e6912a3e463bcadf1b4
-  - message_count: 2501
+  - message_count: 2493
     topic_metadata:
       name: /ywagon/current_reference
       offered_qos_profiles: []
@@ -35,7 +35,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/CurrentReference
       type_description_hash: 
         RIHS01_d4283fb147c4dce64264d870d2ff6f124200fdde0e05586ea59bc32c20e20bbf
-  - message_count: 2500
+  - message_count: 2493
     topic_metadata:
       name: /ywagon/servo_state
       offered_qos_profiles: []
@@ -43,7 +43,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/ServoState
       type_description_hash: 
         RIHS01_eb34d3b9bcc2ec9eb42e845f70d8d9cf1b95699e93e0c576c06eb4ce71d0900b
-  - message_count: 2501
+  - message_count: 2494
     topic_metadata:
       name: /ywagon/plant_truth
       offered_qos_profiles: []
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/PlantTruth
       type_description_hash: 
         RIHS01_f61ccf60a78b3d13343393d6a6aa34f48d39ca6ee666e12d3a499e82b71485cb
-  - message_count: 41
+  - message_count: 88
     topic_metadata:
       name: /ywagon/servo_status
       offered_qos_profiles: []
@@ -67,7 +67,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/MoveCommand
       type_description_hash: 
         RIHS01_b8c917c66997f03360c9e0a5cdb807c170ab35dc75238a968d4f0f24de634842
-  - message_count: 105
+  - message_count: 104
     topic_metadata:
       name: /ywagon/air_pressure
       offered_qos_profiles: []
@@ -83,7 +83,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/FaultCommand
       type_description_hash: 
         RIHS01_280fb6fd6b0a9b864af7f67854e6faa597aea7896e1a37aa53e4da75e9e908f3
-  - message_count: 4
+  - message_count: 10
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles: []

@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1797144503820901536
+    nanoseconds: 1797536484239774734
   files:
   - duration:
-      nanoseconds: 1797144503820901536
-    message_count: 5526
+      nanoseconds: 1797536484239774734
+    message_count: 3250
     path: ball_y_smoke.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 5526
+  message_count: 3250
   relative_file_paths:
   - ball_y_smoke.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1359
+  - message_count: 796
     topic_metadata:
       name: /ywagon/encoder
       offered_qos_profiles: []
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/EncoderSample
       type_description_hash: 
         RIHS01_e9dd76f30fcb70cf2d134a72d863136d9c876594e8820e6912a3e463bcadf1b4
-  - message_count: 1359
+  - message_count: 793
     topic_metadata:
       name: /ywagon/current_reference
       offered_qos_profiles: []
@@ -35,7 +35,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/CurrentReference
       type_description_hash: 
         RIHS01_d4283fb147c4dce64264d870d2ff6f124200fdde0e05586ea59bc32c20e20bbf
-  - message_count: 1359
+  - message_count: 793
     topic_metadata:
       name: /ywagon/servo_state
       offered_qos_profiles: []
@@ -43,7 +43,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/ServoState
       type_description_hash: 
         RIHS01_eb34d3b9bcc2ec9eb42e845f70d8d9cf1b95699e93e0c576c06eb4ce71d0900b
-  - message_count: 1359
+  - message_count: 794
     topic_metadata:
       name: /ywagon/plant_truth
       offered_qos_profiles: []
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
       type: ywagon_msgs/msg/PlantTruth
       type_description_hash: 
         RIHS01_f61ccf60a78b3d13343393d6a6aa34f48d39ca6ee666e12d3a499e82b71485cb
-  - message_count: 81
+  - message_count: 65
     topic_metadata:
       name: /ywagon/servo_status
       offered_qos_profiles: []
