@@ -231,6 +231,8 @@ def servo_record(step, move_id=0, state=STANDSTILL, reference_position=0.2,
                                      else measured_position))
     values.update(extra)
     return SimpleNamespace(step=step, move_id=move_id, state=state, saturated=False,
+                           amplifier_enable=True, encoder_ticks=round(
+                               values['measured_position'] / 0.5e-6), encoder_ok=True,
                            **values)
 
 

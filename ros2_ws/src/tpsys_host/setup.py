@@ -25,5 +25,6 @@ setup(
         'recorder = tpsys_host.recorder_node:main',
         'orchestrate = tpsys_host.orchestrator:main',
         'simulate = tpsys_host.simulation:main',
+        'bag = tpsys_host.bag_tool:main',
     ]},
 )

@@ -6,4 +6,5 @@ moves:
   - {by: 0.8, hold: 0.3}
 faults:
   - {at: 0.3, fault: air_pressure_loss}   # s after step 0, at full speed
-observe: 0.6                              # s of records after the servo's fault
+# s of records after the servo's fault: to past the pads' touch-down (0.41 s after the cut)
+observe: 0.35

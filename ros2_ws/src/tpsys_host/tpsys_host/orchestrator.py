@@ -28,12 +28,16 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
+from tpsys_host.bags import DEFAULT_TOPICS
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, check_scenario_on_rig, load_rig, \
-    rig_file, scenario_file
+    rig_file, rig_for_scenario, scenario_file, scenario_parameters_document
 from tpsys_host.scenario import ScenarioError, load_scenario, servo_fault_line
 from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
 from ywagon_common.parameters import ParameterError
@@ -266,6 +270,28 @@ def _wait_connected(environment: dict[str, str], checks: list[tuple[str, str, in
                 os.environ[key] = value
 
 
+#: The topics each node subscribes to (relative names), by clock mode where it matters.
+NODE_SUBSCRIPTIONS = {
+    'host': {'sim': ('servo_state_batch', 'plant_truth_batch', 'servo_status', '/diagnostics'),
+             'wall': ('servo_state_batch', 'servo_status', '/diagnostics')},
+    'servo': {'sim': ('encoder', 'move_command', 'command_horizon', 'air_pressure'),
+              'wall': ('encoder', 'move_command', 'air_pressure')},
+    'plant': {'sim': ('current_reference', 'fault_command'),
+              'wall': ('current_reference', 'fault_command')}}
+
+
+def subscriber_counts(clock: str, recorded: tuple[str, ...], *,
+                      with_plant: bool = True) -> Counter:
+    """Subscribers of each topic in a run: host, servo, plant (unless with_plant is
+    false) and a recorder of the topics recorded."""
+    counts: Counter = Counter()
+    for node, topics in NODE_SUBSCRIPTIONS.items():
+        if with_plant or node != 'plant':
+            counts.update(topics[clock])
+    counts.update(recorded)
+    return counts
+
+
 class Interrupted(Exception):
     """SIGINT or SIGTERM reached the orchestrator."""
 
@@ -282,12 +308,23 @@ def _raise_interrupted(signal_number: int, _frame: object) -> None:
     raise Interrupted(signal.Signals(signal_number).name)
 
 
+def _scenario_parameters(rig, scenario, log_dir: Path) -> list[str]:
+    """['--params-file', FILE] with the parameter values the scenario sets ([] if none)."""
+    document = scenario_parameters_document(rig, scenario)
+    if not document:
+        return []
+    path = log_dir / 'scenario_parameters.yaml'
+    path.write_text(yaml.safe_dump(document), encoding='utf-8')
+    return ['--params-file', str(path)]
+
+
 def run(args: argparse.Namespace) -> int:
     """Run one scenario on the graph; return the exit code."""
     rig_path = rig_file(args.rig)
     scenario_path = scenario_file(args.scenario)
     rig = load_rig(rig_path, NAMESPACE)  # fail early, with the parameter's name
     scenario = load_scenario(scenario_path)
+    rig = rig_for_scenario(rig, scenario)
     check_scenario_on_rig(scenario, rig)
     log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='ywagon-run-'))
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -305,8 +342,9 @@ def run(args: argparse.Namespace) -> int:
         environment['PYTHONUNBUFFERED'] = '1'
         graph = Graph(log_dir, environment)
         common = ['--ros-args', '-r', f'__ns:={NAMESPACE}', '--params-file', str(rig_path),
-                  '-p', f'clock_mode:={args.clock}',
-                  '-p', f'wait_for_subscribers:={1 + bool(args.record)}']
+                  *_scenario_parameters(rig, scenario, log_dir), '-p', f'clock_mode:={args.clock}']
+        recorded = tuple(args.record_topics.split(',')) if args.record else ()
+        subscribers = subscriber_counts(args.clock, recorded)
         print(f'rig {rig_path.stem}, scenario {scenario.name}, clock {args.clock}, '
               f'ROS_DOMAIN_ID {domain}, logs in {log_dir}', flush=True)
         started = time.monotonic()
@@ -321,26 +359,27 @@ def run(args: argparse.Namespace) -> int:
                 niceness=BACKGROUND_NICENESS)
             if args.record:
                 recorder = graph.start('recorder', 'tpsys_host', 'recorder', common + [
-                    '-p', f'output:={Path(args.record).resolve()}'], niceness=BACKGROUND_NICENESS)
-            recording = bool(recorder)
-            # The host takes the batch logs, the recorder the per-cycle ones; the host
-            # evaluates against the truth in sim mode only (see HostConfig).
-            truth_subscribers = (args.clock == 'sim') + recording
+                    '-p', f'output:={Path(args.record).resolve()}',
+                    '-p', f"topics:=[{','.join(recorded)}]", '-p', f'rig_file:={rig_path}',
+                    '-p', f'scenario_file:={scenario_path}'], niceness=BACKGROUND_NICENESS)
             # In sim mode the host is part of the lockstep (see CommandHorizon).
             servo = graph.start('servo', 'ywagon_servo', 'servo', common + [
-                '-p', f'wait_for_log_subscribers:={1 + recording}',
+                '-p', f"wait_for_subscribers:={subscribers['current_reference']}",
+                '-p', 'wait_for_log_subscribers:='
+                f"{subscribers['servo_state'] + subscribers['servo_state_batch']}",
                 '-p', f"wait_for_host:={str(args.clock == 'sim').lower()}"],
                 **loop_node_options('servo', args))
+            # Everyone but the plant is up: their subscriptions must be matched before the
+            # plant starts the clock (a late subscriber would miss the first samples).
+            before_plant = subscriber_counts(args.clock, recorded, with_plant=False)
             _wait_connected(environment,
-                            [('move_command', 'pub', 1), ('move_command', 'sub', 1),
-                             ('servo_state_batch', 'sub', 1), ('servo_state', 'sub', recording),
-                             ('servo_state', 'pub', 1), ('encoder', 'sub', 1 + recording),
-                             ('plant_truth_batch', 'sub', int(args.clock == 'sim')),
-                             ('plant_truth', 'sub', recording),
-                             ('command_horizon', 'sub', int(args.clock == 'sim'))],
+                            [('move_command', 'pub', 1), ('servo_state', 'pub', 1),
+                             *((topic, 'sub', count) for topic, count in before_plant.items())],
                             graph, CONNECT_TIMEOUT)
             plant = graph.start('plant', 'ywagon_plant', 'plant', common + [
-                '-p', f'wait_for_log_subscribers:={truth_subscribers}'],
+                '-p', f"wait_for_subscribers:={subscribers['encoder']}",
+                '-p', 'wait_for_log_subscribers:='
+                f"{subscribers['plant_truth'] + subscribers['plant_truth_batch']}"],
                 **loop_node_options('plant', args))
             deadline = started + args.timeout
             while host.poll() is None:
@@ -427,6 +466,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--clock', choices=('sim', 'wall'), default='sim',
                         help="'sim': deterministic lockstep (default); 'wall': real time")
     parser.add_argument('--record', metavar='BAG_DIR', help='record a rosbag2 (MCAP) here')
+    parser.add_argument('--record-topics', default=','.join(DEFAULT_TOPICS),
+                        help='comma-separated topics to record (default: the batch logs, '
+                        'which hold every record in both clock modes, and the low-rate '
+                        f"topics: %(default)s); add e.g. servo_state,encoder for PlotJuggler")
     parser.add_argument('--results', metavar='FILE', help='write the results JSON here')
     parser.add_argument('--log-dir', help='node logs (default: a new temporary directory)')
     parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a free one '

@@ -5,14 +5,21 @@ this node does its job for our topics.  It subscribes at start to the topics of 
 ``topics`` parameter whose type it knows (the ywagon topics, with a QoS that matches
 their publishers), and to any other listed topic once discovery shows its publisher.
 Every POLL_PERIOD it takes the queued serialized (CDR) bytes, without deserializing
-them and without a callback per message, and writes them with the rosbags library
-(rosbag2 storage format 9, MCAP).
+them and without a callback per message, and writes them with tpsys_host.bags.BagWriter:
+compressed MCAP chunks that reach the file at least every ``chunk_period`` (wall clock),
+so a recorder killed with SIGKILL loses at most that much.  SIGINT and SIGTERM finalise
+the bag (summary, metadata.yaml).  The default topics are the batch logs, which are
+delivered reliably with a deep history and so keep up in both clock modes, and the
+low-rate topics; the per-cycle topics (``servo_state``, ``encoder``, ...) can be added.
 
-Log time: the stamp the message starts with (std_msgs/Header.stamp, or the time of
-rosgraph_msgs/Clock) when its type starts with one -- the sample instant, so plots of a
-bag have no reception jitter.  Other messages get the newest such stamp in sim mode
-(the node does not subscribe to /clock: 2400 callbacks a second for nothing) and the
-system time in wall mode.  ros2 bag would log the reception time.
+Log time: a per-cycle or batch message is logged at its stamp (std_msgs/Header.stamp):
+the sample instant, so plots of a bag have no reception jitter.  In sim mode every other
+message is logged at the newest sample instant seen (their own stamps mix the nodes'
+clocks), those that come before the first sample at the first one; in wall mode at the
+system time.  ros2 bag would log the reception time.
+
+``rig_file`` and ``scenario_file`` (optional) are stored in the bag, so that the bag alone
+is enough to recompute the run's metrics (``ros2 run tpsys_host bag metrics``).
 """
 
 from __future__ import annotations
@@ -23,14 +30,12 @@ from pathlib import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys.base import Nodetype
 
 from ywagon_common.loop_config import CLOCK_MODES
 from ywagon_common.parameters import ParameterError, parameter, parameter_config
 from ywagon_common.ros_io import LOG_DEPTH, PolledSubscription
 from ywagon_common.ros_runtime import declare_config, run_node
-from tpsys_host.bags import ywagon_typestore
+from tpsys_host.bags import DEFAULT_TOPICS, BagWriter, ywagon_typestore
 
 #: How often the recorder looks for the publishers of topics of unknown type (wall), s.
 DISCOVERY_PERIOD = 0.2
@@ -38,26 +43,28 @@ DISCOVERY_PERIOD = 0.2
 POLL_PERIOD = 0.02
 #: CDR: 4-byte encapsulation header, then builtin_interfaces/Time (int32 sec, uint32 nanosec).
 _STAMP = struct.Struct('<iI')
+#: Topics whose stamp is the sample instant of a step (the per-cycle and batch logs).
+SAMPLE_STAMPED = ('encoder', 'current_reference', 'servo_state', 'plant_truth',
+                  'servo_state_batch', 'plant_truth_batch', 'air_pressure', '/clock')
 
 _BEST_EFFORT, _RELIABLE, _LATCHED = 'best_effort', 'reliable', 'latched'
 
 #: Topic (relative to the namespace, or absolute) -> (type, delivery of its publisher).
 KNOWN_TOPICS = {
+    'servo_state_batch': ('ywagon_msgs/msg/ServoStateBatch', _LATCHED),
+    'plant_truth_batch': ('ywagon_msgs/msg/PlantTruthBatch', _LATCHED),
     'encoder': ('ywagon_msgs/msg/EncoderSample', _BEST_EFFORT),
     'current_reference': ('ywagon_msgs/msg/CurrentReference', _BEST_EFFORT),
     'servo_state': ('ywagon_msgs/msg/ServoState', _LATCHED),
     'plant_truth': ('ywagon_msgs/msg/PlantTruth', _LATCHED),
     'servo_status': ('ywagon_msgs/msg/ServoStatus', _LATCHED),
-    'move_command': ('ywagon_msgs/msg/MoveCommand', _RELIABLE),
+    'move_command': ('ywagon_msgs/msg/MoveCommand', _LATCHED),
     'air_pressure': ('sensor_msgs/msg/FluidPressure', _LATCHED),
-    'fault_command': ('ywagon_msgs/msg/FaultCommand', _RELIABLE),
+    'fault_command': ('ywagon_msgs/msg/FaultCommand', _LATCHED),
     '/diagnostics': ('diagnostic_msgs/msg/DiagnosticArray', _RELIABLE),
     '/clock': ('rosgraph_msgs/msg/Clock', _BEST_EFFORT),
 }
 
-DEFAULT_TOPICS = ('encoder', 'current_reference', 'servo_state', 'plant_truth',
-                  'servo_status', 'move_command', 'air_pressure', 'fault_command',
-                  '/diagnostics')
 
 
 def _qos(delivery: str) -> QoSProfile:
@@ -86,6 +93,11 @@ class RecorderConfig:
         "'wall': at the system time", choices=CLOCK_MODES)
     topics: tuple = parameter(
         DEFAULT_TOPICS, 'topics to record, relative to the namespace or absolute')
+    rig_file: str = parameter('', 'rig parameter file of the run, stored in the bag')
+    scenario_file: str = parameter('', 'scenario file of the run, stored in the bag')
+    chunk_period: float = parameter(
+        0.5, 'longest wall time a recorded message waits before it reaches the file (what '
+        'a SIGKILL of the recorder can lose)', unit='s', minimum=0.01, maximum=60.0)
 
     def _check(self) -> None:
         if not self.output:
@@ -98,15 +110,14 @@ class RecorderNode(Node):
     def __init__(self, **node_options) -> None:
         super().__init__('recorder', namespace='ywagon', **node_options)
         self._config: RecorderConfig = declare_config(self, RecorderConfig)
-        self._latest_stamp = 0
-        output = Path(self._config.output)
-        if output.exists():
-            raise ValueError(f'bag directory {output} already exists')
+        self._sim = self._config.clock_mode == 'sim'
+        self._latest_stamp: int | None = None
+        self._early: list[tuple[int, bytes]] = []  # sim: (channel, data) before any sample
         self._store = ywagon_typestore()
-        self._writer = Writer(output, version=9, storage_plugin=StoragePlugin.MCAP)
-        self._writer.open()
-        self.message_count = 0
-        self._recorded: list[tuple[PolledSubscription, object, bool]] = []
+        self._writer = BagWriter(self._config.output, self._store,
+                                 run_metadata=self._run_metadata(),
+                                 chunk_period=self._config.chunk_period)
+        self._recorded: list[tuple[PolledSubscription, int, bool]] = []
         self._pending: list[str] = []
         for topic in self._config.topics:
             known = KNOWN_TOPICS.get(topic)
@@ -114,21 +125,29 @@ class RecorderNode(Node):
             if known is None:
                 self._pending.append(name)
             else:
-                self._record(name, *known)
+                self._record(name, *known, sample_stamped=topic in SAMPLE_STAMPED)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._pending:
             self.create_timer(DISCOVERY_PERIOD, self._discover, clock=steady)
         self.create_timer(POLL_PERIOD, self._write_queued, clock=steady)
-        self.get_logger().info(f'recording {len(self._config.topics)} topics into {output}')
+        self.get_logger().info(f'recording {len(self._config.topics)} topics into '
+                               f'{self._config.output}')
 
-    def _record(self, topic: str, msgtype: str, delivery: str) -> None:
-        connection = self._writer.add_connection(topic, msgtype, typestore=self._store)
-        kind, first_type = self._store.fielddefs[msgtype][1][0][1]
-        stamped = kind == Nodetype.NAME and first_type in ('std_msgs/msg/Header',
-                                                           'builtin_interfaces/msg/Time')
+    def _run_metadata(self) -> dict[str, str]:
+        """The texts stored in the bag: clock mode, rig file and scenario of the run."""
+        values = {'clock_mode': self._config.clock_mode}
+        for key, path in (('rig', self._config.rig_file), ('scenario', self._config.scenario_file)):
+            if path:
+                values[key] = Path(path).read_text(encoding='utf-8')
+                values[f'{key}_file'] = str(path)
+        return values
+
+    def _record(self, topic: str, msgtype: str, delivery: str, *,
+                sample_stamped: bool = False) -> None:
+        channel = self._writer.add_topic(topic, msgtype)
         subscription = PolledSubscription(self, _message_class(msgtype), topic,
                                           _qos(delivery), raw=True)
-        self._recorded.append((subscription, connection, stamped))
+        self._recorded.append((subscription, channel, sample_stamped))
 
     def _discover(self) -> None:
         found = dict(self.get_topic_names_and_types())
@@ -148,26 +167,37 @@ class RecorderNode(Node):
             self._record(topic, types[0], delivery)
 
     def _write_queued(self) -> None:
-        sim = self._config.clock_mode == 'sim'
-        for subscription, connection, stamped in self._recorded:
+        # The sample-stamped topics first: they move the sim-mode log time of the others.
+        for subscription, channel, sample_stamped in sorted(self._recorded,
+                                                            key=lambda item: not item[2]):
             for raw, _ in subscription.take_all():
-                if stamped:
+                if sample_stamped:
                     seconds, nanoseconds = _STAMP.unpack_from(raw, 4)
                     log_time = seconds * 1_000_000_000 + nanoseconds
-                    self._latest_stamp = max(self._latest_stamp, log_time)
+                    self._latest_stamp = max(self._latest_stamp or 0, log_time)
+                elif not self._sim:
+                    log_time = self.get_clock().now().nanoseconds
+                elif self._latest_stamp is None:
+                    self._early.append((channel, raw))
+                    continue
                 else:
-                    log_time = (self._latest_stamp if sim
-                                else self.get_clock().now().nanoseconds)
-                self._writer.write(connection, log_time, raw)
-                self.message_count += 1
+                    log_time = self._latest_stamp
+                self._writer.write(channel, log_time, raw)
+        if self._early and self._latest_stamp is not None:
+            for channel, raw in self._early:
+                self._writer.write(channel, self._latest_stamp, raw)
+            self._early.clear()
+        self._writer.flush_if_due()
 
     def destroy_node(self) -> None:
-        """Write what is queued, close the bag (its metadata), release the subscriptions."""
+        """Write what is queued, finalise the bag, release the subscriptions."""
         self._write_queued()
+        for channel, raw in self._early:  # a run without a single sample
+            self._writer.write(channel, 0, raw)
         self._writer.close()
         for subscription, _, _ in self._recorded:
             subscription.destroy()
-        self.get_logger().info(f'bag closed: {self.message_count} messages')
+        self.get_logger().info(f'bag closed: {self._writer.message_count} messages')
         super().destroy_node()
 
 

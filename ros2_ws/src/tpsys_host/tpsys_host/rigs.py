@@ -8,12 +8,14 @@ in-process loop and rejects names that no node declares (ROS would ignore a typo
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
+import yaml
+
 from ywagon_common.loop_config import LoopConfig
-from ywagon_common.parameters import ParameterError, build_config, load_parameters_file, \
-    parameter_fields
+from ywagon_common.parameters import ParameterError, build_config, parameter_fields, \
+    parameters_from_document
 from tpsys_host.scenario import Scenario, ScenarioError
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
@@ -83,15 +85,21 @@ def load_rig(path: str | Path, namespace: str = '/ywagon') -> Rig:
 
     Raises ParameterError for a name that neither node declares, or a bad value.
     """
-    plant_values = load_parameters_file(path, f'{namespace}/plant')
-    servo_values = load_parameters_file(path, f'{namespace}/servo')
+    with open(path, encoding='utf-8') as stream:
+        return rig_from_document(yaml.safe_load(stream) or {}, str(path), namespace)
+
+
+def rig_from_document(document: dict, source: str, namespace: str = '/ywagon') -> Rig:
+    """A rig from a loaded rig file (source names it in errors); see load_rig."""
+    plant_values = parameters_from_document(document, f'{namespace}/plant')
+    servo_values = parameters_from_document(document, f'{namespace}/servo')
     for node, values, known in (
             ('plant', plant_values, _names(PlantConfig, PlantLoopConfig, LoopConfig)),
             ('servo', servo_values, _names(ServoConfig, ServoLoopConfig, LoopConfig))):
         unknown = sorted(set(values) - known - _ROS_PARAMETERS)
         if unknown:
             raise ParameterError(unknown[0], values[unknown[0]],
-                                 f'not a parameter of the {node} node ({path})')
+                                 f'not a parameter of the {node} node ({source})')
 
     def subset(cls: type, values: dict) -> object:
         names = {f.name for f in fields(cls)}
@@ -102,6 +110,39 @@ def load_rig(path: str | Path, namespace: str = '/ywagon') -> Rig:
                servo=subset(ServoConfig, servo_values),
                servo_loop=subset(ServoLoopConfig, servo_values),
                loop=subset(LoopConfig, servo_values))
+
+
+def rig_for_scenario(rig: Rig, scenario: Scenario) -> Rig:
+    """The rig with the parameter values the scenario sets (its plant and servo sections).
+
+    Raises ScenarioError naming a parameter the node does not have or a bad value.
+    """
+    changed = {}
+    for node, values, config in (('plant', scenario.plant, rig.plant),
+                                 ('servo', scenario.servo, rig.servo)):
+        if not values:
+            continue
+        try:
+            changed[node] = build_config(type(config), {**asdict(config), **dict(values)})
+        except ParameterError as err:
+            raise ScenarioError(f"scenario '{scenario.name}', {node}: {err}") from err
+    return replace(rig, **changed)
+
+
+def scenario_parameters_document(rig: Rig, scenario: Scenario) -> dict:
+    """A ROS parameters document with the values the scenario sets, per node (for a second
+    --params-file after the rig's), typed as the nodes declare them.
+
+    rig: the rig with the scenario's values applied (rig_for_scenario).
+    """
+    document = {}
+    for node, values, config in (('plant', scenario.plant, rig.plant),
+                                 ('servo', scenario.servo, rig.servo)):
+        if values:
+            document[f'/**/{node}'] = {'ros__parameters': {
+                name: list(value) if isinstance(value, tuple) else value
+                for name, value in asdict(config).items() if name in dict(values)}}
+    return document
 
 
 def check_scenario_on_rig(scenario: Scenario, rig: Rig) -> None:

@@ -102,7 +102,9 @@ class Scenario:
     """A named sequence of moves; the first starts start_time (s) after step 0.
 
     faults: injected into the rig; observe: with faults, how long the records go on
-    after the servo's fault (s).
+    after the servo's fault (s).  plant, servo: parameter values this scenario sets on
+    the rig (the bench set-up it needs, e.g. the frame shaken by hand for Table 6.2),
+    as (name, value) pairs.
     """
 
     name: str
@@ -110,6 +112,8 @@ class Scenario:
     start_time: float = 0.1
     faults: tuple[ScenarioFault, ...] = ()
     observe: float = 0.5
+    plant: tuple[tuple[str, Any], ...] = ()
+    servo: tuple[tuple[str, Any], ...] = ()
 
 
 _MOVE_KEYS = {'hold', 'target', 'by', 'profile', 'max_velocity', 'max_acceleration',
@@ -154,11 +158,18 @@ def parse_scenario(document: dict[str, Any], source: str = 'scenario') -> Scenar
     observe = _number(source, 'observe', document.get('observe', 0.5))
     if observe < MINIMUM_LEAD:
         raise ScenarioError(f'{source}: observe must be at least {MINIMUM_LEAD} s')
-    unknown = set(document) - {'name', 'start_time', 'moves', 'faults', 'observe'}
+    unknown = set(document) - {'name', 'start_time', 'moves', 'faults', 'observe', 'plant',
+                               'servo'}
     if unknown:
         raise ScenarioError(f'{source}: unknown keys {sorted(unknown)}')
+    settings = {}
+    for node in ('plant', 'servo'):
+        values = document.get(node, {}) or {}
+        if not isinstance(values, dict) or not all(isinstance(k, str) for k in values):
+            raise ScenarioError(f'{source}: {node} must map parameter names to values')
+        settings[node] = tuple(values.items())
     return Scenario(name=str(document.get('name', source)), moves=tuple(moves),
-                    start_time=start_time, faults=faults, observe=observe)
+                    start_time=start_time, faults=faults, observe=observe, **settings)
 
 
 def _parse_faults(entries: Any, source: str) -> tuple[ScenarioFault, ...]:
@@ -260,7 +271,8 @@ servo_record_bytes, _SERVO_ROW = _layout(
     'servo_record_bytes',
     'The deterministic part of a servo record, packed (compute_time excluded).',
     (('step', 'q'), ('move_id', 'I'), ('state', 'B'), *((name, 'd') for name in _SERVO_FIELDS),
-     ('saturated', '?')))
+     ('saturated', '?'), ('amplifier_enable', '?'), ('encoder_ticks', 'q'),
+     ('encoder_ok', '?')))
 _TRUTH_FIELDS = ('position', 'velocity', 'acceleration', 'current', 'motor_force',
                  'friction_force', 'cogging_force', 'disturbance_force',
                  'payload_displacement', 'scale_displacement', 'encoder_offset')

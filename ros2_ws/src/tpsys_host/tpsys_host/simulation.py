@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_on_rig, \
-    load_rig, rig_file, scenario_file
+    load_rig, rig_file, rig_for_scenario, scenario_file
 from tpsys_host.scenario import FAULTS, PROFILES, PlannedCommand, Scenario, ScenarioError, \
     ScenarioResult, ScenarioRunner, load_scenario, servo_fault_line
 from ywagon_common.parameters import ParameterError
@@ -89,9 +89,11 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
              max_steps: int = 10_000_000, keep_records: bool = False) -> SimulationRun:
     """Run a scenario on a rig with the plant, servo and host cores in this process.
 
-    keep_records: also return every servo cycle and plant sample (for comparisons).
+    The scenario's own parameter values (its plant and servo sections) apply on top of
+    the rig.  keep_records: also return every servo cycle and plant sample (for comparisons).
     Raises ScenarioError for a fault the rig cannot have.
     """
+    rig = rig_for_scenario(rig, scenario)
     check_scenario_on_rig(scenario, rig)
     plant = WagonPlant(rig.plant)
     servo = ServoController(rig.servo)

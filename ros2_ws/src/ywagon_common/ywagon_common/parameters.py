@@ -203,7 +203,11 @@ def load_parameters_file(path: str | Path, node_fqn: str) -> dict[str, Any]:
     Nested keys are joined with dots, as ROS does.
     """
     with open(path, encoding='utf-8') as stream:
-        document = yaml.safe_load(stream) or {}
+        return parameters_from_document(yaml.safe_load(stream) or {}, node_fqn)
+
+
+def parameters_from_document(document: Mapping[str, Any], node_fqn: str) -> dict[str, Any]:
+    """The values a parameters document (a loaded parameters YAML file) gives a node."""
     node_name = node_fqn.rsplit('/', 1)[-1]
     keys = {'/**', '**', f'/**/{node_name}', node_fqn.lstrip('/'), node_fqn}
     values: dict[str, Any] = {}

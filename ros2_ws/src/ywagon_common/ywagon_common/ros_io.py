@@ -7,6 +7,7 @@ from typing import Any
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.type_support import check_is_valid_msg_type
@@ -48,9 +49,16 @@ STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-#: Move commands: never lost, never replayed to a late joiner.
+#: Move and fault commands as published: reliable, and kept for a recorder that matches
+#: after a command went out (discovery of a new reader can lag the graph's view of it).
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
-                         reliability=ReliabilityPolicy.RELIABLE)
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: Move and fault commands as the servo and plant take them: volatile, so a node that
+#: (re)starts never executes commands sent before it was there.
+COMMAND_QOS_LIVE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+                              reliability=ReliabilityPolicy.RELIABLE)
 
 
 def time_from_ns(nanoseconds: int) -> Time:
@@ -140,3 +148,19 @@ class BatchPublisher:
         if rows:
             self._rows = []
             self.publisher.publish(self._layout.encode(rows[-1][0], tuple(zip(*rows))))
+
+
+#: How long a stopping node waits for its log subscribers to acknowledge its last records, s.
+FINAL_ACK_TIMEOUT = 2.0
+
+
+def deliver_before_exit(publishers: list, batches: list[BatchPublisher]) -> None:
+    """At shutdown: publish the batches' last records, then wait (FINAL_ACK_TIMEOUT at
+    most) until every reliable subscriber has acknowledged what was published -- a
+    recorder that runs behind would otherwise lose the records still in flight when the
+    publishing process goes away."""
+    for batch in batches:
+        batch.flush()
+    deadline = Duration(seconds=FINAL_ACK_TIMEOUT)
+    for publisher in publishers + [batch.publisher for batch in batches]:
+        publisher.wait_for_all_acked(deadline)

@@ -25,4 +25,7 @@ float64 current_disturbance_compensation   # A, the disturbance compensation alo
 float64 current_feedback                   # A, state feedback plus the compensation
 float64 current_command                    # A, total after saturation: what was sent
 bool saturated                             # the total was clipped at the current limit
+bool amplifier_enable                      # the enable line sent with current_command
+int64 encoder_ticks                        # counts of the encoder sample this step used
+bool encoder_ok                            # that sample's status was STATUS_OK
 float64 compute_time                       # s, wall-clock time of the control step (not deterministic)

@@ -26,4 +26,7 @@ float64[] current_disturbance_compensation
 float64[] current_feedback
 float64[] current_command
 bool[] saturated
+bool[] amplifier_enable
+int64[] encoder_ticks
+bool[] encoder_ok
 float64[] compute_time

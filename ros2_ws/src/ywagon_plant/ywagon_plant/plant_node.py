@@ -56,8 +56,9 @@ from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, Plant
 from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
-from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS, LOG_QOS, STATUS_QOS, \
-    BatchPublisher, control_qos, diagnostic_status, time_from_ns, time_to_ns
+from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
+    STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status, \
+    time_from_ns, time_to_ns
 from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node, \
     scheduling
 from ywagon_common.timebase import TimeBase
@@ -104,7 +105,7 @@ class PlantNode(Node):
         self.create_subscription(CurrentReference, 'current_reference', self._on_reference,
                                  control_qos(self._loop.control_reliability), raw=True)
         self.create_subscription(FaultCommand, 'fault_command', self._on_fault_command,
-                                 COMMAND_QOS)
+                                 COMMAND_QOS_LIVE)
         self._started = False
         if self._sim:
             self._clock_pub = self.create_publisher(ClockMessage, '/clock', 10)
@@ -281,6 +282,12 @@ class PlantNode(Node):
         array.status = [diagnostic_status('ywagon plant: loop', 'ywagon_plant', level,
                                           message, values)]
         self._diagnostics_pub.publish(array)
+
+    def destroy_node(self) -> None:
+        """Deliver the last records to the log subscribers, then destroy the node."""
+        publishers = [self._truth_pub] + ([self._pressure_pub] if self._pressure_pub else [])
+        deliver_before_exit(publishers, [self._truth_batch])
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:

@@ -125,6 +125,17 @@ class MoveRequest:
     window_end: float = 0.0
 
 
+def move_request(command, start_step: int) -> MoveRequest:
+    """The request for a ywagon_msgs/MoveCommand (any object with its fields) starting at
+    start_step (0: as soon as possible)."""
+    return MoveRequest(move_id=command.move_id, profile=command.profile,
+                       target_position=command.target_position, start_step=start_step,
+                       max_velocity=command.max_velocity,
+                       max_acceleration=command.max_acceleration, max_jerk=command.max_jerk,
+                       cruise_velocity=command.cruise_velocity,
+                       window_start=command.window_start, window_end=command.window_end)
+
+
 @dataclass(frozen=True)
 class CommandResponse:
     """The servo's answer to one command."""
@@ -172,6 +183,8 @@ class ServoCycle:
     current_command: float
     saturated: bool
     amplifier_enable: bool
+    encoder_ticks: int
+    encoder_ok: bool
     in_position: bool
     fault: Fault
     target_position: float
@@ -549,7 +562,8 @@ class ServoController:
         return ServoCycle(step, self._move_id, self._state, p_ref, v_ref, a_ref, j_ref,
                           measured, estimated_position, estimated_velocity, disturbance,
                           -e_p, -e_v, self._integral, i_acc, i_fric, i_cog, i_comp, i_fb,
-                          command, saturated, driving, in_position, self._fault, target)
+                          command, saturated, driving, encoder_ticks, encoder_ok, in_position,
+                          self._fault, target)
 
     def _latch(self, fault: Fault, step: int, message: str) -> None:
         self._fault = fault

@@ -63,15 +63,16 @@ from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, Mov
 from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
-from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS, LOG_QOS, STATUS_QOS, \
-    BatchPublisher, control_qos, diagnostic_status, time_to_ns
+from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
+    STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status, \
+    time_to_ns
 from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node, \
     scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
 from ywagon_servo.sampled_input import SampledInput
-from ywagon_servo.servo_core import CommandResponse, CommandResult, Fault, MoveRequest, \
-    Reason, ServoController, ServoCycle
+from ywagon_servo.servo_core import CommandResponse, CommandResult, Fault, Reason, \
+    ServoController, ServoCycle, move_request
 
 #: Period of the unconditional status message (wall clock), s.
 STATUS_PERIOD = 0.1
@@ -113,7 +114,7 @@ class ServoNode(Node):
         self.create_subscription(EncoderSample, 'encoder', self._on_encoder,
                                  control_qos(reliability), raw=True)
         self.create_subscription(MoveCommand, 'move_command', self._on_move_command,
-                                 COMMAND_QOS)
+                                 COMMAND_QOS_LIVE)
         if self._wait_for_host:
             self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
                                      STATUS_QOS)
@@ -268,13 +269,7 @@ class ServoNode(Node):
                 else:
                     delay_ns = start_ns - self.get_clock().now().nanoseconds
                     start_step = current + max(0, -(-delay_ns // self._period_ns))
-            request = MoveRequest(
-                move_id=msg.move_id, profile=msg.profile, target_position=msg.target_position,
-                start_step=start_step, max_velocity=msg.max_velocity,
-                max_acceleration=msg.max_acceleration, max_jerk=msg.max_jerk,
-                cruise_velocity=msg.cruise_velocity, window_start=msg.window_start,
-                window_end=msg.window_end)
-            self._response = self._core.submit(request, current)
+            self._response = self._core.submit(move_request(msg, start_step), current)
         if self._response.result is CommandResult.REJECTED:
             self.get_logger().warning(
                 f'move {msg.move_id} rejected: {self._response.message}')
@@ -355,6 +350,11 @@ class ServoNode(Node):
         array.status = [diagnostic_status('ywagon servo: control loop', 'ywagon_servo', level,
                                           message, values)]
         self._diagnostics_pub.publish(array)
+
+    def destroy_node(self) -> None:
+        """Deliver the last records and status to the subscribers, then destroy the node."""
+        deliver_before_exit([self._state_pub, self._status_pub], [self._state_batch])
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:
