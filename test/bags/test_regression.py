@@ -13,8 +13,10 @@ from pathlib import Path
 import pytest
 
 import ywagon_servo.servo_core as servo_core
+from tpsys_host.bags import Recording
 from tpsys_host.regression import RecordedRun, check_bag, compare_closed_loop, replay_plant, \
     replay_servo
+from tpsys_host.rigs import rig_file, scenario_file
 from tpsys_host.simulation import simulate
 from ywagon_plant.plant_model import WagonPlant
 from ywagon_servo.servo_core import ServoController
@@ -33,8 +35,16 @@ def typical():
 
 @pytest.mark.parametrize('case', CASES)
 def test_regression_bag_holds(case):
-    """Servo replay, plant replay and closed loop all within their tolerances."""
-    divergences = check_bag(DATA / case.replace('/', '_'))
+    """The bag was recorded with today's rig file and scenario, and servo replay, plant
+    replay and closed loop all hold within their tolerances."""
+    bag = DATA / case.replace('/', '_')
+    rig, scenario = case.split('/')
+    stored = Recording(bag).run_metadata
+    assert stored['rig'] == rig_file(rig).read_text(encoding='utf-8'), \
+        f'{rig}.yaml changed since the bag was recorded: re-record with {RERECORD} {case}'
+    assert stored['scenario'] == scenario_file(scenario).read_text(encoding='utf-8'), \
+        f'{scenario}.yaml changed since the bag was recorded: re-record with {RERECORD} {case}'
+    divergences = check_bag(bag)
     assert not divergences, '\n'.join(str(d) for d in divergences) + (
         f'\nif the change is intended, re-record: {RERECORD} {case}')
 

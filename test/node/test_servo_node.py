@@ -53,7 +53,11 @@ class Driver:
         """Publish the clock of step, then its encoder sample (stamped delay_ns late)."""
         stamp = time_from_ns(EPOCH_NS + step * PERIOD_NS + delay_ns)
         self.clock_pub.publish(Clock(clock=stamp))
-        msg = EncoderSample(step=step, ticks=ticks)
+        # the amplifier ready and following: its monitor reads the last answer's current
+        last = self.references[-1] if self.references else None
+        msg = EncoderSample(step=step, ticks=ticks, amplifier_ready=True,
+                            current_monitor=last.current if last else 0.0,
+                            applied_step=last.step if last else -1)
         msg.header.stamp = stamp
         self.encoder_pub.publish(msg)
 

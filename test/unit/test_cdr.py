@@ -61,8 +61,8 @@ def test_non_empty_frame_id_falls_back_to_rclpy():
     message = EncoderSample(step=7, ticks=-3, status=1)
     message.header.frame_id = 'scale'
     message.header.stamp.sec = 2
-    assert CdrLayout(EncoderSample).decode(serialize_message(message)) == (2_000_000_000, 7,
-                                                                           -3, 1)
+    assert CdrLayout(EncoderSample).decode(serialize_message(message)) == (
+        2_000_000_000, 7, -3, 1, False, 0.0, 0)
 
 
 def test_clock_layout_has_no_header():

@@ -233,7 +233,18 @@ def servo_record(step, move_id=0, state=STANDSTILL, reference_position=0.2,
     return SimpleNamespace(step=step, move_id=move_id, state=state, saturated=False,
                            amplifier_enable=True, encoder_ticks=round(
                                values['measured_position'] / 0.5e-6), encoder_ok=True,
+                           amplifier_ready=True, current_monitor=0.0, applied_step=step - 2,
                            **values)
+
+
+def truth_record(step, **fields):
+    """A plant truth record with every field truth_record_bytes packs (zeros by default)."""
+    values = dict.fromkeys(('velocity', 'acceleration', 'position', 'current', 'motor_force',
+                            'friction_force', 'cogging_force', 'disturbance_force',
+                            'payload_displacement', 'scale_displacement', 'encoder_offset'),
+                           0.0)
+    values.update(stuck=False, reference_late=False, **fields)
+    return SimpleNamespace(step=step, **values)
 
 
 def two_move_scenario(start_time=0.1, hold=0.3):
@@ -324,10 +335,7 @@ def test_runner_waits_for_truth_before_evaluating():
     feed_move(runner, 119, 10, 1, 0.2, 0.21, 129 + 119 - 1, after=[])
     assert runner.final_step == 247 and not runner.finished
     for step in range(0, 248):
-        runner.on_truth_record(SimpleNamespace(
-            step=step, velocity=0.0, acceleration=0.5, position=0.0, current=0.0,
-            motor_force=0.0, friction_force=0.0, cogging_force=0.0, disturbance_force=0.0,
-            payload_displacement=0.0, scale_displacement=0.0, encoder_offset=0.0, stuck=False))
+        runner.on_truth_record(truth_record(step, acceleration=0.5))
         assert runner.finished == (step == 247)
     move = runner.result().moves[0]
     assert move.acceleration_error.rms == pytest.approx(0.5)  # 0 reference, 0.5 true
@@ -335,7 +343,7 @@ def test_runner_waits_for_truth_before_evaluating():
 
 def test_runner_counts_a_gap_and_places_the_records_around_it():
     """A missing servo record is a gap: the result says so, the window has NaN at its
-    step (so the moving-phase statistics are NaN) and the records after it keep their
+    step (left out of the moving-phase statistics) and the records after it keep their
     steps (the overshoot and settling after the reference end are exact)."""
     runner = ScenarioRunner(two_move_scenario(), PERIOD, use_truth=False)
     for step in range(238):
@@ -350,7 +358,7 @@ def test_runner_counts_a_gap_and_places_the_records_around_it():
     result = runner.result()
     assert result.data_gaps == 1 and 'gaps' in result.errors[0]
     move = result.moves[0]
-    assert math.isnan(move.position_error.rms)
+    assert move.position_error.rms == 0.0 and move.position_error.peak == 0.0
     assert move.overshoot == pytest.approx(3 * UM, abs=1e-15)
     assert move.settling_time == pytest.approx(3 * PERIOD)
 
@@ -366,11 +374,7 @@ def test_digests_cover_the_records_up_to_the_final_step():
             runner.on_servo_record(servo_record(step))
         feed_move(runner, 119, 10, 1, 0.2, 0.21, 247 + extra_steps, after=[])
         for step in range(248):
-            runner.on_truth_record(SimpleNamespace(
-                step=step, velocity=0.0, acceleration=0.0, position=0.0, current=0.0,
-                motor_force=0.0, friction_force=0.0, cogging_force=0.0,
-                disturbance_force=0.0, payload_displacement=0.0, scale_displacement=0.0,
-                encoder_offset=0.0, stuck=False))
+            runner.on_truth_record(truth_record(step))
         assert runner.finished and runner.final_step == 247
         return runner.result().servo_digest
     assert servo_digest(5) == servo_digest(0)
@@ -479,10 +483,7 @@ def test_a_servo_fault_after_the_final_step_does_not_move_the_end():
     feed_move(runner, 119, 10, 1, 0.2, 0.21, 247, after=[])
     runner.on_servo_record(servo_record(248, 1, FAULT, 0.21))
     for step in range(249):
-        runner.on_truth_record(SimpleNamespace(
-            step=step, velocity=0.0, acceleration=0.0, position=0.0, current=0.0,
-            motor_force=0.0, friction_force=0.0, cogging_force=0.0, disturbance_force=0.0,
-            payload_displacement=0.0, scale_displacement=0.0, encoder_offset=0.0, stuck=False))
+        runner.on_truth_record(truth_record(step))
     result = runner.result()
     assert runner.finished and result.ok and result.servo_fault_step is None
     assert result.last_step == 247 and [m.move_id for m in result.moves] == [1]
@@ -502,7 +503,7 @@ def test_only_clearing_faults_leaves_a_servo_fault_an_error():
 def test_a_late_start_shifts_the_faults_with_the_first_move():
     """Wall clock, first record at step 300: the first move starts at 300 + lead instead
     of 238, and the fault (planned at 476) moves by the same 181 steps."""
-    runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False, late_start=True)
+    runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False, wall_clock=True)
     (command,) = runner.on_servo_record(servo_record(300))
     assert command.start_step == 300 + runner.lead_steps
     assert runner.faults == [PlannedFault(FAULTS['air_pressure_loss'], True,

@@ -21,7 +21,7 @@ from tpsys_host.rigs import load_rig, rig_file
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.forces import BREAKAWAY, HarmonicSeries, MotorForce, cogging, \
     friction_coefficients, sliding_friction, sliding_law
-from ywagon_plant.plant_model import EncoderReading, WagonPlant
+from ywagon_plant.plant_model import LatchedInputs, WagonPlant
 
 KF = 38.3                 # N/A
 I_CONTINUOUS = 7.9        # A
@@ -192,7 +192,7 @@ def test_encoder_counts_whole_half_micrometres(count, fraction):
     """A wagon at (k + f) * 0.5 um reads k counts (floor, also for negative positions)."""
     position = (count + fraction) * RESOLUTION
     plant = WagonPlant(replace(FRICTIONLESS, initial_position=position))
-    assert plant.latch() == EncoderReading(0, count, True)
+    assert plant.latch() == LatchedInputs(0, count, True, True, 0.0)
 
 
 @pytest.mark.parametrize('position, ticks', [

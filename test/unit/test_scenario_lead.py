@@ -39,7 +39,7 @@ def _first_commands(late_start: bool, first_seen: int):
     rig = load_rig(rig_file('air_y'))
     plant, servo = WagonPlant(rig.plant), ServoController(rig.servo)
     runner = ScenarioRunner(load_scenario(scenario_file('smoke')), rig.servo.sample_period,
-                            use_truth=False, late_start=late_start)
+                            use_truth=False, wall_clock=late_start)
     for step in range(first_seen + 1):
         reading = plant.latch()
         cycle = servo.update(step, reading.ticks, reading.signal_ok)

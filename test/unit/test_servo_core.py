@@ -602,16 +602,14 @@ def test_encoder_failure_faults():
 
 
 # ----------------------------------------------------------------------------- stepping
-def test_non_consecutive_step_raises():
-    """update() with a skipped or repeated step raises ValueError and changes nothing."""
+def test_a_repeated_or_earlier_step_raises():
+    """update() with a repeated or an earlier step raises ValueError and changes nothing."""
     controller, reference = ServoController(NO_FRICTION), ServoController(NO_FRICTION)
     for k in (100, 101):
         assert controller.update(k, 2000 + k) == reference.update(k, 2000 + k)
-    with pytest.raises(ValueError, match='consecutive: 101 -> 103'):
-        controller.update(103, 2103)
-    with pytest.raises(ValueError, match='consecutive: 101 -> 101'):
+    with pytest.raises(ValueError, match='must increase: 101 -> 101'):
         controller.update(101, 2101)
-    with pytest.raises(ValueError, match='consecutive'):
+    with pytest.raises(ValueError, match='must increase: 101 -> 100'):
         controller.update(100, 2100)
     for k in range(102, 130):
         assert controller.update(k, 2000 + k) == reference.update(k, 2000 + k)
@@ -741,15 +739,16 @@ def test_dual_observer_compensates_its_disturbance_estimate():
                                        'raw_difference', 'filtered_difference'])
 def test_every_estimator_runs_a_move_with_every_term_filled(estimator):
     """Each estimator (with cogging feedforward) runs a 10 mm move to standstill; every
-    field of every cycle is finite."""
+    field of every cycle is finite (but the current monitor: not wired here, NaN)."""
     config = dataclasses.replace(DEFAULT, velocity_estimator=estimator,
                                  feedforward_cogging=True)
     controller, plant = running(config, position=0.1)
     assert controller.submit(move(0.11)).accepted
     cycles = run(controller, plant, 1200, first=1)
     for c in cycles:
-        values = dataclasses.astuple(c)
+        values = dataclasses.astuple(dataclasses.replace(c, current_monitor=0.0))
         assert all(math.isfinite(v) for v in values if isinstance(v, float)), c
+        assert math.isnan(c.current_monitor)
     assert any(c.current_feedforward_cogging != 0.0 for c in cycles)
     assert any(c.current_feedforward_friction != 0.0 for c in cycles)
     assert cycles[-1].state is MotionState.STANDSTILL

@@ -8,6 +8,7 @@
 /**/plant:
   ros__parameters:
     substeps: 10                   # RK4 sub-steps per period (test_plant_convergence)
+    output_delay_periods: 1        # the CMOT writes the current at the next sample interrupt
     mass: 30.0                     # kg: wagon ~10 kg (incl. 4 kg coil) + 20 kg of weights
     force_constant: 38.3           # N/A, Anorad LCK-S-3-P-NC
     continuous_current: 7.9        # A
@@ -66,6 +67,7 @@
     mass: 30.0
     force_constant: 38.3
     current_limit: 25.0
+    output_delay_periods: 1        # knows it: estimator and feedforward one period on
     encoder_resolution: 0.5e-6
     # Sec. 5.6.5, the seed's final air-rig controller (used for Table D.1): state
     # feedback, dual observer, friction and cogging feedforward.

@@ -8,6 +8,7 @@
 /**/plant:
   ros__parameters:
     substeps: 10                   # RK4 sub-steps per period (test_plant_convergence)
+    output_delay_periods: 1        # the CMOT writes the current at the next sample interrupt
     mass: 40.0                     # kg: 400 N at 10 m/s^2 with the 30 kg T4 conveyor
     force_constant: 38.3
     continuous_current: 7.9
@@ -50,6 +51,7 @@
     mass: 40.0
     force_constant: 38.3
     current_limit: 25.0
+    output_delay_periods: 1        # knows it: estimator and feedforward one period on
     encoder_resolution: 0.5e-6
     controller_poles_hz: [-100.0, -30.0, -80.0]  # Sec. 6: the MY100's poles
     observer_poles_hz: [-100.0, -100.1]
@@ -65,6 +67,7 @@
     friction_coulomb_negative: 26.34
     friction_viscous_positive: 10.91
     friction_viscous_negative: 9.87
+    static_friction: 40.0              # N, breakaway measured in Sec. 4.3.1 (supervision only)
     # Truth vs belief: the seed's mismatches, one servo line each (the plant keeps the truth)
     # force_constant: 13.54            # Sec. 6 / Fig. 4.3: Kf set to the peak-to-peak
     #                                  #   value where the RMS one was right (1 / (2 sqrt 2))

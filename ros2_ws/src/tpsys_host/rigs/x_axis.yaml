@@ -9,6 +9,7 @@
 /**/plant:
   ros__parameters:
     substeps: 10                   # RK4 sub-steps per period (test_plant_convergence)
+    output_delay_periods: 1        # the CMOT writes the current at the next sample interrupt
     mass: 20.0                     # kg: wagon ~10 kg (incl. 4 kg coil) + ~10 kg load
     force_constant: 38.3
     continuous_current: 7.9
@@ -48,6 +49,7 @@
     mass: 20.0
     force_constant: 38.3
     current_limit: 25.0
+    output_delay_periods: 1        # knows it: estimator and feedforward one period on
     encoder_resolution: 0.5e-6
     controller_poles_hz: [-100.0, -30.0, -80.0]  # the ball rig's (MY100) poles, not tuned
     observer_poles_hz: [-100.0, -100.1]          #   for the lighter X-wagon
@@ -65,3 +67,4 @@
     friction_coulomb_negative: 26.34
     friction_viscous_positive: 10.91
     friction_viscous_negative: 9.87
+    static_friction: 40.0              # N, breakaway measured in Sec. 4.3.1 (supervision only)

@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from tpsys_host.bags import BagError, Recording, StepCheck, check_steps, message_fields
+from tpsys_host.bags import RECORD_DEFAULTS, BagError, Recording, StepCheck, check_steps, \
+    message_fields
 from tpsys_host.metrics import format_table
 from tpsys_host.scenario import ScenarioError, ScenarioResult, ScenarioRunner, parse_scenario
 
@@ -110,11 +111,11 @@ def recorded_result(recording: Recording) -> ScenarioResult:
     period = float(rig.get('/**', {}).get('ros__parameters', {}).get('sample_period', 420e-6))
     sim = meta.get('clock_mode', 'sim') == 'sim'
     servo = recording.records('servo')
-    truth = recording.records('truth') if sim else None
-    runner = ScenarioRunner(scenario, period, use_truth=truth is not None, late_start=not sim)
-    truth_rows = truth.rows() if truth is not None else iter(())
+    truth = recording.records('truth')
+    runner = ScenarioRunner(scenario, period, use_truth=truth is not None, wall_clock=not sim)
+    truth_rows = truth.rows(RECORD_DEFAULTS['truth']) if truth is not None else iter(())
     pending_truth = next(truth_rows, None)
-    for record in servo.rows():
+    for record in servo.rows(RECORD_DEFAULTS['servo']):
         # the host sees the truth of a step no later than the servo's record of it
         while pending_truth is not None and pending_truth.step <= record.step:
             runner.on_truth_record(pending_truth)

@@ -46,6 +46,11 @@ RUN_METADATA = 'ywagon'
 #: history, so they keep up in both clock modes) and the low-rate topics.
 DEFAULT_TOPICS = ('servo_state_batch', 'plant_truth_batch', 'servo_status', 'move_command',
                   'air_pressure', 'fault_command', '/diagnostics')
+#: Values of the record fields that bags recorded before a field existed do not carry.
+RECORD_DEFAULTS = {'servo': {'amplifier_enable': True, 'encoder_ticks': 0, 'encoder_ok': True,
+                             'amplifier_ready': True, 'current_monitor': float('nan'),
+                             'applied_step': -1},
+                   'truth': {'reference_late': False}}
 #: The per-cycle record streams: name -> (batch topic, per-cycle topic), relative names.
 RECORD_STREAMS = {'servo': ('servo_state_batch', 'servo_state'),
                   'truth': ('plant_truth_batch', 'plant_truth')}
@@ -194,13 +199,29 @@ class TopicSummary:
     count: int
 
 
+def typestore_of_schemas(schemas: Iterable[tuple[str, str, bytes]]) -> Typestore:
+    """A Jazzy type store with the message definitions a bag carries ((name, encoding,
+    data) of its ros2msg schemas): a bag decodes as it was written, whatever the
+    installed ywagon_msgs look like today."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types: dict[str, Any] = {}
+    for name, encoding, data in schemas:
+        if encoding == 'ros2msg' and name not in store.types:
+            types.update({key: value for key, value in
+                          get_types_from_msg(data.decode(), name).items()
+                          if key not in store.types})
+    store.register(types)
+    return store
+
+
 class Recording:
     """A bag read whole: its topics, raw messages, run metadata, and whether it was finalised.
 
     path: the bag directory (or its MCAP file).  The file is read linearly, so a file
     whose writer was killed yields every message of its complete chunks; a torn last
-    record is dropped and ``finalised`` is False.  Raises BagError for a path that holds
-    no MCAP file.
+    record is dropped and ``finalised`` is False.  Messages are decoded with the
+    definitions the bag carries (store: another type store instead).  Raises BagError
+    for a path that holds no MCAP file.
     """
 
     def __init__(self, path: str | Path, store: Typestore | None = None) -> None:
@@ -210,12 +231,11 @@ class Recording:
             raise BagError(f'no MCAP file in {path}')
         self.path = files[0]
         self.directory = self.path.parent
-        self.store = store or ywagon_typestore()
         self.run_metadata: dict[str, str] = {}
         self.truncated = False
         has_header = has_footer = False
         channels: dict[int, tuple[str, str]] = {}
-        schemas: dict[int, str] = {}
+        schemas: dict[int, Schema] = {}
         self._messages: list[tuple[str, int, bytes]] = []
         data = self.path.read_bytes()
         reader = StreamReader(io.BytesIO(data), skip_magic=False, emit_chunks=False)
@@ -225,9 +245,10 @@ class Recording:
                     topic, _ = channels[record.channel_id]
                     self._messages.append((topic, record.log_time, record.data))
                 elif isinstance(record, Schema):
-                    schemas[record.id] = record.name
+                    schemas[record.id] = record
                 elif isinstance(record, Channel):
-                    channels[record.id] = (record.topic, schemas.get(record.schema_id, ''))
+                    schema = schemas.get(record.schema_id)
+                    channels[record.id] = (record.topic, schema.name if schema else '')
                 elif isinstance(record, Metadata) and record.name == RUN_METADATA:
                     self.run_metadata = dict(record.metadata)
                 elif isinstance(record, Footer):
@@ -239,6 +260,8 @@ class Recording:
                 raise BagError(f'{self.path} is not a readable MCAP file: {err}') from err
             self.truncated = True  # the writer stopped inside a record (see above)
         self.finalised = has_footer and (self.directory / 'metadata.yaml').is_file()
+        self.store = store or typestore_of_schemas(
+            (schema.name, schema.encoding, schema.data) for schema in schemas.values())
         counts: dict[str, int] = {}
         for topic, _, _ in self._messages:
             counts[topic] = counts.get(topic, 0) + 1
@@ -331,11 +354,15 @@ class RecordTable:
         """The step index of each record."""
         return self.columns['step'].astype(np.int64)
 
-    def rows(self) -> Iterator[Any]:
-        """The records as named tuples (attributes named as the fields)."""
+    def rows(self, defaults: dict[str, Any] | None = None) -> Iterator[Any]:
+        """The records as named tuples (attributes named as the fields); defaults: values
+        for fields a bag of an older message version does not have."""
         from collections import namedtuple
-        row_type = namedtuple('Record', self.fields)
+        missing = {name: value for name, value in (defaults or {}).items()
+                   if name not in self.columns}
+        row_type = namedtuple('Record', self.fields + tuple(missing))
         columns = [column.tolist() for column in self.columns.values()]
+        columns += [[value] * len(self) for value in missing.values()]
         for values in zip(*columns):
             yield row_type(*values)
 

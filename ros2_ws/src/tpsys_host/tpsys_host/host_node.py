@@ -27,6 +27,7 @@ executed and evaluated, 1 otherwise.
 from __future__ import annotations
 
 import json
+import os
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
@@ -67,12 +68,15 @@ class HostConfig:
     results_file: str = parameter(
         '', 'write the results JSON here when the scenario ends (empty: do not write)')
     use_truth: bool = parameter(
-        True, 'sim mode: evaluate velocity and acceleration errors against the plant truth '
-        '(wall mode uses the servo estimate: there the plant and servo count periods '
-        'independently, so their steps do not align)')
+        True, "evaluate velocity and acceleration errors against the plant's truth (off: "
+        "the servo's estimate, and no acceleration errors)")
     settle_window: float = parameter(
         1e-6, 'settled when the position stays within this of the target', unit='m',
         minimum=1e-9, maximum=1e-2)
+    linger: bool = parameter(
+        False, 'after the scenario, keep running until stopped (the results written), so '
+        'that an orchestrator can stop the control loop before this participant leaves the '
+        'graph; off: exit when done (0: ok, 1: failed)')
 
 
 class HostNode(Node):
@@ -82,13 +86,14 @@ class HostNode(Node):
         super().__init__('host', namespace='ywagon', **node_options)
         self._config: HostConfig = declare_config(self, HostConfig)
         scenario = load_scenario(scenario_file(self._config.scenario))
-        self._use_truth = self._config.use_truth and self._config.clock_mode == 'sim'
+        self._use_truth = self._config.use_truth
         self._runner = ScenarioRunner(scenario, self._config.sample_period,
                                       use_truth=self._use_truth,
-                                      late_start=self._config.clock_mode == 'wall',
+                                      wall_clock=self._config.clock_mode == 'wall',
                                       settle_window=self._config.settle_window)
         self._period_ns = seconds_to_ns(self._config.sample_period)
         self.finished = Future()
+        self._done = False
         self._timing = LoopTiming(self._config.sample_period)
         self._diagnostics: dict[str, dict[str, str]] = {}
         self._planned_ids: set[int] = set()
@@ -203,7 +208,7 @@ class HostNode(Node):
             self._diagnostics[status.name] = {v.key: v.value for v in status.values}
 
     def _finish_if_done(self) -> None:
-        if not self._runner.finished or self.finished.done():
+        if not self._runner.finished or self._done:
             return
         result = self._runner.result()
         if self._config.results_file:
@@ -211,14 +216,18 @@ class HostNode(Node):
             document['timing'] = self._timing.summary(
                 result.first_step, result.last_step, self._config.clock_mode == 'wall')
             document['diagnostics'] = self._diagnostics
-            with open(self._config.results_file, 'w', encoding='utf-8') as stream:
+            temporary = f'{self._config.results_file}.tmp'
+            with open(temporary, 'w', encoding='utf-8') as stream:
                 json.dump(document, stream, indent=2)
+            os.replace(temporary, self._config.results_file)  # whole, or not there
         fault_line = servo_fault_line(result.servo_fault_step, self._config.sample_period)
         self.get_logger().info('scenario finished\n' + format_table(result.moves)
                                + (f'\n{fault_line}' if fault_line else ''))
         for error in result.errors:
             self.get_logger().error(error)
-        self.finished.set_result(EXIT_OK if result.ok else EXIT_FAILURE)
+        self._done = True
+        if not self._config.linger:
+            self.finished.set_result(EXIT_OK if result.ok else EXIT_FAILURE)
 
     def destroy_node(self) -> None:
         """Release the polled subscriptions, then the node."""

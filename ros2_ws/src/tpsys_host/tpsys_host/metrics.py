@@ -11,7 +11,8 @@ Definitions (thesis Sec. 2.5.2, 6.1):
   velocity and acceleration while the reference moves; the velocity error at constant
   speed over the part of the move where the reference cruises.
 
-Positions in m, times in s.  Quantities that cannot be computed are NaN.
+Positions in m, times in s.  Quantities that cannot be computed are NaN.  Samples that
+are NaN -- the periods a wall-clock servo missed -- are left out of every statistic.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ class ErrorStatistic:
 
     @classmethod
     def of(cls, error: np.ndarray) -> 'ErrorStatistic':
-        """Statistic of an error array; NaN for an empty array."""
+        """Statistic of an error array, its NaN entries left out; NaN when none is left."""
+        error = _known(error)
         if error.size == 0:
             return cls(math.nan, math.nan)
         return cls(float(np.sqrt(np.mean(np.square(error)))), float(np.max(np.abs(error))))
@@ -95,6 +97,12 @@ class MoveSignals:
     reference_end: int
 
 
+def _known(values: np.ndarray) -> np.ndarray:
+    """The entries that are not NaN (the array itself when all are)."""
+    missing = np.isnan(values)
+    return values[~missing] if missing.any() else values
+
+
 def settling_time(error: np.ndarray, window: float, period: float) -> tuple[float, bool]:
     """Time until |error| stays within window, from index 0; (NaN, False) if it never does.
 
@@ -115,8 +123,9 @@ def move_metrics(move_id: int, start_position: float, target_position: float,
     end = signals.reference_end
     direction = 1.0 if target_position >= start_position else -1.0
     after = signals.measured_position[end:] - target_position
-    overshoot = max(0.0, float(np.max(direction * after))) if after.size else math.nan
-    undershoot = max(0.0, float(np.max(-direction * after))) if after.size else math.nan
+    known = _known(after)
+    overshoot = max(0.0, float(np.max(direction * known))) if known.size else math.nan
+    undershoot = max(0.0, float(np.max(-direction * known))) if known.size else math.nan
     settle, settled = settling_time(after, window, signals.period)
 
     moving = slice(0, end)
@@ -140,7 +149,8 @@ def move_metrics(move_id: int, start_position: float, target_position: float,
         velocity_error=velocity_error, acceleration_error=acceleration_error,
         cruise_velocity_error=cruise_velocity_error,
         standstill_position_error=standstill,
-        peak_current=float(np.max(np.abs(signals.current))) if signals.current.size else 0.0,
+        peak_current=float(np.max(np.abs(_known(signals.current))))
+        if _known(signals.current).size else 0.0,
         saturated_cycles=int(np.count_nonzero(signals.saturated)))
 
 

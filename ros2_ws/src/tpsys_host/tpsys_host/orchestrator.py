@@ -212,11 +212,14 @@ class Graph:
         """Nodes that exited (other than except_for)."""
         return [n for n in self.nodes if n is not except_for and n.poll() is not None]
 
-    def stop(self, order: list[NodeProcess]) -> None:
-        """SIGINT each running node in order, wait for it, SIGKILL after STOP_TIMEOUT."""
-        for node in order:
-            if node.poll() is None:
+    def stop(self, groups: list[list[NodeProcess]]) -> None:
+        """Stop group after group: SIGINT every running node of a group, then wait for
+        each, SIGKILL after STOP_TIMEOUT."""
+        for group in groups:
+            running = [node for node in group if node.poll() is None]
+            for node in running:
                 node.process.send_signal(signal.SIGINT)
+            for node in running:
                 if node.wait(STOP_TIMEOUT) is None:
                     node.process.kill()
                     node.wait(STOP_TIMEOUT)
@@ -273,7 +276,7 @@ def _wait_connected(environment: dict[str, str], checks: list[tuple[str, str, in
 #: The topics each node subscribes to (relative names), by clock mode where it matters.
 NODE_SUBSCRIPTIONS = {
     'host': {'sim': ('servo_state_batch', 'plant_truth_batch', 'servo_status', '/diagnostics'),
-             'wall': ('servo_state_batch', 'servo_status', '/diagnostics')},
+             'wall': ('servo_state_batch', 'plant_truth_batch', 'servo_status', '/diagnostics')},
     'servo': {'sim': ('encoder', 'move_command', 'command_horizon', 'air_pressure'),
               'wall': ('encoder', 'move_command', 'air_pressure')},
     'plant': {'sim': ('current_reference', 'fault_command'),
@@ -329,6 +332,7 @@ def run(args: argparse.Namespace) -> int:
     log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='ywagon-run-'))
     log_dir.mkdir(parents=True, exist_ok=True)
     results_path = log_dir / 'host_results.json'
+    results_path.unlink(missing_ok=True)  # (a log directory used before)
     with domain_lease(args.domain_id) as domain:
         environment = dict(os.environ)
         environment.pop('ROS_LOCALHOST_ONLY', None)
@@ -355,7 +359,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             host = graph.start('host', 'tpsys_host', 'host', common + [
                 '-p', f'scenario:={scenario_path}', '-p', f'results_file:={results_path}',
-                '-p', f'sample_period:={rig.servo.sample_period}'],
+                '-p', f'sample_period:={rig.servo.sample_period}', '-p', 'linger:=true'],
                 niceness=BACKGROUND_NICENESS)
             if args.record:
                 recorder = graph.start('recorder', 'tpsys_host', 'recorder', common + [
@@ -382,8 +386,8 @@ def run(args: argparse.Namespace) -> int:
                 f"{subscribers['plant_truth'] + subscribers['plant_truth_batch']}"],
                 **loop_node_options('plant', args))
             deadline = started + args.timeout
-            while host.poll() is None:
-                dead = graph.dead(except_for=host)
+            while not results_path.exists():  # the host writes it when the scenario ends
+                dead = graph.dead()
                 if dead:
                     failure = f'{dead[0].name} died (exit code {dead[0].exit_code})'
                     break
@@ -396,7 +400,11 @@ def run(args: argparse.Namespace) -> int:
         except (RuntimeError, TimeoutError, FileNotFoundError) as err:
             failure = str(err)
         finally:
-            graph.stop([n for n in (plant, servo, host, recorder) if n is not None])
+            # The loop first, both at once (neither faults on the other's going); the
+            # recorder last, to take everything the others delivered before they left.
+            graph.stop([[n for n in (plant, servo) if n is not None],
+                        [n for n in (host,) if n is not None],
+                        [n for n in (recorder,) if n is not None]])
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
         wall_time = time.monotonic() - started
@@ -407,8 +415,7 @@ def run(args: argparse.Namespace) -> int:
                if args.record else None,
                'exit_codes': {n.name: n.exit_code for n in graph.nodes},
                'cpu_time': {n.name: n.cpu_time for n in graph.nodes}}
-    crashed = [n for n in graph.nodes if n.exit_code not in (0, None)
-               and not (n is host and n.exit_code == 1)]
+    crashed = [n for n in graph.nodes if n.exit_code not in (0, None)]
     if results_path.exists():
         summary['results'] = json.loads(results_path.read_text())
         print(format_table_from_dict(summary['results']))

@@ -11,14 +11,14 @@ Three comparisons, each with a tolerance that says what it allows and why:
   and integrator's sums.  The tolerance, SIGNAL_TOLERANCE (1e-9) of the field's largest
   recorded magnitude, is 10^6 above that and far below any change of behaviour: a 5 %
   gain change moves the current by 1e-3 of its range at the first moving step.
-* **Plant replay.**  The plant core is fed the recorded current commands, enable line
-  and faults; its truth is compared field by field with the same tolerance, and its
+* **Plant replay.**  The plant core is fed the recorded current commands and enable line
+  (each driving the period its output delay says) and faults; its truth is compared field by field with the same tolerance, and its
   encoder latch with the counts the servo used -- exactly, except where the replayed
   position lies within the position tolerance of a count boundary (there the rounding
   decides the count).
 * **Closed loop.**  The scenario run again in-process from the stored rig and scenario:
-  the step indices exactly, and every metric within its reported resolution
-  (METRIC_RESOLUTION: one encoder count for positions, one period for times).  In the
+  the step indices exactly, and every metric within its measurement resolution
+  (metric_resolution: one encoder count for positions, one period for times).  In the
   loop a platform's last-bit difference can flip a count (measured here: a 1-ulp change
   of the gains flipped none over Table D.1's steps), and a flipped count moves a metric
   by at most that resolution.
@@ -42,6 +42,7 @@ from tpsys_host.rigs import Rig, rig_for_scenario, rig_from_document
 from tpsys_host.scenario import Scenario, parse_scenario
 from tpsys_host.simulation import SimulationRun, simulate
 from ywagon_common.timebase import TimeBase
+from ywagon_plant.period_schedule import ReferenceLine
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 from ywagon_servo.sampled_input import SampledInput
 from ywagon_servo.servo_core import ServoController, move_request
@@ -175,8 +176,10 @@ def replay_servo(run: RecordedRun, servo: ServoController | None = None) -> Dive
         while commands and not first and commands[0][0] <= record.step:
             start, command = commands.pop(0)
             servo.submit(move_request(command, start), record.step - 1)
+        monitor = record.current_monitor
         cycle = servo.update(record.step, record.encoder_ticks, record.encoder_ok,
-                             pressure.value_at(instant))
+                             pressure.value_at(instant), record.amplifier_ready,
+                             None if math.isnan(monitor) else monitor, record.applied_step)
         first = False
         divergence = _compare('servo replay', record.step, SERVO_FIELDS, record, cycle, scales)
         if divergence is not None:
@@ -195,6 +198,7 @@ def replay_plant(run: RecordedRun, plant: WagonPlant | None = None) -> Divergenc
             start_ns = command.start_time.sec * 1_000_000_000 + command.start_time.nanosec
             plant.schedule_fault(timebase.first_step_at_or_after(start_ns),
                                  FaultKind(command.fault), command.inject)
+    send = ReferenceLine(run.rig.plant.output_delay_periods).send
     truths = {row.step: row for row in _sorted_rows(run.truth)}
     scales = _scales(run.truth, TRUTH_FIELDS)
     position_tolerance = SIGNAL_TOLERANCE * scales['position']
@@ -209,25 +213,39 @@ def replay_plant(run: RecordedRun, plant: WagonPlant | None = None) -> Divergenc
                                   scales)
             if divergence is not None:
                 return divergence
-        ticks = plant.latch().ticks
+        latched = plant.latch()
+        ticks = latched.ticks
+        if (latched.amplifier_ready, latched.signal_ok) != (record.amplifier_ready,
+                                                           record.encoder_ok):
+            return Divergence('plant replay', record.step, 'amplifier_ready, signal_ok',
+                              (record.amplifier_ready, record.encoder_ok),
+                              (latched.amplifier_ready, latched.signal_ok), 0.0)
+        if not math.isnan(record.current_monitor) and not abs(
+                latched.current - record.current_monitor) <= SIGNAL_TOLERANCE * scales['current']:
+            return Divergence('plant replay', record.step, 'current_monitor',
+                              record.current_monitor, latched.current,
+                              SIGNAL_TOLERANCE * scales['current'])
         if ticks != record.encoder_ticks:
             scale = (truth.position + truth.encoder_offset) / resolution
             if abs(scale - round(scale)) * resolution > position_tolerance:
                 return Divergence('plant replay', record.step, 'encoder_ticks',
                                   record.encoder_ticks, ticks, 0.0)
-        plant.update(record.current_command, record.amplifier_enable)
+        plant.update(*send(record.current_command, record.amplifier_enable))
     return None
 
 
 def metric_resolution(rig: Rig) -> dict[str, float]:
-    """The resolution each move metric is reported to (SI units)."""
-    count = rig.plant.encoder_resolution
+    """The resolution each move metric is measured with (SI units): one encoder count for
+    positions, one sample period for times, a count per period (and per period squared)
+    for velocities (accelerations), what a count does through the position gain for the
+    peak current (0.1 A: 0.13 A on the air rig); the plan's own figures exactly."""
+    count, period = rig.plant.encoder_resolution, rig.servo.sample_period
     return {'start_position': count, 'target_position': 1e-12,
             'reference_duration': 1e-12, 'undershoot': count, 'overshoot': count,
-            'settling_time': rig.servo.sample_period, 'position_error': count,
-            'velocity_error': 1e-6, 'acceleration_error': 1e-4,
-            'cruise_velocity_error': 1e-6, 'standstill_position_error': count,
-            'peak_current': 1e-2, 'saturated_cycles': 0.0, 'settled': 0.0, 'move_id': 0.0}
+            'settling_time': period, 'position_error': count,
+            'velocity_error': count / period, 'acceleration_error': count / period ** 2,
+            'cruise_velocity_error': count / period, 'standstill_position_error': count,
+            'peak_current': 0.1, 'saturated_cycles': 0.0, 'settled': 0.0, 'move_id': 0.0}
 
 
 def _metric_values(metrics) -> dict[str, float]:

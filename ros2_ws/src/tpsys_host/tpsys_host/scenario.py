@@ -13,6 +13,11 @@ A scenario file (YAML):
 
 ``hold`` is the time from the end of the move's reference trajectory to the start of
 the next move: the window in which overshoot, undershoot and settling are measured.
+A move may state bounds its metrics must keep, or the run fails:
+
+      - {by: 0.01, hold: 0.2, expect: {overshoot_um: 10, settling_ms: 50}}
+
+(keys: undershoot_um, overshoot_um, settling_ms, position_rms_um, position_peak_um).
 
 A scenario may also inject faults into the rig (FaultCommands to the plant), at times
 from step 0, and then expects the servo to react:
@@ -66,6 +71,16 @@ MAXIMUM_MOVE_TIME = 60.0
 EARLIEST_FAULT = 2 * MINIMUM_LEAD
 #: Scenario fault names -> ywagon_msgs/FaultCommand FAULT_* values (= FaultKind's).
 FAULTS = {kind.name.lower(): int(kind) for kind in FaultKind}
+#: A run fails when the servo's current stays saturated longer than this, s.
+MAXIMUM_SATURATION = 0.02
+#: A wall-clock run fails when more of its periods than this ran without their own
+#: sample (missed at the servo) or reference (late at the plant).
+MAXIMUM_LATE_FRACTION = 0.20
+#: The bounds a move may state (``expect``): key -> (metric, scale of the key's unit).
+EXPECTATIONS = {'undershoot_um': ('undershoot', 1e6), 'overshoot_um': ('overshoot', 1e6),
+                'settling_ms': ('settling_time', 1e3),
+                'position_rms_um': ('position_error.rms', 1e6),
+                'position_peak_um': ('position_error.peak', 1e6)}
 
 
 class ScenarioError(ValueError):
@@ -86,6 +101,7 @@ class ScenarioMove:
     cruise_velocity: float = 0.0
     window_start: float = 0.0
     window_end: float = 0.0
+    expect: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -117,7 +133,7 @@ class Scenario:
 
 
 _MOVE_KEYS = {'hold', 'target', 'by', 'profile', 'max_velocity', 'max_acceleration',
-              'max_jerk', 'cruise_velocity', 'window_start', 'window_end'}
+              'max_jerk', 'cruise_velocity', 'window_start', 'window_end', 'expect'}
 
 
 def _number(where: str, key: str, value: Any) -> float:
@@ -148,12 +164,14 @@ def parse_scenario(document: dict[str, Any], source: str = 'scenario') -> Scenar
         profile = entry.get('profile', 'point_to_point')
         if not isinstance(profile, str) or profile not in PROFILES:
             raise ScenarioError(f'{where}: profile must be one of {sorted(PROFILES)}')
-        values = {key: _number(where, key, entry[key]) for key in entry if key != 'profile'}
+        values = {key: _number(where, key, entry[key]) for key in entry
+                  if key not in ('profile', 'expect')}
         if 'hold' not in values:
             raise ScenarioError(f'{where}: needs "hold" (s)')
         if values['hold'] < MINIMUM_LEAD:
             raise ScenarioError(f'{where}: hold must be at least {MINIMUM_LEAD} s')
-        moves.append(ScenarioMove(profile=profile, **values))
+        moves.append(ScenarioMove(profile=profile, expect=_parse_expect(entry, where),
+                                  **values))
     faults = _parse_faults(document.get('faults', []), source)
     observe = _number(source, 'observe', document.get('observe', 0.5))
     if observe < MINIMUM_LEAD:
@@ -170,6 +188,18 @@ def parse_scenario(document: dict[str, Any], source: str = 'scenario') -> Scenar
         settings[node] = tuple(values.items())
     return Scenario(name=str(document.get('name', source)), moves=tuple(moves),
                     start_time=start_time, faults=faults, observe=observe, **settings)
+
+
+def _parse_expect(entry: dict, where: str) -> tuple[tuple[str, float], ...]:
+    """A move's expected bounds, validated."""
+    expect = entry.get('expect', {})
+    if not isinstance(expect, dict) or set(expect) - set(EXPECTATIONS):
+        raise ScenarioError(f'{where}: expect must map some of {sorted(EXPECTATIONS)} to '
+                            'bounds')
+    bounds = tuple((key, _number(where, f'expect.{key}', value)) for key, value in expect.items())
+    if any(bound < 0.0 for _, bound in bounds):
+        raise ScenarioError(f'{where}: expected bounds must not be negative')
+    return bounds
 
 
 def _parse_faults(entries: Any, source: str) -> tuple[ScenarioFault, ...]:
@@ -272,13 +302,15 @@ servo_record_bytes, _SERVO_ROW = _layout(
     'The deterministic part of a servo record, packed (compute_time excluded).',
     (('step', 'q'), ('move_id', 'I'), ('state', 'B'), *((name, 'd') for name in _SERVO_FIELDS),
      ('saturated', '?'), ('amplifier_enable', '?'), ('encoder_ticks', 'q'),
-     ('encoder_ok', '?')))
+     ('encoder_ok', '?'), ('amplifier_ready', '?'), ('current_monitor', 'd'),
+     ('applied_step', 'q')))
 _TRUTH_FIELDS = ('position', 'velocity', 'acceleration', 'current', 'motor_force',
                  'friction_force', 'cogging_force', 'disturbance_force',
                  'payload_displacement', 'scale_displacement', 'encoder_offset')
 truth_record_bytes, _TRUTH_ROW = _layout(
     'truth_record_bytes', 'A plant truth record, packed.',
-    (('step', 'q'), *((name, 'd') for name in _TRUTH_FIELDS), ('stuck', '?')))
+    (('step', 'q'), *((name, 'd') for name in _TRUTH_FIELDS), ('stuck', '?'),
+     ('reference_late', '?')))
 
 
 class _Channel:
@@ -295,7 +327,7 @@ class _Channel:
         self.first_step: int | None = None
         self.last_step: int | None = None
         self.gaps = 0
-        self._skipped = 0           # steps missing in all gaps
+        self.skipped = 0            # steps missing in all gaps
 
     def accept(self, record: Any) -> bool:
         """Record a new step; False for an old one.  Counts a gap when steps were skipped."""
@@ -307,7 +339,7 @@ class _Channel:
             if step <= last:
                 return False
             self.gaps += 1
-            self._skipped += step - last - 1
+            self.skipped += step - last - 1
         self.last_step = step
         self._rows += self._pack(record)
         return True
@@ -328,7 +360,7 @@ class _Channel:
         # Row i holds a step in [first_step + i, first_step + i + skipped]: read only the
         # rows that can be in the window (a bytearray slice is a copy, not a view).
         size = self._row.itemsize
-        lo = max(0, first - self.first_step - self._skipped)
+        lo = max(0, first - self.first_step - self.skipped)
         hi = max(lo, last - self.first_step + 1)
         rows = np.frombuffer(self._rows[lo * size:hi * size], self._row)
         steps = rows['step']
@@ -377,6 +409,9 @@ class ScenarioResult:
     last_step: int | None
     data_gaps: int
     servo_fault_step: int | None = None
+    missed_periods: int = 0
+    late_periods: int = 0
+    longest_saturation: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -389,7 +424,9 @@ class ScenarioResult:
                 'moves': [m.as_dict() for m in self.moves],
                 'servo_digest': self.servo_digest, 'truth_digest': self.truth_digest,
                 'first_step': self.first_step, 'last_step': self.last_step,
-                'data_gaps': self.data_gaps, 'servo_fault_step': self.servo_fault_step}
+                'data_gaps': self.data_gaps, 'servo_fault_step': self.servo_fault_step,
+                'missed_periods': self.missed_periods, 'late_periods': self.late_periods,
+                'longest_saturation': self.longest_saturation}
 
 
 class ScenarioRunner:
@@ -397,20 +434,29 @@ class ScenarioRunner:
 
     period: sample period in s.  use_truth: wait for the plant's truth before evaluating
     a move (velocity and acceleration errors from it); otherwise use the servo's
-    estimated velocity and report NaN acceleration errors.  late_start: when the first
-    record comes too late for the scenario's start_time, start the first move at that
-    record's step plus the lead instead of failing (wall clock, where the first records
-    reach a host on a loaded machine whenever they do; in sim mode the lockstep waits
-    for the host, so a late first record is an error).
+    estimated velocity and report NaN acceleration errors.  wall_clock: a wall-clock run.
+    When the first record comes too late for the scenario's start_time, the first move
+    starts at that record's step plus the lead instead of failing (the first records
+    reach a host on a loaded machine whenever they do; in sim mode the lockstep waits for
+    the host, so a late first record is an error).  And steps missing from the servo's
+    records are periods the servo missed (no sample reached it), not lost data: they
+    count, with the periods the plant ran on a held reference, against
+    MAXIMUM_LATE_FRACTION.
+
+    The verdict (result().errors) also fails a run whose current stayed saturated
+    longer than MAXIMUM_SATURATION, and a move that broke a bound it states (expect).
     """
 
     def __init__(self, scenario: Scenario, period: float, *, use_truth: bool = True,
-                 late_start: bool = False,
+                 wall_clock: bool = False,
                  settle_window: float = 1e-6) -> None:
         self.scenario = scenario
         self._period = period
         self._use_truth = use_truth
-        self._late_start = late_start
+        self._wall_clock = wall_clock
+        self._saturated_run = 0     # servo records in a row with a saturated current
+        self._longest_saturation = 0
+        self._late_periods = 0      # truth records whose period ran on a held reference
         self._settle_window = settle_window
         self._lead_steps = self._steps(MINIMUM_LEAD)
         self._plan_faults(0)
@@ -468,11 +514,17 @@ class ScenarioRunner:
         step = record.step
         if self.finished or not self._servo.accept(record):
             return []
+        if record.saturated:
+            self._saturated_run += 1
+            if self._saturated_run > self._longest_saturation:
+                self._longest_saturation = self._saturated_run
+        else:
+            self._saturated_run = 0
         commands = []
         if not self._moves:
             planned_start = self._steps(self.scenario.start_time)
             first = max(planned_start, step + self._lead_steps)
-            if first > planned_start and not self._late_start:
+            if first > planned_start and not self._wall_clock:
                 self._fail(f'the host saw the servo first at step {step}, too late '
                            f'for a start at {self.scenario.start_time} s')
                 return []
@@ -511,9 +563,11 @@ class ScenarioRunner:
 
     def on_truth_record(self, record: TruthRecord) -> None:
         """Take one sample of the plant's truth."""
-        if not self.finished and self._truth.accept(record) \
-                and self._due is not None and record.step >= self._due:
-            self._evaluate_ready()
+        if not self.finished and self._truth.accept(record):
+            if record.reference_late:
+                self._late_periods += 1
+            if self._due is not None and record.step >= self._due:
+                self._evaluate_ready()
 
     def on_command_rejected(self, move_id: int, message: str, reason: int = 0) -> None:
         """The servo rejected a command (reason: ServoStatus REASON_*): the scenario fails
@@ -591,18 +645,48 @@ class ScenarioRunner:
                             progress.planned.target_position, signals, self._settle_window)
 
     def result(self) -> ScenarioResult:
-        """The outcome so far (complete once finished); missing records are an error."""
-        gaps = self._servo.gaps + self._truth.gaps
+        """The outcome so far (complete once finished), with the verdict in its errors."""
+        missed = self._servo.skipped if self._wall_clock else 0
+        gaps = (0 if self._wall_clock else self._servo.gaps) + self._truth.gaps
         errors = list(self._errors)
         if self.servo_fault_step is None:
             errors += self._refused_in_fault
         if gaps:
             errors.append(f'{gaps} gaps in the recorded signals: metrics are incomplete')
+        moves = [m.metrics for m in self._moves if m.metrics is not None]
+        errors += self._verdict(moves, missed)
         return ScenarioResult(
-            scenario=self.scenario.name,
-            moves=[m.metrics for m in self._moves if m.metrics is not None],
-            errors=errors,
+            scenario=self.scenario.name, moves=moves, errors=errors,
             servo_digest=self._servo.digest(self._final_step),
             truth_digest=self._truth.digest(self._final_step) if self._use_truth else '',
             first_step=self._servo.first_step, last_step=self._final_step,
-            data_gaps=gaps, servo_fault_step=self.servo_fault_step)
+            data_gaps=gaps, servo_fault_step=self.servo_fault_step, missed_periods=missed,
+            late_periods=self._late_periods,
+            longest_saturation=self._longest_saturation * self._period)
+
+    def _verdict(self, moves: list[MoveMetrics], missed: int) -> list[str]:
+        """Why the run fails beyond its errors: saturation, lateness, broken bounds."""
+        errors = []
+        saturation = self._longest_saturation * self._period
+        if saturation > MAXIMUM_SATURATION:
+            errors.append(f'the current stayed saturated for {saturation * 1e3:.1f} ms (more '
+                          f'than {MAXIMUM_SATURATION * 1e3:g} ms): the rig cannot follow')
+        first, last = self._servo.first_step, self._servo.last_step
+        periods = 0 if first is None else last - first + 1
+        late = (missed + self._late_periods) / periods if periods else 0.0
+        if late > MAXIMUM_LATE_FRACTION:
+            errors.append(f'{missed} periods missed by the servo and {self._late_periods} run '
+                          f'on a held reference, of {periods} ({late:.1%}, more than '
+                          f'{MAXIMUM_LATE_FRACTION:.0%}): this machine did not hold the '
+                          'sample period')
+        for metrics, progress in zip(moves, [m for m in self._moves if m.metrics is not None]):
+            for key, bound in progress.planned.move.expect:
+                name, scale = EXPECTATIONS[key]
+                value = metrics
+                for part in name.split('.'):
+                    value = getattr(value, part)
+                if not value * scale <= bound:
+                    errors.append(f'move {metrics.move_id}: {key.rsplit("_", 1)[0]} '
+                                  f'{value * scale:.3g} {key.rsplit("_", 1)[1]} above the '
+                                  f'expected {bound:g}')
+        return errors

@@ -2,7 +2,8 @@
 
 The data flow per sample period k is the graph's: the plant's truth and encoder latch
 of k, the servo's control step k, the host's reaction to that step (commands queued
-for a later start step), then the plant's advance to k+1 with the servo's current.
+for a later start step), then the plant's advance to k+1 with the current that drives
+period k (with output_delay_periods d, the one the servo computed at k-d).
 An air rig's supply pressure reaches the servo as the plant node publishes it, a reading
 every air_pressure_period stamped with its instant (the servo uses a reading from the
 next step on), and the scenario's faults are scheduled in the plant as the host's
@@ -25,6 +26,7 @@ from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_o
 from tpsys_host.scenario import FAULTS, PROFILES, PlannedCommand, Scenario, ScenarioError, \
     ScenarioResult, ScenarioRunner, load_scenario, servo_fault_line
 from ywagon_common.parameters import ParameterError
+from ywagon_plant.period_schedule import ReferenceLine
 from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
 from ywagon_servo.sampled_input import SampledInput
 from ywagon_servo.servo_core import MoveRequest, ServoController, ServoCycle
@@ -63,8 +65,8 @@ class SimulationRun:
 
 
 def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
-                  runner: ScenarioRunner) -> Callable[[int, int, bool], ServoCycle]:
-    """servo.update(step, ticks, signal_ok), given the air_pressure readings the plant node
+                  runner: ScenarioRunner) -> Callable[..., ServoCycle]:
+    """servo.update(step, ticks, signal_ok, ...), given the air_pressure readings the plant node
     would publish (every air_pressure_period, stamped with the instant) where they can
     matter: an air supply that an injected loss lowers, one below the servo's limit, or
     readings further apart than the servo's timeout.  Otherwise they would all be the
@@ -72,17 +74,24 @@ def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
     supply_can_fall = any(f.fault == FAULTS['air_pressure_loss'] for f in runner.faults) \
         or rig.plant.air_supply_pressure < rig.servo.air_pressure_min \
         or rig.plant_loop.air_pressure_period > rig.servo_loop.air_pressure_timeout
+    update = servo.update
+    lag = 1 + rig.plant.output_delay_periods  # the monitor's period was driven from k-lag
     if plant.air_pressure is None or not supply_can_fall:
-        return servo.update
+        def control(step: int, ticks: int, signal_ok: bool, ready: bool,
+                    current: float) -> ServoCycle:
+            return update(step, ticks, signal_ok, None, ready, current, max(-1, step - lag))
+        return control
     every = max(1, round(rig.plant_loop.air_pressure_period / rig.plant.sample_period))
     period_ns = round(rig.servo.sample_period * 1e9)
     readings = SampledInput(round(rig.servo_loop.air_pressure_timeout * 1e9))
 
-    def control(step: int, ticks: int, signal_ok: bool) -> ServoCycle:
+    def control_with_pressure(step: int, ticks: int, signal_ok: bool, ready: bool,
+                              current: float) -> ServoCycle:
         if step % every == 0:
             readings.add(step * period_ns, plant.air_pressure)
-        return servo.update(step, ticks, signal_ok, readings.value_at(step * period_ns))
-    return control
+        return update(step, ticks, signal_ok, readings.value_at(step * period_ns), ready,
+                      current, max(-1, step - lag))
+    return control_with_pressure
 
 
 def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
@@ -101,6 +110,7 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
     for fault in runner.faults:
         plant.schedule_fault(fault.step, FaultKind(fault.fault), fault.inject)
     control = _control_step(rig, plant, servo, runner)
+    send = ReferenceLine(rig.plant.output_delay_periods).send
     servo_records: list[ServoCycle] = []
     truth_records: list[PlantSample] = []
     # Bound methods in locals: the loop body runs some 10^4 times a simulated second.
@@ -112,8 +122,8 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
     while not runner.finished and step < max_steps:
         if use_truth:
             on_truth(truth)
-        _, ticks, signal_ok = latch()
-        cycle = control(step, ticks, signal_ok)
+        _, ticks, signal_ok, ready, current = latch()
+        cycle = control(step, ticks, signal_ok, ready, current)
         if keep_records:
             servo_records.append(cycle)
             truth_records.append(truth)
@@ -122,7 +132,7 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
             if not response.accepted:
                 runner.on_command_rejected(command.move_id, response.message,
                                            int(response.reason))
-        truth = advance(cycle.current_command, cycle.amplifier_enable)
+        truth = advance(*send(cycle.current_command, cycle.amplifier_enable))
         step += 1
     loop_time = time.perf_counter() - started
     return SimulationRun(runner.result(), step, loop_time, rig.servo.sample_period,

@@ -19,16 +19,15 @@ from ywagon_common.timebase import NANOSECONDS_PER_SECOND
 LOG_DEPTH = 1000
 
 
-def control_qos(reliability: str) -> QoSProfile:
+def control_qos(reliability: str, depth: int = 10) -> QoSProfile:
     """Encoder samples and current references.
 
-    A few deep, so that a sample that arrives while the servo is still busy with the
-    previous one waits instead of replacing it: in wall mode a sample the servo never
-    sees is a period its reference would fall behind the plant.
+    A few deep by default; the servo takes the encoder samples one deep in wall mode
+    (only the newest sample is worth a control step, see sample_clock).
     """
     policy = (ReliabilityPolicy.RELIABLE if reliability == 'reliable'
               else ReliabilityPolicy.BEST_EFFORT)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=policy)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=policy)
 
 
 #: Per-cycle logs (servo state, plant truth): every sample matters to the host and bags.

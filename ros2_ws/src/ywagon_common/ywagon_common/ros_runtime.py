@@ -17,6 +17,7 @@ import os
 import signal
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 import rclpy
@@ -187,6 +188,34 @@ def scheduling() -> str:
     return text
 
 
+#: The Fast DDS profile of use_loopback_transport (installed with this package).
+LOOPBACK_PROFILE = Path(__file__).resolve().parent / 'fastdds_loopback.xml'
+
+
+def use_loopback_transport(environment: dict[str, str] | os._Environ = os.environ) -> bool:
+    """Localhost-only discovery over UDP on 127.0.0.1, without shared memory.
+
+    Applies when ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST (the project's default) and
+    YWAGON_SHARED_MEMORY is not 1 (a switch to compare with rmw's own transports): then
+    rmw_fastrtps adds Fast DDS's shared-memory transport, whose port health check sleeps
+    333 ms with the participant's send lock held when a joining process (ros2 topic echo,
+    a recorder) is first sent to, and the control loop stalls.  The same localhost-only
+    graph is built from LOOPBACK_PROFILE instead (see the file).  Any other range -- a
+    user's multi-host opt-in -- is left alone.  Returns True when it changed the
+    environment; raises RuntimeError if the profile is missing (running on without it
+    would not be localhost-only).  Call it before rclpy.init.
+    """
+    if environment.get('ROS_AUTOMATIC_DISCOVERY_RANGE') != 'LOCALHOST' \
+            or environment.get('YWAGON_SHARED_MEMORY') == '1':
+        return False
+    if not LOOPBACK_PROFILE.is_file():
+        raise RuntimeError(f'{LOOPBACK_PROFILE} is missing: cannot keep DDS on localhost')
+    environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
+    environment['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(LOOPBACK_PROFILE)
+    environment['SKIP_DEFAULT_XML_FILE'] = '1'  # no ./DEFAULT_FASTRTPS_PROFILES.xml
+    return True
+
+
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create a node, spin it until a signal or its ``finished`` future, and clean up.
 
@@ -194,6 +223,7 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     exit code.  Returns the exit code: 0 after a signal, 2 for a configuration error.
     """
     prctl(PR_SET_TIMERSLACK, TIMER_SLACK_NS)  # before rclpy starts the middleware's threads
+    use_loopback_transport()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _StopRequest()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}

@@ -16,3 +16,5 @@ float64 payload_displacement    # m, second (flexible) mass relative to the wago
 float64 scale_displacement      # m, frame (scale) displacement from the reaction force
 float64 encoder_offset          # m, read-head offset from bearing yaw, r_enc*sin(dphi)
 bool stuck                      # the bearings are in static friction
+bool reference_late             # wall clock: the period that ended here ran on the reference
+                                # held from an earlier one (its answer came late)

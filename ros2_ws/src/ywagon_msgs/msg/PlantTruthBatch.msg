@@ -18,3 +18,4 @@ float64[] payload_displacement
 float64[] scale_displacement
 float64[] encoder_offset
 bool[] stuck
+bool[] reference_late

@@ -28,4 +28,9 @@ bool saturated                             # the total was clipped at the curren
 bool amplifier_enable                      # the enable line sent with current_command
 int64 encoder_ticks                        # counts of the encoder sample this step used
 bool encoder_ok                            # that sample's status was STATUS_OK
+bool amplifier_ready                       # the amplifier's ready line in that sample
+float64 current_monitor                    # A, the amplifier's current monitor in that
+                                           # sample (NaN: not wired)
+int64 applied_step                         # that sample's applied_step (the step whose
+                                           # current the monitor shows)
 float64 compute_time                       # s, wall-clock time of the control step (not deterministic)

@@ -29,4 +29,7 @@ bool[] saturated
 bool[] amplifier_enable
 int64[] encoder_ticks
 bool[] encoder_ok
+bool[] amplifier_ready
+float64[] current_monitor
+int64[] applied_step
 float64[] compute_time

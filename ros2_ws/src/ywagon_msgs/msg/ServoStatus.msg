@@ -21,12 +21,13 @@ uint8 REASON_INFEASIBLE = 5          # the profile cannot be built with these li
 uint8 REASON_FAULT_ACTIVE = 6        # the servo is in fault
 uint8 REASON_LIMIT_CAPPED = 7        # accepted, but a limit was capped at the rig's maximum
 uint8 REASON_NOT_READY = 8           # no encoder sample yet: the servo is not running
+uint8 REASON_DUPLICATE_ID = 9        # a move with this move_id is active or queued
 
 uint8 FAULT_NONE = 0
 uint8 FAULT_FOLLOWING_ERROR = 1      # position error above following_error_limit
-uint8 FAULT_ENCODER = 2              # encoder signal lost or counter frozen
+uint8 FAULT_ENCODER = 2              # encoder signal lost, counter frozen, or no samples
 uint8 FAULT_AIR_PRESSURE = 3         # air-bearing supply pressure below its limit
-uint8 FAULT_AMPLIFIER = 4            # amplifier disabled or not following the reference
+uint8 FAULT_AMPLIFIER = 4            # amplifier not ready, or its current not following
 
 std_msgs/Header header
 uint64 step                  # servo period index of this status

@@ -102,10 +102,16 @@ class PlantConfig:
     bus_voltage: float = parameter(
         325.0, "amplifier DC bus voltage ('rl_pi'; phase amplitude limit = bus / sqrt 3)",
         unit='V', minimum=1.0, maximum=10_000.0)
+    output_delay_periods: int = parameter(
+        0, 'whole sample periods from the sample whose current the servo computes to the '
+        'period that current drives: 1 is a CMOT that writes its DAC at the next sample '
+        'interrupt (it also gives the wall clock a budget of two periods for the exchange)',
+        minimum=0, maximum=10)
     output_delay: float = parameter(
-        0.0, 'computation and output delay of the CMOT: the new current reference takes '
-        'effect this long after the sample instant, the previous one applies before (not '
-        'given by the thesis)', unit='s', minimum=0.0, maximum=10e-3)
+        0.0, 'computation and output delay of the CMOT within a period, on top of '
+        'output_delay_periods: the new current reference takes effect this long after the '
+        'period starts, the previous one applies before (not given by the thesis)',
+        unit='s', minimum=0.0, maximum=10e-3)
     force_ripple_amplitudes: tuple = parameter(
         (), 'force ripple (Eq. 3.7): relative amplitude r of each harmonic of '
         'Kf(x) = Kf (1 + sum r sin(2 pi n x / Ec + phase)); empty: none', minimum=0.0,
@@ -346,6 +352,12 @@ class PlantLoopConfig:
     lockstep_timeout: float = parameter(
         0.05, 'sim mode: wall time after which an unanswered encoder sample is sent again',
         unit='s', minimum=1e-3, maximum=60.0)
+    reference_timeout: float = parameter(
+        0.02, 'wall mode: no current reference for this long trips the amplifier\'s '
+        'watchdog -- the output stage off, its ready line low -- until references come '
+        'again (a servo that died must not leave the motor driven).  48 periods: on a '
+        '2-core machine\'s normal scheduler the answers were seen to stop for up to 11 '
+        'periods in a row', unit='s', minimum=1e-4, maximum=10.0)
     air_pressure_period: float = parameter(
         0.01, 'air_pressure is published every this much ROS time (rounded to whole sample '
         'periods), stamped with its sample instant; the servo uses a reading from the next '

@@ -75,12 +75,16 @@ class FaultKind(IntEnum):
 _ENCODER_FAULTS = frozenset((FaultKind.ENCODER_SIGNAL_LOST, FaultKind.ENCODER_FROZEN))
 
 
-class EncoderReading(NamedTuple):
-    """The counter latched at a sample instant: step, counts, and signal status."""
+class LatchedInputs(NamedTuple):
+    """What the CMOT latches at a sample instant: the encoder counter and its signal
+    status, and the amplifier's ready line and current monitor (A, the actual current at
+    the instant: the end of the period that just passed)."""
 
     step: int
     ticks: int
     signal_ok: bool = True
+    amplifier_ready: bool = True
+    current: float = 0.0
 
 
 @dataclass(slots=True)
@@ -105,6 +109,7 @@ class PlantSample:
     scale_displacement: float
     encoder_offset: float
     stuck: bool
+    reference_late: bool = False
 
 
 @dataclass(frozen=True)
@@ -201,6 +206,8 @@ class WagonPlant:
         self._sequence = itertools.count()
         self._active: set[FaultKind] = set()
         self._output_disabled = self._signal_lost = False
+        self._watchdog_tripped = False
+        self._reference_late = False
         self._held_ticks: int | None = None
         self._lost_ticks = 0
         self._encoder_offset = 0.0 if self._yaw is None else self._yaw.encoder_offset  # m
@@ -265,16 +272,21 @@ class WagonPlant:
         """True state at the current sample instant."""
         return self._truth
 
-    def latch(self) -> EncoderReading:
-        """Encoder counter at the current sample instant, its faults applied.
+    def latch(self) -> LatchedInputs:
+        """The encoder counter (its faults applied) and the amplifier's ready line and
+        current monitor at the current sample instant.
 
         Without a hold the counter is the scale count shifted by the (signed) counts lost
-        while an earlier encoder fault held it.
+        while an earlier encoder fault held it.  The amplifier is ready when its output
+        is ready unless its output stage is held off (an AMPLIFIER_DISABLED fault, or the
+        reference watchdog: see trip_reference_watchdog) -- whatever the enable line says.
         """
         held = self._held_ticks
         ticks = held if held is not None else self._scale_count + self._lost_ticks
         # tuple.__new__: a named tuple's own constructor costs twice as much
-        return tuple.__new__(EncoderReading, (self._step, ticks, not self._signal_lost))
+        return tuple.__new__(LatchedInputs, (self._step, ticks, not self._signal_lost,
+                                             not self._output_disabled,
+                                             self._amplifier.current))
 
     def _enter_instant(self, position: float, velocity: float, acceleration: float,
                        friction_force: float, cogging_force: float, payload_displacement: float,
@@ -298,7 +310,7 @@ class WagonPlant:
         self._truth = truth = PlantSample(
             step, position, velocity, acceleration, self._amplifier.current, self._motor_force,
             friction_force, cogging_force, disturbance, payload_displacement,
-            frame_displacement, offset, stuck)
+            frame_displacement, offset, stuck, self._reference_late)
         return truth
 
     # --------------------------------------------------------------- faults
@@ -324,7 +336,8 @@ class WagonPlant:
                 self._active.discard(kind)
             if kind is FaultKind.AIR_PRESSURE_LOSS:
                 self._air.supply_on = not inject
-            self._output_disabled = FaultKind.AMPLIFIER_DISABLED in self._active
+            self._output_disabled = (FaultKind.AMPLIFIER_DISABLED in self._active
+                                     or self._watchdog_tripped)
             self._signal_lost = FaultKind.ENCODER_SIGNAL_LOST in self._active
             if not holding and self._active & _ENCODER_FAULTS:
                 self._held_ticks = self._scale_count + self._lost_ticks
@@ -332,13 +345,28 @@ class WagonPlant:
                 self._lost_ticks = self._held_ticks - self._scale_count
                 self._held_ticks = None
 
+    def trip_reference_watchdog(self, tripped: bool) -> None:
+        """The amplifier's watchdog: no current reference came for too long (tripped: the
+        output stage off from this instant, the ready line low) or references came back."""
+        self._watchdog_tripped = tripped
+        self._output_disabled = tripped or FaultKind.AMPLIFIER_DISABLED in self._active
+
+    @property
+    def watchdog_tripped(self) -> bool:
+        """True while the reference watchdog holds the output stage off."""
+        return self._watchdog_tripped
+
     # --------------------------------------------------------------- one period
-    def update(self, current_reference: float, amplifier_enable: bool = True) -> PlantSample:
+    def update(self, current_reference: float, amplifier_enable: bool = True,
+               reference_late: bool = False) -> PlantSample:
         """Apply the current reference (A) for one sample period; return the new truth.
 
         amplifier_enable false (the servo's enable line) or an AMPLIFIER_DISABLED fault
-        switch the output stage off at once, for the whole period.
+        switch the output stage off at once, for the whole period.  reference_late: the
+        reference is the one held from an earlier period, its answer having come late
+        (wall clock); it is noted in the truth of the period's end.
         """
+        self._reference_late = reference_late
         reference = self._amplifier.reference(current_reference)
         output_on = amplifier_enable and not self._output_disabled
         if self._constant_drive:

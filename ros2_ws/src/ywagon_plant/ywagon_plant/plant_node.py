@@ -13,20 +13,28 @@ Topics (relative, under the node's namespace, default /ywagon):
   pub /clock            (rosgraph_msgs/Clock)           sim mode only: the plant is the clock
   pub /diagnostics      (diagnostic_msgs/DiagnosticArray)
 
+Which reference drives each period, and when a period is integrated, is
+ywagon_plant.period_schedule (no rclpy): with output_delay_periods d the answer to sample
+k drives period k+d, and a period is integrated as soon as its answer has come and its
+sample has gone out (with d = 1 at once, while the servo computes: the answer to sample k
+drives period k+1).
+
 clock_mode 'sim': lockstep.  The plant publishes the encoder sample of step k, then
-/clock at the next sample instant t(k+1) -- the time up to which it is about to
-integrate -- and advances to k+1 only when the current reference of step k arrives; if
-none comes within lockstep_timeout (wall time) it sends both again, so a lost
+/clock at the next sample instant t(k+1), and publishes sample k+1 only when the answer
+to sample k has arrived and period k is integrated; if no answer comes within
+lockstep_timeout (wall time) it sends the sample and the clock again, so a lost
 best-effort message never stalls the loop.  Publishing the clock a period ahead takes
 the servo's clock handling off the loop's critical path: its timer has reached t(k)
-before sample k arrives.  clock_mode 'wall': a wall-clock timer is the sample clock.
-The reference that answers sample k is applied to period k as soon as it arrives (the
-plant integrates the period then, off the sample clock's path), and the tick at t(k+1)
-only publishes the sample it left; when no answer came by the tick, the tick integrates
-with the newest reference (zero-order hold) and counts a late input.  A tick that comes
-late is counted as a missed cycle but still advances one period, not two: the servo
-steps once per sample, and a period it never saw would put the wagon ahead of its
-reference by the distance moved in it (0.42 mm at 1 m/s).
+before sample k arrives.
+
+clock_mode 'wall': a wall-clock timer is the sample clock.  The tick at t(k+1) ends
+period k: if it could not be integrated yet (its answer has not come), the tick
+integrates it with the newest reference (zero-order hold: the +-10 V line holds its
+last value) and counts it late -- reference_timeout of late periods in a row trips the
+amplifier's watchdog (output off, ready line low) until answers come again -- then it
+publishes sample k+1.  A tick that comes late is counted as a missed cycle but advances
+one period, not two: rig time is the ticks of the sample clock, so a stall of this
+process pauses the rig with it.
 
 The per-cycle messages are published and taken serialized, with ywagon_common.cdr
 (one struct call instead of rclpy's field-by-field conversion).  A batch that is not
@@ -64,6 +72,7 @@ from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node
 from ywagon_common.timebase import TimeBase
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
+from ywagon_plant.period_schedule import PeriodSchedule, Reference
 
 
 class PlantNode(Node):
@@ -100,13 +109,18 @@ class PlantNode(Node):
             self._pressure_every = max(1, round(self._plant_loop.air_pressure_period
                                                 / config.sample_period))
             self._next_pressure_step = 0
-        self._latest_reference: tuple[int, float, bool] | None = None  # step, A, enable
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_subscription(CurrentReference, 'current_reference', self._on_reference,
                                  control_qos(self._loop.control_reliability), raw=True)
         self.create_subscription(FaultCommand, 'fault_command', self._on_fault_command,
                                  COMMAND_QOS_LIVE)
         self._started = False
+        self._schedule = PeriodSchedule(config.output_delay_periods, max(1, round(
+            self._plant_loop.reference_timeout / config.sample_period)))
+        self._published: int | None = None  # step of the sample published last
+        self._sample_raw = self._clock_raw = b''  # its messages, for a resend
+        self._integration_time = 0.0  # s integrating periods since the last cycle record
+        self._applied_step = -1  # the step whose reference drove the period just ended
         if self._sim:
             self._clock_pub = self.create_publisher(ClockMessage, '/clock', 10)
             self._clock_layout = CdrLayout(ClockMessage)
@@ -116,8 +130,6 @@ class PlantNode(Node):
             self._start_when_subscribed()
         else:
             self._last_tick: float | None = None
-            self._integrated = False  # period of the current sample integrated already
-            self._integration_time = 0.0  # s, of that period, when the answer arrived
             self.create_timer((self._timebase.period_ns + 0.5) * 1e-9, self._on_wall_tick,
                               clock=steady)
         self._window_start = (time.monotonic(), self._plant.step)
@@ -130,24 +142,23 @@ class PlantNode(Node):
             f'{config.substeps} sub-steps, scheduling {scheduling()}')
 
     # --------------------------------------------------------------- publishing
-    def _publish_sample(self, truth: PlantSample, resend: bool = False) -> None:
-        """Publish the encoder latch, /clock a period ahead (sim), then the truth.
-
-        resend: the lockstep watchdog's repeat of an unanswered sample; the truth went out
-        reliably the first time and is not logged twice.
-        """
+    def _publish_sample(self) -> None:
+        """Publish the encoder latch of the plant's instant, /clock a period ahead (sim),
+        then the truth; the sample is then the one published last."""
+        truth = self._plant.truth()
         stamp_ns = (self._timebase.time_ns(truth.step) if self._sim
                     else self.get_clock().now().nanoseconds)
         reading = self._plant.latch()
         status = EncoderSample.STATUS_OK if reading.signal_ok \
             else EncoderSample.STATUS_SIGNAL_LOST
-        self._encoder_pub.publish(self._encoder_layout.encode(stamp_ns, reading.step,
-                                                              reading.ticks, status))
+        self._sample_raw = self._encoder_layout.encode(
+            stamp_ns, reading.step, reading.ticks, status, reading.amplifier_ready,
+            reading.current, self._applied_step)
+        self._encoder_pub.publish(self._sample_raw)
         if self._sim:
-            self._clock_pub.publish(
-                self._clock_layout.encode(self._timebase.time_ns(truth.step + 1)))
-        if resend:
-            return
+            self._clock_raw = self._clock_layout.encode(self._timebase.time_ns(truth.step + 1))
+            self._clock_pub.publish(self._clock_raw)
+        self._published = truth.step
         values = self._truth_values(truth)
         self._truth_pub.publish(self._truth_layout.encode(stamp_ns, *values))
         self._truth_batch.add((stamp_ns, *values))
@@ -187,28 +198,48 @@ class PlantNode(Node):
         self.get_logger().info(
             f"fault {kind.name} {'injected' if msg.inject else 'cleared'} at step {step}")
 
-    def _advance(self, reference: tuple[int, float, bool] | None) -> PlantSample:
-        """Integrate one period with reference (None: amplifier off); the new truth."""
+    def _advance(self, reference: Reference | None, late: bool = False) -> None:
+        """Integrate the plant's next period with reference (None: amplifier off).
+        late: the reference is held from an earlier period (its answer came late)."""
+        started = time.perf_counter()
         if reference is None:
-            return self._plant.update(0.0, False)
-        return self._plant.update(reference[1], reference[2])
+            self._plant.update(0.0, False, late)
+            self._applied_step = -1
+        else:
+            self._plant.update(reference.current, reference.enable, late)
+            self._applied_step = reference.step
+        self._integration_time += time.perf_counter() - started
+
+    def _integrate_ready(self) -> None:
+        """Integrate the periods whose sample is out and whose answer has come."""
+        schedule, plant = self._schedule, self._plant
+        while self._published is not None and plant.step <= self._published:
+            tripped = schedule.tripped
+            reference = schedule.driving(plant.step)
+            if reference is None:
+                return
+            if tripped:
+                plant.trip_reference_watchdog(False)
+                self.get_logger().warning(f'current references again at step {plant.step}: '
+                                          'amplifier watchdog reset')
+            self._advance(reference)
 
     def _on_reference(self, raw: bytes) -> None:
-        reference = self._reference_layout.decode(raw)[1:]  # step, current, enable
-        if not self._sim:
-            self._latest_reference = reference
-            if self._started and not self._integrated and reference[0] == self._plant.step:
-                self._integrated = True
-                started = time.perf_counter()
-                self._advance(reference)
-                self._integration_time = time.perf_counter() - started
+        reference = Reference._make(self._reference_layout.decode(raw)[1:])
+        if not self._started:
             return
-        if reference[0] != self._plant.step:
+        self._schedule.on_reference(reference)
+        if not self._sim:
+            self._integrate_ready()
+            return
+        if reference.step != self._published:
             return  # a duplicate of an answered step, or an answer to a resent sample
+        self._integration_time = 0.0
         started = time.perf_counter()
-        truth = self._advance(reference)
-        self._stats.cycle(started, time.perf_counter() - started)
-        self._publish_sample(truth)
+        self._integrate_ready()  # (delay 0: the period this answer drives)
+        self._publish_sample()
+        self._integrate_ready()  # (delay 1: the next period, while the servo computes)
+        self._stats.cycle(started, self._integration_time)
 
     def _subscribed(self) -> bool:
         """True once the encoder and the truth log have their expected subscribers."""
@@ -221,16 +252,18 @@ class PlantNode(Node):
         """Sim mode: publish step 0 once the subscribers are there."""
         if self._subscribed():
             self._started = True
-            self._publish_sample(self._plant.truth())
+            self._publish_sample()
+            self._integrate_ready()
 
     def _on_lockstep_watchdog(self) -> None:
         if not self._started:
             self._start_when_subscribed()
             return
-        if self._plant.step == self._progress_seen:
-            self._resends += 1
-            self._publish_sample(self._plant.truth(), resend=True)
-        self._progress_seen = self._plant.step
+        if self._published == self._progress_seen:
+            self._resends += 1  # the sample again, not the truth: that went out reliably
+            self._encoder_pub.publish(self._sample_raw)
+            self._clock_pub.publish(self._clock_raw)
+        self._progress_seen = self._published
 
     # --------------------------------------------------------------- wall mode
     def _on_wall_tick(self) -> None:
@@ -241,19 +274,31 @@ class PlantNode(Node):
             if not self._started:
                 return
         now = time.perf_counter()
-        integration = self._integration_time
+        integration, self._integration_time = self._integration_time, 0.0
         if self._last_tick is not None:  # (the first tick publishes sample 0 as it is)
             self._stats.missed += max(0, round((now - self._last_tick)
                                                / self._timebase.period) - 1)
-            if not self._integrated:
-                self._stats.late += 1
-                self._advance(self._latest_reference)
+            self._integrate_late()
         self._last_tick = now
-        self._integrated = False
-        self._integration_time = 0.0
-        self._publish_sample(self._plant.truth())
+        self._publish_sample()
+        self._integrate_ready()
         # compute time: the tick's own work plus the period's integration on arrival
         self._stats.cycle(now, time.perf_counter() - now + integration)
+
+    def _integrate_late(self) -> None:
+        """The tick ends the published period: integrate it now if its answer has not
+        come, on the held reference (the watchdog may trip)."""
+        schedule = self._schedule
+        while self._plant.step <= self._published:
+            tripped = schedule.tripped
+            reference = schedule.held()
+            self._stats.late = schedule.late
+            if schedule.tripped and not tripped:
+                self._plant.trip_reference_watchdog(True)
+                self.get_logger().error(
+                    f'no current reference for {self._plant_loop.reference_timeout * 1e3:g} '
+                    f'ms at step {self._plant.step}: amplifier watchdog, output off')
+            self._advance(reference, late=True)
 
     # --------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:
@@ -269,12 +314,17 @@ class PlantNode(Node):
         if self._sim:
             values['lockstep_resends'] = self._resends
         values['faults'] = ','.join(sorted(f.name for f in self._plant.faults)) or 'none'
+        values['amplifier_watchdog'] = 'tripped' if self._plant.watchdog_tripped else 'ok'
+        if not self._sim:
+            values['longest_reference_gap'] = self._schedule.longest_gap  # periods
         if self._plant.air_pressure is not None:
             values['air_pressure'] = round(self._plant.air_pressure, 1)
         level = DiagnosticStatus.OK
         message = f'{self._loop.clock_mode} clock, step {self._plant.step}'
         if self._sim and steps == 0:
             level, message = DiagnosticStatus.WARN, 'waiting for the servo (no progress)'
+        elif self._plant.watchdog_tripped:
+            level, message = DiagnosticStatus.ERROR, 'no current references: amplifier off'
         elif self._plant.faults:
             level, message = DiagnosticStatus.WARN, f"faults injected: {values['faults']}"
         array = DiagnosticArray()

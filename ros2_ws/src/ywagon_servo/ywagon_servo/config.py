@@ -50,6 +50,12 @@ class ServoConfig:
     force_constant: float = parameter(
         38.3, 'motor force constant Kf the controller assumes', unit='N/A',
         minimum=0.1, maximum=1000.0)
+    output_delay_periods: int = parameter(
+        0, 'the sample periods the servo believes pass before its current drives the motor '
+        '(0: at once, as the thesis\'s design assumes; 1: from the next period, and the '
+        'servo feeds its estimator the current that drives each period and its '
+        'feedforward the reference of the period its current will drive)',
+        minimum=0, maximum=1)
     current_limit: float = parameter(
         25.0, 'largest current the servo commands (amplifier peak current)', unit='A',
         minimum=0.1, maximum=200.0)
@@ -105,6 +111,10 @@ class ServoConfig:
         0.0, 'lowest target position accepted', unit='m', minimum=-10.0, maximum=10.0)
     travel_max: float = parameter(
         1.3, 'highest target position accepted', unit='m', minimum=-10.0, maximum=10.0)
+    max_move_duration: float = parameter(
+        60.0, 'longest reference trajectory a command may ask for (limits that would make a '
+        'move last longer are refused)', unit='s', minimum=0.01, maximum=1e5,
+        read_only=False)
     feedforward_acceleration: bool = parameter(
         True, 'add the current m/Kf * a_ref', read_only=False)
     feedforward_friction: bool = parameter(
@@ -153,6 +163,30 @@ class ServoConfig:
         0.0, 'air-bearing supply pressure (absolute) below which the servo stops the wagon '
         'and latches an air-pressure fault (thesis Sec. 8.2); 0: no check (ball rigs)',
         unit='Pa', minimum=0.0, maximum=2e6, read_only=False)
+    static_friction: float = parameter(
+        10.0, 'breakaway force the servo believes in (ball rig: 40 N, Sec. 4.3.1): with the '
+        'cogging amplitudes it bounds the force a resting wagon can hold against, for the '
+        'frozen-counter check', unit='N', minimum=0.0, maximum=1000.0, read_only=False)
+    encoder_frozen_distance: float = parameter(
+        20e-6, 'frozen counter: the reference has moved this far since the count last '
+        'changed (the motion needs counts; 40 counts of 0.5 um: at 2 m/s within one '
+        'period, more than a stuck ball wagon lags before it breaks away)',
+        unit='m', minimum=1e-9, maximum=1.0, read_only=False)
+    encoder_frozen_time: float = parameter(
+        0.02, 'frozen counter at standstill: the count has not changed for this long while '
+        'the current asks for 1.5 times more force than static friction and cogging hold',
+        unit='s', minimum=1e-3, maximum=10.0, read_only=False)
+    encoder_timeout: float = parameter(
+        0.05, 'wall clock: no encoder sample for this long is an encoder fault (output off); '
+        'a stalled plant process pauses the rig, so this sits above its stalls',
+        unit='s', minimum=1e-3, maximum=10.0, read_only=False)
+    amplifier_current_tolerance: float = parameter(
+        1.0, "amplifier fault: the current monitor differs from the current commanded for "
+        "the period by more than this (or the ready line is low) for amplifier_fault_periods",
+        unit='A', minimum=1e-3, maximum=100.0, read_only=False)
+    amplifier_fault_periods: int = parameter(
+        2, 'consecutive periods the amplifier may be not ready or off its current before '
+        'the fault latches', minimum=1, maximum=1000, read_only=False)
 
     def _check(self) -> None:
         if self.travel_min >= self.travel_max:

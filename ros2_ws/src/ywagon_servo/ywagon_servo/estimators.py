@@ -8,7 +8,9 @@ Every estimator works in two calls per sample period k:
   named tuple costs some 0.4 us to build);
 * ``advance(y, current)`` takes the measurement and the model current actually applied
   during the period (A: the total minus the feedforward parts the model does not contain)
-  and prepares step k+1.
+  and prepares step k+1;
+* ``coast(current, periods)`` carries the estimate over sample periods whose samples
+  never came (wall clock), the model current held: it predicts without a measurement.
 
 ``describe()`` returns the estimator's kind and design values for diagnostics.  The
 model-based estimators work on the thesis's design model, the double integrator
@@ -53,8 +55,16 @@ class Estimator(Protocol):
     def advance(self, measured_position: float, model_current: float) -> None:
         """Take this step's measurement and applied model current (A)."""
 
+    def coast(self, model_current: float, periods: int) -> None:
+        """Carry the estimate over periods without a sample, the model current (A) held."""
+
     def describe(self) -> dict:
         """Kind and design values, for diagnostics."""
+
+    @property
+    def estimates_disturbance(self) -> bool:
+        """True when estimate() returns a disturbance force the servo may compensate."""
+        return False
 
 
 def _spectral_radius(matrix: np.ndarray) -> float:
@@ -123,6 +133,13 @@ class LuenbergerObserver(Estimator):
         innovation = measured_position - position
         self._position = position + h * velocity + g1 * model_current + k1 * innovation
         self._velocity = velocity + g2 * model_current + k2 * innovation
+
+    def coast(self, model_current: float, periods: int) -> None:
+        """Predict through the model alone: x^ = Phi x^ + Gamma u, periods times."""
+        h, g1, g2, _, _ = self._design
+        for _ in range(periods):
+            self._position += h * self._velocity + g1 * model_current
+            self._velocity += g2 * model_current
 
     def describe(self) -> dict:
         """Kind, poles (Hz) and gains."""
@@ -204,6 +221,19 @@ class DualObserver(LuenbergerObserver):
                              + self._q_gain * (equivalent + self._previous_equivalent))
         self._previous_equivalent = equivalent
 
+    def coast(self, model_current: float, periods: int) -> None:
+        """Predict through the model with the disturbance estimate held."""
+        h, g1, g2, _, _ = self._design
+        for _ in range(periods):
+            self._position += (h * self._velocity + g1 * model_current
+                               - self._d1 * self._disturbance)
+            self._velocity += g2 * model_current - self._d2 * self._disturbance
+
+    @property
+    def estimates_disturbance(self) -> bool:
+        """The perturbation observer's d^ (Fig. 5.5: compensated by the servo)."""
+        return True
+
     def describe(self) -> dict:
         """Kind, state-observer design and the perturbation filter's cutoff (Hz)."""
         return {**super().describe(), 'kind': 'dual_observer',
@@ -261,6 +291,14 @@ class IntegralObserver(LuenbergerObserver):
                           + self._ki2 * integral)
         self._integral = integral + innovation
 
+    def coast(self, model_current: float, periods: int) -> None:
+        """Predict through the model with the innovation integral's correction held."""
+        h, g1, g2, _, _ = self._design
+        for _ in range(periods):
+            self._position += (h * self._velocity + g1 * model_current
+                               + self._ki1 * self._integral)
+            self._velocity += g2 * model_current + self._ki2 * self._integral
+
     def describe(self) -> dict:
         """Kind, state-observer design and K_i."""
         return {**super().describe(), 'kind': 'integral_observer',
@@ -277,18 +315,25 @@ class DifferencedVelocity(Estimator):
     def __init__(self, period: float) -> None:
         self._h = period
         self._previous = 0.0
+        self._span = period  # s from the previous sample to this one
 
     def reset(self, position: float, velocity: float = 0.0) -> None:
         """Start from a known state (m, m/s)."""
         self._previous = position - velocity * self._h
+        self._span = self._h
 
     def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """The measured position and its backward difference."""
-        return measured_position, (measured_position - self._previous) / self._h, 0.0
+        return measured_position, (measured_position - self._previous) / self._span, 0.0
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Remember y(k); the current is not used."""
         self._previous = measured_position
+        self._span = self._h
+
+    def coast(self, model_current: float, periods: int) -> None:
+        """The next difference spans the missed periods too."""
+        self._span += periods * self._h
 
     def describe(self) -> dict:
         """Kind only: there is nothing to tune."""
@@ -329,6 +374,7 @@ class WindowedVelocity(Estimator):
         self._span = window_counts * resolution      # distance the window should span, m
         self._history = [0.0] * max_samples           # y(k-1) ... y(k-max), a ring
         self._newest = 0
+        self._missed = 0                              # periods since y(k-1) without a sample
 
     def reset(self, position: float, velocity: float = 0.0) -> None:
         """Start from a known state (m, m/s): the history is filled as if it had moved so."""
@@ -338,6 +384,8 @@ class WindowedVelocity(Estimator):
 
     def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """The measured position and the windowed difference."""
+        if self._missed:
+            self._fill_missed(measured_position)
         history, newest, longest = self._history, self._newest, self._max
         moved = abs(measured_position - history[(newest + 1) % longest])   # over max periods
         if moved * self._min >= self._span * longest:
@@ -353,6 +401,17 @@ class WindowedVelocity(Estimator):
         """Remember y(k); the current is not used."""
         self._newest = (self._newest + 1) % self._max
         self._history[self._newest] = measured_position
+
+    def coast(self, model_current: float, periods: int) -> None:
+        """Missed periods: their positions are interpolated when the next sample comes."""
+        self._missed += periods
+
+    def _fill_missed(self, measured_position: float) -> None:
+        """Enter the missed periods' positions, on the line from y(k-n-1) to y(k)."""
+        last, missed = self._history[self._newest], self._missed
+        for index in range(1, missed + 1):
+            self.advance(last + (measured_position - last) * index / (missed + 1), 0.0)
+        self._missed = 0
 
     def describe(self) -> dict:
         """Kind and window settings."""

@@ -12,15 +12,43 @@ e_v = v^ - v_ref:
     i_fb = -(L1 e_p + L2 e_v + L3 x_N),   i = sat(i_ff + i_fb + d^ / Kf)
 
 i_ff is the acceleration, friction and cogging feedforward; d^ / Kf compensates the dual
-observer's disturbance estimate when disturbance_compensation is on.  x_N integrates
+observer's disturbance estimate when disturbance_compensation is on.
+
+With output_delay_periods = 1 the servo knows that the current it computes from sample k
+drives period k+1 (a CMOT that writes its DAC at the next interrupt): its estimator is
+fed u(k-1), the current that drives period k, and the feedforward is that of the
+reference at k+1 (its jerk-limited Taylor step, exact within a jerk segment); the
+feedback stays on the errors at k.  (Predicting the state to k+1 for the feedback as
+well does no better on the air rig and lets a stuck ball wagon rest outside the
+settling window: the estimator's velocity, biased while the wagon sticks, would move the
+predicted position onto the target.)  x_N integrates
 -e_p exactly as the design model's third state does (ZOH, Eq. 5.3), so the implemented
 loop has the designed poles; it is frozen while the output saturates (anti-windup).
 
-Faults latch and are cleared by a STOP command.  A following-error or encoder fault
-switches the output off at once.  An air-pressure fault (the supply below
+Faults latch and are cleared by a STOP command.  A following-error, encoder or amplifier
+fault switches the output off at once.  An air-pressure fault (the supply below
 air_pressure_min: the pads are about to touch down) stops the wagon under control
 instead, along the fastest stop the rig's limits allow from the reference at that
 period, and keeps holding it; a following error during that stop switches the output off.
+
+What the servo watches, and when it latches (latencies in sample periods):
+
+* FOLLOWING_ERROR: |reference - measured| above following_error_limit, at that step;
+* ENCODER: the sample's status says the signal is lost (at that step); the counter
+  frozen -- the reference has moved encoder_frozen_distance since the count last
+  changed (one period at speed), or the count has not changed for encoder_frozen_time
+  while the current asked, all along, for 1.5 times the force static friction and
+  cogging can hold; no sample for encoder_timeout (a gap in the steps, or the node's
+  wall-clock watchdog calling encoder_timeout());
+* AMPLIFIER: the amplifier's ready line low, or its current monitor more than
+  amplifier_current_tolerance off the command that drove the period (the sample's
+  applied_step), for amplifier_fault_periods consecutive samples while the output is on;
+* AIR_PRESSURE: a reading below air_pressure_min, or the readings stopped.
+
+Steps come from the plant's sample clock: in wall mode a sample can be lost, and the
+next step then comes later than one period.  The planner's reference is a function of
+the step, and the estimator coasts through the missed periods on its model with the
+current held (what the plant does without a new reference); the integral state holds.
 
 Commands form a timeline: each accepted command takes over the reference at its start
 step (the next period when that has passed), planned from the reference state the
@@ -89,6 +117,7 @@ class Reason(IntEnum):
     FAULT_ACTIVE = 6
     LIMIT_CAPPED = 7
     NOT_READY = 8
+    DUPLICATE_ID = 9
 
 
 class Fault(IntEnum):
@@ -107,6 +136,11 @@ _NO_FAULT = Fault.NONE
 _AIR_PRESSURE = Fault.AIR_PRESSURE
 _SETTLING = MotionState.SETTLING
 _STANDSTILL = MotionState.STANDSTILL
+#: What drives the periods before the first command: 0 A, amplifier enabled.
+_POWER_UP = (0.0, True)
+#: Steps of sent commands kept for the current monitor's check (its applied_step can
+#: lag while the plant holds a late answer).
+_SENT_KEPT = 64
 
 
 @dataclass(frozen=True)
@@ -185,6 +219,9 @@ class ServoCycle:
     amplifier_enable: bool
     encoder_ticks: int
     encoder_ok: bool
+    amplifier_ready: bool
+    current_monitor: float
+    applied_step: int
     in_position: bool
     fault: Fault
     target_position: float
@@ -224,6 +261,7 @@ class ServoController:
         #: Integral-state update of the design model: x_N -= h e_p + h^2/2 e_v + c u_fb.
         self._int_c = self._h ** 3 / 6.0 * config.force_constant / config.mass
         self._half_h2 = 0.5 * self._h * self._h
+        self._delay = config.output_delay_periods
         self._apply_writable(config)
         self._queue: list[_PlannedMove] = []
         self._move: _PlannedMove | None = None
@@ -238,6 +276,19 @@ class ServoController:
         self._in_position_steps = 0
         self._last_step: int | None = None
         self._fault_clear_requested = False
+        # supervision of the inputs
+        self._last_ticks: int | None = None
+        self._reference_travel = 0.0    # m the reference moved since the count changed
+        self._pushing_steps = 0         # samples since then with more current than holds
+        self._last_reference = 0.0      # m
+        self._last_command = 0.0        # A, computed at the previous step
+        self._last_enable = False
+        #: (command A, enable) sent at each of the last _SENT_KEPT steps, for the monitor.
+        self._sent: dict[int, tuple[float, bool]] = {}
+        self._last_model_current = 0.0  # A
+        self._amplifier_off_samples = 0
+        #: Sample periods that passed without a sample (wall clock), since start.
+        self.missed_periods = 0
 
     @property
     def config(self) -> ServoConfig:
@@ -267,7 +318,7 @@ class ServoController:
                         'gains': list(self._gains)}
         for key, value in self._estimator.describe().items():
             values['estimator' if key == 'kind' else f'estimator.{key}'] = value
-        if config.velocity_estimator == 'dual_observer':
+        if self._estimator.estimates_disturbance:
             values['estimator.disturbance_compensation'] = config.disturbance_compensation
         values.update({'feedforward.acceleration': config.feedforward_acceleration,
                        'feedforward.friction': config.feedforward_friction,
@@ -278,6 +329,7 @@ class ServoController:
                            'feedforward.cogging_phases': list(config.cogging_phases),
                            'feedforward.cogging_table_size': config.cogging_table_size})
         values['air_pressure_min'] = config.air_pressure_min
+        values['missed_periods'] = self.missed_periods
         last_fault, last_fault_step = self._last_fault or (Fault.NONE, -1)
         values.update({'fault': self._fault.name.lower(),
                        'faults_since_start': self._fault_count,
@@ -305,8 +357,18 @@ class ServoController:
                 config.cogging_amplitudes, config.cogging_harmonics, config.cogging_phases,
                 config.electrical_cycle, config.cogging_table_size).force
         self._compensate = (config.disturbance_compensation
-                            and config.velocity_estimator == 'dual_observer')
+                            and self._estimator.estimates_disturbance)
         self._window_steps = max(1, math.ceil(config.in_position_time / self._h - 1e-9))
+        self._max_move_duration = config.max_move_duration
+        self._frozen_distance = config.encoder_frozen_distance
+        self._frozen_steps = max(1, math.ceil(config.encoder_frozen_time / self._h - 1e-9))
+        #: |current| (A) a resting wagon cannot hold against: 1.5 x static friction and
+        #: the cogging the servo believes in.
+        self._unexplained_current = 1.5 * (config.static_friction + sum(
+            config.cogging_amplitudes)) / config.force_constant
+        self._timeout_steps = max(1, math.ceil(config.encoder_timeout / self._h - 1e-9))
+        self._amplifier_tolerance = config.amplifier_current_tolerance
+        self._amplifier_periods = config.amplifier_fault_periods
 
     def reconfigure(self, config: ServoConfig) -> None:
         """Swap in a new snapshot whose read-only fields are unchanged (between periods)."""
@@ -356,6 +418,11 @@ class ServoController:
                             f'(now {now}); starts late')
         if profile is Profile.STOP:
             return self._submit_stop(request, start_step, limits, messages)
+        pending = [m.request.move_id for m in self._queue]
+        if request.move_id in pending or (self._move is not None
+                                          and request.move_id == self._move_id):
+            return reject(Reason.DUPLICATE_ID, f'move_id {request.move_id} is already '
+                          'active or queued: give each command its own id')
 
         config = self._config
         travel = f'[{config.travel_min}, {config.travel_max}] m'
@@ -374,6 +441,10 @@ class ServoController:
         kept = [m for m in self._queue if m.start_step < start_step]
         start = self._reference_at(start_step, kept)
         target = request.target_position
+        if profile is Profile.CAT_EAR and (window[1] - window[0]) * (
+                target - start.position) <= 0.0:
+            return reject(Reason.INFEASIBLE, f'window_start {window[0]:.6f} m must come before '
+                          f'window_end {window[1]:.6f} m along the move to {target:.6f} m')
         try:
             if profile is Profile.POINT_TO_POINT:
                 plan = to_rest(start, target, limits)
@@ -383,6 +454,10 @@ class ServoController:
                 plan = cat_ear(start, target, window, request.cruise_velocity, limits)
         except InfeasibleMove as err:
             return reject(Reason.INFEASIBLE, str(err))
+        if plan.duration > self._max_move_duration:
+            return reject(Reason.INFEASIBLE, f'with these limits the move would take '
+                          f'{plan.duration:.4g} s, more than max_move_duration '
+                          f'{self._max_move_duration:g} s')
         low, high = plan.position_range()
         if low < min(config.travel_min, start.position) - _TRAVEL_SLACK \
                 or high > max(config.travel_max, start.position) + _TRAVEL_SLACK:
@@ -451,11 +526,18 @@ class ServoController:
 
     # ---------------------------------------------------------------- control step
     def update(self, step: int, encoder_ticks: int, encoder_ok: bool = True,
-               air_pressure: float | None = None) -> ServoCycle:
-        """Run the control step of sample period ``step`` from the latched encoder count.
+               air_pressure: float | None = None, amplifier_ready: bool = True,
+               current_monitor: float | None = None, applied_step: int = -1) -> ServoCycle:
+        """Run the control step of sample period ``step`` from the latched inputs.
 
-        air_pressure: the supply pressure in force (Pa absolute); NaN: its readings were
-        lost (treated as below air_pressure_min); None: no such sensor.
+        encoder_ticks, encoder_ok: the counter and its signal status.  air_pressure: the
+        supply pressure in force (Pa absolute); NaN: its readings were lost (treated as
+        below air_pressure_min); None: no such sensor.  amplifier_ready, current_monitor:
+        the amplifier's ready line and current monitor (A) at the sample instant, the end
+        of the previous period; None: not wired (no check).  applied_step: the step whose
+        command drove that period (-1: none yet, 0 A enabled), which the monitor is held
+        against.  Steps must increase; a gap is periods without a sample (see the module
+        docstring).
         """
         measured = encoder_ticks * self._resolution
         last_step = self._last_step
@@ -463,15 +545,30 @@ class ServoController:
             self._hold_position = measured
             self._estimator.reset(measured)
         elif step != last_step + 1:
-            raise ValueError(f'servo steps must be consecutive: {last_step} -> {step}')
+            if step <= last_step:
+                raise ValueError(f'servo steps must increase: {last_step} -> {step}')
+            self._coast(step, step - last_step - 1)
         self._last_step = step
 
         if self._fault_clear_requested:
             if self._fault is not _NO_FAULT:
                 self._clear_fault(measured)
             self._fault_clear_requested = False
-        if not encoder_ok and (self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE):
+        driving = self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
+        if not encoder_ok and driving:
             self._enter_fault(Fault.ENCODER, step, 'encoder signal lost: output off')
+            driving = False
+        if current_monitor is not None and driving:
+            sent = _POWER_UP if applied_step < 0 else self._sent.get(applied_step)
+            if sent is not None and sent[1]:  # (the monitor shows a period we drove)
+                if amplifier_ready and abs(current_monitor - sent[0]) \
+                        <= self._amplifier_tolerance:
+                    self._amplifier_off_samples = 0
+                else:
+                    self._amplifier_off_samples += 1
+                    if self._amplifier_off_samples >= self._amplifier_periods:
+                        self._amplifier_fault(step, amplifier_ready, current_monitor, sent[0])
+                        driving = False
         if air_pressure is not None and not air_pressure >= self._air_pressure_min \
                 and self._air_pressure_min > 0.0 and self._fault is _NO_FAULT:
             self._stop_for_air_pressure(step, air_pressure)
@@ -495,34 +592,55 @@ class ServoController:
         else:
             p_ref, v_ref, a_ref, j_ref = self._hold_position, 0.0, 0.0, 0.0
 
+        # Frozen counter: how far the reference moved since the count last changed, and
+        # for how many samples since then the current pushed harder than the wagon holds.
+        if encoder_ticks != self._last_ticks:
+            self._last_ticks = encoder_ticks
+            self._reference_travel = 0.0
+            self._pushing_steps = 0
+        else:
+            self._reference_travel += abs(p_ref - self._last_reference)
+            if abs(self._last_command) > self._unexplained_current:
+                self._pushing_steps += 1
+            else:
+                self._pushing_steps = 0
+        self._last_reference = p_ref
+
         estimated_position, estimated_velocity, disturbance = self._estimate(measured)
+        applied = self._last_model_current  # the model current of period k (delay 1)
         e_p = measured - p_ref
         e_v = estimated_velocity - v_ref
+        if self._delay:  # the feedforward of the period the current will drive, k+1
+            h = self._h
+            p_ff = p_ref + h * (v_ref + h * (0.5 * a_ref + h * j_ref / 6.0))
+            v_ff = v_ref + h * (a_ref + 0.5 * h * j_ref)
+            a_ff = a_ref + h * j_ref
+        else:
+            p_ff, v_ff, a_ff = p_ref, v_ref, a_ref
 
-        # Feedforward (A).
+        # Feedforward (A), for the period the current will drive.
         force_constant = self._force_constant
-        i_acc = self._acc_gain * a_ref
+        i_acc = self._acc_gain * a_ff
         i_fric = 0.0
-        if v_ref != 0.0 and self._friction is not None:
+        if v_ff != 0.0 and self._friction is not None:
             coulomb_positive, viscous_positive, coulomb_negative, viscous_negative = \
                 self._friction
-            if v_ref > 0.0:
-                force = coulomb_positive + viscous_positive * v_ref
+            if v_ff > 0.0:
+                force = coulomb_positive + viscous_positive * v_ff
             else:
-                force = -coulomb_negative + viscous_negative * v_ref
+                force = -coulomb_negative + viscous_negative * v_ff
             i_fric = force / force_constant
         i_cog = 0.0
         if self._cogging_force is not None:
-            i_cog = self._cogging_force(p_ref) / force_constant
+            i_cog = self._cogging_force(p_ff) / force_constant
         i_ff = i_acc + i_fric + i_cog
 
         # Supervision first, so that the period that detects a fault outputs nothing.  The
         # output stays on without a fault and during an air-pressure fault's stop.
-        driving = self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
-        if driving and abs(e_p) > self._following_error_limit:
-            self._enter_fault(Fault.FOLLOWING_ERROR, step,
-                              f'|position error| {abs(e_p):.3g} m above following_error_limit '
-                              f'{self._following_error_limit:g} m: output off')
+        if driving and (abs(e_p) > self._following_error_limit
+                        or self._reference_travel > self._frozen_distance
+                        or self._pushing_steps >= self._frozen_steps):
+            self._supervision_fault(step, e_p)
             driving = False
 
         # Feedback, disturbance compensation and saturation (A).
@@ -548,7 +666,13 @@ class ServoController:
             i_fb = 0.0
             command = 0.0
             saturated = False
-        self._advance(measured, command - i_fric - i_cog)
+        model_current = command - i_fric - i_cog
+        self._advance(measured, applied if self._delay else model_current)
+        sent = self._sent
+        sent[step] = (command, driving)
+        sent.pop(step - _SENT_KEPT, None)
+        self._last_command, self._last_enable = command, driving
+        self._last_model_current = model_current
 
         target = self._hold_position if self._move is None else self._move.profile.final_position
         if abs(target - measured) <= self._in_position_window:
@@ -561,9 +685,61 @@ class ServoController:
 
         return ServoCycle(step, self._move_id, self._state, p_ref, v_ref, a_ref, j_ref,
                           measured, estimated_position, estimated_velocity, disturbance,
-                          -e_p, -e_v, self._integral, i_acc, i_fric, i_cog, i_comp, i_fb,
-                          command, saturated, driving, encoder_ticks, encoder_ok, in_position,
-                          self._fault, target)
+                          -e_p, -e_v, self._integral, i_acc, i_fric, i_cog,
+                          i_comp, i_fb,
+                          command, saturated, driving, encoder_ticks, encoder_ok,
+                          amplifier_ready, math.nan if current_monitor is None
+                          else current_monitor, applied_step, in_position, self._fault,
+                          target)
+
+    def encoder_timeout(self, periods: int) -> bool:
+        """No encoder sample for periods sample periods (the node's wall-clock watchdog):
+        latch the encoder fault, output off, if periods reach encoder_timeout.  Returns
+        True when the fault latched now; the caller then switches the output off."""
+        if periods < self._timeout_steps or not (
+                self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE):
+            return False
+        self._enter_fault(Fault.ENCODER, self._last_step or 0,
+                          f'no encoder sample for {periods} periods '
+                          f'({periods * self._h * 1e3:.1f} ms): output off')
+        self._last_command, self._last_enable = 0.0, False
+        return True
+
+    def _coast(self, step: int, missed: int) -> None:
+        """Periods without a sample before step: the estimator predicts them with the
+        current held; as many as encoder_timeout are an encoder fault."""
+        self.missed_periods += missed
+        self._estimator.coast(self._last_model_current, missed)
+        if missed >= self._timeout_steps and (self._fault is _NO_FAULT
+                                              or self._fault is _AIR_PRESSURE):
+            self._enter_fault(Fault.ENCODER, step, f'no encoder sample for {missed} periods '
+                              f'({missed * self._h * 1e3:.1f} ms): output off')
+
+    def _amplifier_fault(self, step: int, ready: bool, monitor: float,
+                         expected: float) -> None:
+        cause = ('the amplifier is not ready' if not ready else
+                 f'the current monitor reads {monitor:.3g} A where {expected:.3g} A was '
+                 'commanded')
+        self._enter_fault(Fault.AMPLIFIER, step, f'{cause} for {self._amplifier_off_samples} '
+                          'periods: output off')
+
+    def _supervision_fault(self, step: int, e_p: float) -> None:
+        """The following-error or frozen-counter fault this step's values show."""
+        if abs(e_p) > self._following_error_limit:
+            self._enter_fault(Fault.FOLLOWING_ERROR, step,
+                              f'|position error| {abs(e_p):.3g} m above following_error_limit '
+                              f'{self._following_error_limit:g} m: output off')
+        elif self._reference_travel > self._frozen_distance:
+            self._enter_fault(Fault.ENCODER, step,
+                              f'encoder counter frozen: the reference moved '
+                              f'{self._reference_travel * 1e6:.1f} um since the count last '
+                              'changed: output off')
+        else:
+            self._enter_fault(Fault.ENCODER, step,
+                              f'encoder counter frozen: no count for {self._pushing_steps} '
+                              f'periods while the current ({self._last_command:.3g} A now) '
+                              'asked for more force than static friction and cogging hold: '
+                              'output off')
 
     def _latch(self, fault: Fault, step: int, message: str) -> None:
         self._fault = fault
@@ -605,5 +781,5 @@ class ServoController:
             self._state = MotionState.SETTLING if self._move is None else MotionState.MOVING
             return
         self._state = MotionState.STANDSTILL
-        self._hold_position = measured
+        self._hold_position = self._last_reference = measured  # no jump counts as travel
         self._integral = 0.0

@@ -16,6 +16,9 @@ Topics (relative, under the node's namespace, default /ywagon):
   pub servo_status       (ywagon_msgs/ServoStatus)       state, command answers, faults
   pub /diagnostics       (diagnostic_msgs/DiagnosticArray)
 
+When a control step runs is decided by ywagon_servo.sample_clock (no rclpy), fed by
+this node's callbacks:
+
 clock_mode 'sim': the timer runs on ROS time from /clock (use_sim_time is set).  The
 control step of sample k runs once the sample has arrived and ROS time has reached its
 instant, whichever comes last: the sample's arrival checks ROS time, and each timer tick
@@ -27,10 +30,13 @@ the step of sample k also waits until the host's command_horizon covers k, so a 
 command always arrives before its start step however far the host falls behind.
 
 clock_mode 'wall': the plant's wall-clock timer is the sample clock, as the CMOT's
-counter latch is; the control step runs when a latched sample arrives (like the CMOT's
-latch interrupt), so that its reference reaches the plant within the same period.  The
-servo's timer, on the system clock, supervises: a period in which no new sample came is
-counted as a late input, samples the plant skipped as missed cycles.
+counter latch is, and the step a sample carries is the servo's time base: the control
+step runs when a latched sample arrives (like the CMOT's latch interrupt), so that its
+reference reaches the plant within the same period, and a sample that never came is a
+period the core coasts over.  The encoder subscription keeps only the newest sample.
+The servo's timer, on the system clock, supervises: a tick without a new sample counts
+as a late input, and no sample for encoder_timeout latches the encoder fault and
+switches the amplifier off (the watchdog of a CMOT whose counter interrupt stops).
 
 Which air_pressure reading a step uses, and whether it is stale, is judged on the
 servo's own clock.  In sim mode that is the sample instant: a reading counts from the
@@ -70,6 +76,7 @@ from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node
     scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
+from ywagon_servo.sample_clock import Lockstep, Wait, WallSampleClock
 from ywagon_servo.sampled_input import SampledInput
 from ywagon_servo.servo_core import CommandResponse, CommandResult, Fault, Reason, \
     ServoController, ServoCycle, move_request
@@ -87,15 +94,13 @@ class ServoNode(Node):
         self._servo_loop: ServoLoopConfig = declare_config(self, ServoLoopConfig)
         self._sim = self._loop.clock_mode == 'sim'
         self._wait_for_host = self._sim and self._servo_loop.wait_for_host
-        self._horizon = (-1, 0)  # (last_step, commands_sent) of the host's promise
-        self._commands_received = 0
-        self._host_waits = 0  # samples whose step had to wait for the host
-        self._waited_step: int | None = None
+        self._lockstep = Lockstep(self._wait_for_host)
         if self._sim:
             self.set_parameters([Parameter('use_sim_time', value=True)])
         self._servo_parameters = ConfigParameters(self, ServoConfig, on_change=self._reconfigure)
         config = self._servo_parameters.config
         self._core = ServoController(config)
+        self._wall = WallSampleClock()
         self._period_ns = TimeBase.from_seconds(config.sample_period).period_ns
         self._timebase: TimeBase | None = None  # known from the first sample
         self._stats = LoopStatistics(config.sample_period)
@@ -112,7 +117,8 @@ class ServoNode(Node):
         self._status_pub = self.create_publisher(ServoStatus, 'servo_status', STATUS_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(EncoderSample, 'encoder', self._on_encoder,
-                                 control_qos(reliability), raw=True)
+                                 control_qos(reliability),
+                                 raw=True)
         self.create_subscription(MoveCommand, 'move_command', self._on_move_command,
                                  COMMAND_QOS_LIVE)
         if self._wait_for_host:
@@ -134,14 +140,9 @@ class ServoNode(Node):
             raise TypeError('ServoState must end with compute_time (filled by the node)')
         self._state_values = operator.attrgetter(*self._state_layout.field_names[:-1])
         self._reference_raw = b''
-        self._sample: tuple[int, int, int, int] | None = None  # stamp (ns), step, ticks, status
-        self._answered_step: int | None = None
         self._subscribers_ready = (self._loop.wait_for_subscribers == 0
                                    and self._loop.wait_for_log_subscribers == 0)
         self._tick_ns = 0
-        self._servo_step = -1
-        self._last_used_sample: int | None = None
-        self._last_tick_sample: int | None = None
         self._last_cycle: ServoCycle | None = None
         self._status_key: tuple | None = None
         self._response = CommandResponse(0, CommandResult.NONE, Reason.NONE, '')
@@ -166,58 +167,66 @@ class ServoNode(Node):
 
     # --------------------------------------------------------------- inputs
     def _on_air_pressure(self, msg: FluidPressure) -> None:
+        step = self._wall.step if self._wall.step is not None else -1
         instant_ns = time_to_ns(msg.header.stamp) if self._sim \
-            else self._servo_step * self._period_ns  # after this step, before the next
+            else step * self._period_ns  # after this step, before the next
         self._air_pressure.add(instant_ns, msg.fluid_pressure)
 
     def _on_encoder(self, raw: bytes) -> None:
+        # stamp, step, ticks, status, amplifier ready, current monitor, applied step
         sample = self._encoder_layout.decode(raw)
         if self._sim:
-            if sample[1] == self._answered_step:
+            if self._lockstep.on_sample(sample):
                 self._reference_pub.publish(self._reference_raw)  # the plant missed our answer
                 return
-            self._sample = sample
             self._try_sim_step()
             return
         started = time.perf_counter()
-        if self._last_used_sample is not None:
-            self._stats.missed += max(0, sample[1] - self._last_used_sample - 1)
-        self._last_used_sample = sample[1]
-        self._sample = sample
-        self._servo_step += 1
-        self._run_cycle(self._servo_step, sample, self.get_clock().now().nanoseconds, started)
+        if self._wall.on_sample(sample[1]):
+            self._run_cycle(sample[1], sample, sample[0], started)
 
     def _on_tick(self) -> None:
         if self._sim:
             self._tick_ns = self.get_clock().now().nanoseconds
             self._try_sim_step()
             return
-        newest = None if self._sample is None else self._sample[1]
-        if newest is not None and newest == self._last_tick_sample:
-            self._stats.late += 1
-        self._last_tick_sample = newest
+        periods = self._wall.on_tick()
+        if self._core.encoder_timeout(periods):
+            # The plant holds its last reference: tell it to switch the output off.
+            step = self._wall.step + periods
+            self._reference_raw = self._reference_layout.encode(
+                self.get_clock().now().nanoseconds, step, 0.0, False)
+            self._reference_pub.publish(self._reference_raw)
+            self.get_logger().error(f'fault encoder at step {step}: {self._core.fault_message}')
+            self._publish_status()
 
     def _try_sim_step(self) -> None:
-        sample = self._sample
-        if sample is None or sample[1] == self._answered_step:
-            return
-        stamp_ns, step = sample[0], sample[1]
-        if self._tick_ns < stamp_ns:
+        wait = self._lockstep.runnable(self._tick_ns)
+        if wait is Wait.CLOCK:
             self._tick_ns = self.get_clock().now().nanoseconds
-            if self._tick_ns < stamp_ns:
-                return  # ROS time has not reached this sample instant: the timer will
+            wait = self._lockstep.runnable(self._tick_ns)
+        if wait is Wait.NO_SAMPLE or wait is Wait.CLOCK:
+            return  # the next sample, or the timer (ROS time advancing), will call again
         if not self._subscribers_ready and not self._check_subscribers():
             return  # the plant resends the sample until we answer
-        if self._wait_for_host and not self._host_allows(step):
+        if wait is Wait.HORIZON or wait is Wait.COMMAND:
+            # the host needs the records it has not seen yet to move its horizon on
+            self._state_batch.flush()
+            if wait is Wait.COMMAND:
+                self.get_logger().warning(
+                    f'step {self._lockstep.sample[1]} waits for a move command: '
+                    f'{self._lockstep.commands_missing} the host sent have not arrived',
+                    throttle_duration_sec=1.0)
             return  # the horizon or the command that completes it will call again
-        if self._answered_step is not None and step != self._answered_step + 1:
+        if wait is Wait.OUT_OF_ORDER:
             self.get_logger().error(
-                f'encoder sample {step} does not follow {self._answered_step}; ignored',
-                throttle_duration_sec=1.0)
+                f'encoder sample {self._lockstep.sample[1]} does not follow '
+                f'{self._lockstep.answered_step}; ignored', throttle_duration_sec=1.0)
             return
+        sample = self._lockstep.answer()
+        stamp_ns, step = sample[0], sample[1]
         if self._timebase is None:
             self._timebase = TimeBase(self._period_ns, stamp_ns - step * self._period_ns)
-        self._answered_step = step
         self._run_cycle(step, sample, stamp_ns, time.perf_counter())
 
     def _check_subscribers(self) -> bool:
@@ -230,31 +239,12 @@ class ServoNode(Node):
             and self.count_publishers(self.resolve_topic_name('move_command')) >= 1)
         return self._subscribers_ready
 
-    def _host_allows(self, step: int) -> bool:
-        """True when the host's horizon covers step and all its commands are here.
-
-        When it does not, the records the host has not seen yet go out now: the host
-        needs them to move its horizon on.
-        """
-        last_step, commands_sent = self._horizon
-        if step <= last_step and self._commands_received >= commands_sent:
-            return True
-        if step != self._waited_step:
-            self._waited_step = step
-            self._host_waits += 1
-            self._state_batch.flush()
-        if self._commands_received < commands_sent:
-            self.get_logger().warning(
-                f'step {step} waits for a move command: the host has sent {commands_sent}, '
-                f'{self._commands_received} arrived', throttle_duration_sec=1.0)
-        return False
-
     def _on_horizon(self, msg: CommandHorizon) -> None:
-        self._horizon = (msg.last_step, msg.commands_sent)
+        self._lockstep.on_horizon(msg.last_step, msg.commands_sent)
         self._try_sim_step()
 
     def _on_move_command(self, msg: MoveCommand) -> None:
-        self._commands_received += 1
+        self._lockstep.on_command()
         start_ns = time_to_ns(msg.start_time)
         current = self._last_cycle.step if self._last_cycle is not None else None
         if current is None:
@@ -283,7 +273,8 @@ class ServoNode(Node):
         """The control step; stamp_ns stamps its output (the sample instant in sim mode)."""
         instant_ns = sample[0] if self._sim else step * self._period_ns
         cycle = self._core.update(step, sample[2], sample[3] == EncoderSample.STATUS_OK,
-                                  self._air_pressure.value_at(instant_ns))
+                                  self._air_pressure.value_at(instant_ns), sample[4],
+                                  sample[5], sample[6])
         compute = time.perf_counter() - started
         if compute > self._period_s:
             self._overruns += 1
@@ -330,12 +321,15 @@ class ServoNode(Node):
     def _publish_diagnostics(self) -> None:
         cycle = self._last_cycle
         air_pressure = self._air_pressure.newest
+        if not self._sim:
+            self._stats.late, self._stats.missed = self._wall.late, self._wall.missed
         values = {'clock_mode': self._loop.clock_mode, 'step': cycle.step if cycle else -1,
                   **self._stats.report(), 'compute_overruns': self._overruns,
                   **self._core.describe(),
                   'air_pressure': 'none' if air_pressure is None else air_pressure}
         if self._wait_for_host:
-            values['host_waits'] = self._host_waits
+            values['host_waits'] = self._lockstep.host_waits
+
         level, message = DiagnosticStatus.OK, 'running'
         if cycle is None:
             level, message = DiagnosticStatus.WARN, 'waiting for encoder samples'

@@ -8,16 +8,17 @@ rosbag2_bagfile_information:
       # is an edit of one side (see \"Truth vs belief\" below).\n/**:\n  ros__parameters:\n\
       \    sample_period: 420.0e-6        # s, CMOT sample period\n\n/**/plant:\n\
       \  ros__parameters:\n    substeps: 10                   # RK4 sub-steps per\
-      \ period (test_plant_convergence)\n    mass: 30.0                     # kg:\
-      \ wagon ~10 kg (incl. 4 kg coil) + 20 kg of weights\n    force_constant: 38.3\
-      \           # N/A, Anorad LCK-S-3-P-NC\n    continuous_current: 7.9        #\
-      \ A\n    peak_current: 25.0             # A, amplifier limit = +-10 V on the\
-      \ reference line\n    peak_force: 738.0              # N at the peak current\
-      \ (Kf falls off above 7.9 A)\n    current_loop: ideal            # Sec. 4.3:\
-      \ the amplifier as an ideal current source\n    friction_model: smooth     \
-      \    # no stick-slip; force falls smoothly to zero (Sec. 4.4.1)\n    friction_coulomb_positive:\
-      \ 7.39    # N, Eq. 4.13 (cable chain)\n    friction_coulomb_negative: 9.74 \
-      \   # N\n    friction_viscous_positive: 2.56    # N s/m\n    friction_viscous_negative:\
+      \ period (test_plant_convergence)\n    output_delay_periods: 1        # the\
+      \ CMOT writes the current at the next sample interrupt\n    mass: 30.0     \
+      \                # kg: wagon ~10 kg (incl. 4 kg coil) + 20 kg of weights\n \
+      \   force_constant: 38.3           # N/A, Anorad LCK-S-3-P-NC\n    continuous_current:\
+      \ 7.9        # A\n    peak_current: 25.0             # A, amplifier limit =\
+      \ +-10 V on the reference line\n    peak_force: 738.0              # N at the\
+      \ peak current (Kf falls off above 7.9 A)\n    current_loop: ideal         \
+      \   # Sec. 4.3: the amplifier as an ideal current source\n    friction_model:\
+      \ smooth         # no stick-slip; force falls smoothly to zero (Sec. 4.4.1)\n\
+      \    friction_coulomb_positive: 7.39    # N, Eq. 4.13 (cable chain)\n    friction_coulomb_negative:\
+      \ 9.74    # N\n    friction_viscous_positive: 2.56    # N s/m\n    friction_viscous_negative:\
       \ 4.54    # N s/m\n    friction_smoothing_velocity: 0.005 # m/s, not given by\
       \ the thesis\n    # Sec. 5.3: slow cable-chain force on top of Eq. 4.13 (amplitudes\
       \ and places not given)\n    cable_chain_forces_positive: [1.5, 2.0]     # N,\
@@ -53,7 +54,8 @@ rosbag2_bagfile_information:
       \ 1300.0          # N s/m  r_enc sin(dphi) off (Eq. 4.8)\n    # force_ripple_amplitudes:\
       \ [0.02]  # Eq. 3.7, Kf(x) = Kf (1 + 0.02 sin(...))\n    # force_ripple_harmonics:\
       \ [1.0]\n    # force_ripple_phases: [0.0]\n\n/**/servo:\n  ros__parameters:\n\
-      \    mass: 30.0\n    force_constant: 38.3\n    current_limit: 25.0\n    encoder_resolution:\
+      \    mass: 30.0\n    force_constant: 38.3\n    current_limit: 25.0\n    output_delay_periods:\
+      \ 1        # knows it: estimator and feedforward one period on\n    encoder_resolution:\
       \ 0.5e-6\n    # Sec. 5.6.5, the seed's final air-rig controller (used for Table\
       \ D.1): state\n    # feedback, dual observer, friction and cogging feedforward.\n\
       \    controller_poles_hz: [-70.0, -50.0, -40.0]\n    observer_poles_hz: [-100.0,\
@@ -91,15 +93,15 @@ rosbag2_bagfile_information:
       \ hold: 0.1}\n"
     scenario_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/scenarios/typical.yaml
   duration:
-    nanoseconds: 1902180000
+    nanoseconds: 1963500000
   files:
   - duration:
-      nanoseconds: 1902180000
-    message_count: 906
+      nanoseconds: 1963500000
+    message_count: 770
     path: air_y_typical.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
-  message_count: 906
+  message_count: 770
   relative_file_paths:
   - air_y_typical.mcap
   ros_distro: jazzy
@@ -107,21 +109,21 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 261
+  - message_count: 225
     topic_metadata:
       name: /ywagon/servo_state_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/ServoStateBatch
-      type_description_hash: RIHS01_7322441c9bec1dcd300667d0f258e16854b363454f43704d8be30f042b11b988
-  - message_count: 257
+      type_description_hash: RIHS01_8b6d9832efacbdb5d2f7e44a89b084970ae943413946c6c5a125e5885360413a
+  - message_count: 222
     topic_metadata:
       name: /ywagon/plant_truth_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/PlantTruthBatch
-      type_description_hash: RIHS01_ae15f6646e68cdc9cdc597d852af19c5d8d276145c7bc0797d2d5342dfb92e1e
-  - message_count: 173
+      type_description_hash: RIHS01_f689ad76eb253cfae25dfab6b9615dc18e731bb923d0f9603c57d0e6e41a5324
+  - message_count: 113
     topic_metadata:
       name: /ywagon/servo_status
       offered_qos_profiles: ''
@@ -135,7 +137,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ywagon_msgs/msg/MoveCommand
       type_description_hash: RIHS01_b8c917c66997f03360c9e0a5cdb807c170ab35dc75238a968d4f0f24de634842
-  - message_count: 189
+  - message_count: 195
     topic_metadata:
       name: /ywagon/air_pressure
       offered_qos_profiles: ''
@@ -149,7 +151,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ywagon_msgs/msg/FaultCommand
       type_description_hash: RIHS01_280fb6fd6b0a9b864af7f67854e6faa597aea7896e1a37aa53e4da75e9e908f3
-  - message_count: 22
+  - message_count: 11
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles: ''

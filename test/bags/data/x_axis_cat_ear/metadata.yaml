@@ -10,14 +10,16 @@ rosbag2_bagfile_information:
       \ about it.\n/**:\n  ros__parameters:\n    sample_period: 420.0e-6        #\
       \ s, CMOT sample period\n\n/**/plant:\n  ros__parameters:\n    substeps: 10\
       \                   # RK4 sub-steps per period (test_plant_convergence)\n  \
-      \  mass: 20.0                     # kg: wagon ~10 kg (incl. 4 kg coil) + ~10\
-      \ kg load\n    force_constant: 38.3\n    continuous_current: 7.9\n    peak_current:\
-      \ 25.0\n    peak_force: 738.0              # N: 35 m/s^2 on 20 kg (700 N) plus\
-      \ friction at speed\n                                   # needs more at the\
-      \ end of a long acceleration\n    current_loop: ideal\n    friction_model: stick_slip\
-      \     # ball guides as on the ball rig (Sec. 4.3.1); the\n    friction_breakaway:\
-      \ 40.0           # lighter load changes mu * P by < 1 N (Eq. 3.4)\n    friction_coulomb_positive:\
-      \ 27.92   # N, Eq. 4.11\n    friction_coulomb_negative: 26.34   # N\n    friction_viscous_positive:\
+      \  output_delay_periods: 1        # the CMOT writes the current at the next\
+      \ sample interrupt\n    mass: 20.0                     # kg: wagon ~10 kg (incl.\
+      \ 4 kg coil) + ~10 kg load\n    force_constant: 38.3\n    continuous_current:\
+      \ 7.9\n    peak_current: 25.0\n    peak_force: 738.0              # N: 35 m/s^2\
+      \ on 20 kg (700 N) plus friction at speed\n                                \
+      \   # needs more at the end of a long acceleration\n    current_loop: ideal\n\
+      \    friction_model: stick_slip     # ball guides as on the ball rig (Sec. 4.3.1);\
+      \ the\n    friction_breakaway: 40.0           # lighter load changes mu * P\
+      \ by < 1 N (Eq. 3.4)\n    friction_coulomb_positive: 27.92   # N, Eq. 4.11\n\
+      \    friction_coulomb_negative: 26.34   # N\n    friction_viscous_positive:\
       \ 10.91   # N s/m\n    friction_viscous_negative: 9.87    # N s/m\n    friction_stribeck_velocity:\
       \ 0.01   # m/s, not given by the thesis\n    friction_stick_velocity: 1.0e-5\
       \    # m/s, Karnopp band\n    cable_chain_forces_positive: [0.0, 0.0]   # inside\
@@ -32,7 +34,8 @@ rosbag2_bagfile_information:
       \ voltage limit.  Off by default like on\n    # the Y rigs; uncomment to study\
       \ it:\n    # current_loop: rl_pi\n    # current_loop_bandwidth: 2000.0   # Hz\n\
       \n/**/servo:\n  ros__parameters:\n    mass: 20.0\n    force_constant: 38.3\n\
-      \    current_limit: 25.0\n    encoder_resolution: 0.5e-6\n    controller_poles_hz:\
+      \    current_limit: 25.0\n    output_delay_periods: 1        # knows it: estimator\
+      \ and feedforward one period on\n    encoder_resolution: 0.5e-6\n    controller_poles_hz:\
       \ [-100.0, -30.0, -80.0]  # the ball rig's (MY100) poles, not tuned\n    observer_poles_hz:\
       \ [-100.0, -100.1]          #   for the lighter X-wagon\n    velocity_estimator:\
       \ luenberger\n    feedforward_cogging: false       # Sec. 6: no cogging feedforward\
@@ -43,7 +46,8 @@ rosbag2_bagfile_information:
       \   # m/s^3: 35 m/s^2 over the 0.015 s smoothing time\n    travel_min: 0.0\n\
       \    travel_max: 1.3\n    friction_coulomb_positive: 27.92\n    friction_coulomb_negative:\
       \ 26.34\n    friction_viscous_positive: 10.91\n    friction_viscous_negative:\
-      \ 9.87\n"
+      \ 9.87\n    static_friction: 40.0              # N, breakaway measured in Sec.\
+      \ 4.3.1 (supervision only)\n"
     rig_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/rigs/x_axis.yaml
     scenario: "# The X-axis \"cat ear\" (thesis Sec. 2.5.1 req. 3c): fast, brake to\
       \ 1.8 m/s over the\n# camera (0.6-0.8 m), fast, stop.  For the x_axis rig, at\
@@ -54,15 +58,15 @@ rosbag2_bagfile_information:
       \ 30.0, hold: 0.1}\n"
     scenario_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/scenarios/cat_ear.yaml
   duration:
-    nanoseconds: 729540000
+    nanoseconds: 732480000
   files:
   - duration:
-      nanoseconds: 729540000
-    message_count: 329
+      nanoseconds: 732480000
+    message_count: 192
     path: x_axis_cat_ear.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
-  message_count: 329
+  message_count: 192
   relative_file_paths:
   - x_axis_cat_ear.mcap
   ros_distro: jazzy
@@ -70,21 +74,21 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 107
+  - message_count: 79
     topic_metadata:
       name: /ywagon/servo_state_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/ServoStateBatch
-      type_description_hash: RIHS01_7322441c9bec1dcd300667d0f258e16854b363454f43704d8be30f042b11b988
-  - message_count: 104
+      type_description_hash: RIHS01_8b6d9832efacbdb5d2f7e44a89b084970ae943413946c6c5a125e5885360413a
+  - message_count: 80
     topic_metadata:
       name: /ywagon/plant_truth_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/PlantTruthBatch
-      type_description_hash: RIHS01_ae15f6646e68cdc9cdc597d852af19c5d8d276145c7bc0797d2d5342dfb92e1e
-  - message_count: 104
+      type_description_hash: RIHS01_f689ad76eb253cfae25dfab6b9615dc18e731bb923d0f9603c57d0e6e41a5324
+  - message_count: 30
     topic_metadata:
       name: /ywagon/servo_status
       offered_qos_profiles: ''
@@ -112,7 +116,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ywagon_msgs/msg/FaultCommand
       type_description_hash: RIHS01_280fb6fd6b0a9b864af7f67854e6faa597aea7896e1a37aa53e4da75e9e908f3
-  - message_count: 13
+  - message_count: 2
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles: ''
