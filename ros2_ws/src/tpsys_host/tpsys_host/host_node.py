@@ -45,7 +45,8 @@ from ywagon_common.ros_runtime import EXIT_FAILURE, EXIT_OK, declare_config, run
 from ywagon_common.timebase import seconds_to_ns
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_SCENARIO, scenario_file
-from tpsys_host.scenario import PROFILES, ScenarioRunner, load_scenario, servo_fault_line
+from tpsys_host.scenario import ScenarioRunner, load_scenario, servo_fault_line
+from ywagon_servo.servo_core import command_fields
 from tpsys_host.timing import LoopTiming
 
 #: How often the host takes the queued per-cycle records (wall clock), s.
@@ -145,7 +146,6 @@ class HostNode(Node):
         """One ServoState record (attributes named as the message's fields)."""
         for command in self._runner.on_servo_record(record):
             start_ns = self._start_ns(record, command.start_step)
-            move = command.move
             if self._command_pub.get_subscription_count() == 0:
                 self.get_logger().error(
                     f'move {command.move_id}: no servo subscribed to move_command, the '
@@ -153,12 +153,7 @@ class HostNode(Node):
             self._planned_ids.add(command.move_id)
             self._commands_sent += 1
             self._command_pub.publish(MoveCommand(
-                move_id=command.move_id, profile=PROFILES[move.profile],
-                start_time=time_from_ns(start_ns),
-                target_position=command.target_position, max_velocity=move.max_velocity,
-                max_acceleration=move.max_acceleration, max_jerk=move.max_jerk,
-                cruise_velocity=move.cruise_velocity, window_start=move.window_start,
-                window_end=move.window_end))
+                start_time=time_from_ns(start_ns), **command_fields(command.request())))
 
     def _start_ns(self, record: tuple, step: int) -> int:
         """Time of a later step from a record's stamp, its sample instant: sim time, or in

@@ -40,7 +40,7 @@ from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, check_scenario_on_rig
     rig_file, rig_for_scenario, scenario_file, scenario_parameters_document
 from tpsys_host.scenario import ScenarioError, load_scenario, servo_fault_line
 from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
-from ywagon_common.parameters import ParameterError
+from ywagon_common.parameters import FileSyntaxError, ParameterError
 
 NAMESPACE = '/ywagon'
 #: Domain IDs the orchestrator picks from when none is given (Fast DDS allows 0..232).
@@ -100,11 +100,16 @@ def executable(package: str, name: str) -> Path:
     return path
 
 
+class DomainBusy(RuntimeError):
+    """No ROS_DOMAIN_ID free for this run; the message says which were tried and why."""
+
+
 @contextlib.contextmanager
 def domain_lease(requested: int | None):
     """Yield a ROS_DOMAIN_ID no other orchestrator on this machine is using.
 
     A lock file per domain in the temp directory, held with flock for the whole run.
+    Raises DomainBusy when the requested one (or every one of DOMAIN_RANGE) is taken.
     """
     candidates = [requested] if requested is not None else list(DOMAIN_RANGE)
     lock_dir = Path(tempfile.gettempdir()) / 'ywagon-domains'
@@ -122,7 +127,12 @@ def domain_lease(requested: int | None):
             fcntl.flock(handle, fcntl.LOCK_UN)
             handle.close()
         return
-    raise RuntimeError(f'no free ROS domain among {candidates}')
+    if requested is not None:
+        raise DomainBusy(f'ROS_DOMAIN_ID {requested} is in use by another ywagon run on this '
+                         f'machine (lock {lock_dir / f"{requested}.lock"}): give another '
+                         '--domain-id, or none to get a free one')
+    raise DomainBusy(f'every ROS_DOMAIN_ID in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1} '
+                     f'is in use by another ywagon run on this machine (locks in {lock_dir})')
 
 
 #: A log line's severity tag for an error (rcutils' default format) and a terminal colour.
@@ -492,6 +502,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='let DDS discover peers on the subnet (default: localhost only)')
     try:
         return run(parser.parse_args(argv))
-    except (ParameterError, ScenarioError, FileNotFoundError) as err:
+    except (ParameterError, ScenarioError, FileSyntaxError, FileNotFoundError,
+            DomainBusy) as err:
         print(f'error: {err}', file=sys.stderr)
         return 2

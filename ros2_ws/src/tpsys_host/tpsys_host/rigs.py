@@ -11,14 +11,14 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
-import yaml
-
 from ywagon_common.loop_config import LoopConfig
-from ywagon_common.parameters import ParameterError, build_config, parameter_fields, \
-    parameters_from_document
-from tpsys_host.scenario import Scenario, ScenarioError
+from ywagon_common.parameters import FileSyntaxError, ParameterError, build_config, \
+    load_yaml, parameter_fields, parameters_from_document
+from tpsys_host.scenario import PlannedCommand, Scenario, ScenarioError
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
+from ywagon_servo.planner import KinematicState
+from ywagon_servo.servo_core import CommandRejected, MoveChecker
 
 RIGS = ('air_y', 'ball_y', 'x_axis')
 DEFAULT_RIG = 'air_y'
@@ -85,8 +85,10 @@ def load_rig(path: str | Path, namespace: str = '/ywagon') -> Rig:
 
     Raises ParameterError for a name that neither node declares, or a bad value.
     """
-    with open(path, encoding='utf-8') as stream:
-        return rig_from_document(yaml.safe_load(stream) or {}, str(path), namespace)
+    document = load_yaml(path) or {}
+    if not isinstance(document, dict):
+        raise FileSyntaxError(f'{path}: a rig file must be a YAML mapping of node sections')
+    return rig_from_document(document, str(path), namespace)
 
 
 def rig_from_document(document: dict, source: str, namespace: str = '/ywagon') -> Rig:
@@ -146,9 +148,26 @@ def scenario_parameters_document(rig: Rig, scenario: Scenario) -> dict:
 
 
 def check_scenario_on_rig(scenario: Scenario, rig: Rig) -> None:
-    """Raise ScenarioError for a scenario fault the rig cannot have (an air-supply loss
-    without air bearings: the plant would ignore it and the scenario run without it)."""
+    """Raise ScenarioError, before anything runs, for a scenario the rig cannot carry out:
+    a fault it cannot have (an air-supply loss without air bearings: the plant would
+    ignore it), or a move its servo would refuse -- a target or window outside the
+    travel, a reversed cat-ear window, limits that make the move infeasible or longer
+    than max_move_duration -- each planned from rest at the previous target, as the
+    scenario runs them."""
     if not rig.plant.air_bearings and any(f.fault == 'air_pressure_loss'
                                           for f in scenario.faults):
         raise ScenarioError(f"scenario '{scenario.name}' cuts the air supply, but the rig "
                             'has no air bearings (air_bearings is false)')
+    checker = MoveChecker.of(rig.servo)
+    position = rig.plant.initial_position
+    for index, move in enumerate(scenario.moves, 1):
+        target = move.target if move.target is not None else position + move.by
+        request = PlannedCommand(index, target, 0, move).request()
+        try:
+            profile = checker.check_fields(request)
+            limits, _ = checker.limits_for(request, profile)
+            checker.plan(request, profile, KinematicState(position), limits)
+        except CommandRejected as rejected:
+            raise ScenarioError(f"scenario '{scenario.name}', move {index}: "
+                                f'{rejected.message}') from rejected
+        position = target

@@ -50,17 +50,16 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-import yaml
 
 from tpsys_host.metrics import MoveMetrics, MoveSignals, move_metrics
+from ywagon_common.parameters import FileSyntaxError, load_yaml
 from ywagon_plant.plant_model import FaultKind
-from ywagon_servo.servo_core import Reason
+from ywagon_servo.servo_core import MotionState, MoveRequest, Profile, Reason
 
-#: Scenario profile names -> ywagon_msgs/MoveCommand PROFILE_* values.
-PROFILES = {'point_to_point': 0, 'constant_velocity': 1, 'cat_ear': 2}
-#: ServoStatus/ServoState STATE_* values the runner needs.
-STATE_MOVING = 1
-STATE_FAULT = 3
+#: Scenario profile names -> the servo's profiles (STOP is no scenario move).
+PROFILES = {profile.name.lower(): profile for profile in Profile if profile is not Profile.STOP}
+#: The motion states the runner tests, as module constants (records carry ints).
+_MOVING, _FAULT = int(MotionState.MOVING), int(MotionState.FAULT)
 #: Shortest time between sending a command and its start, s: covers transport latency
 #: and the host's batching of records (at several times real time in sim mode).
 MINIMUM_LEAD = 0.05
@@ -225,10 +224,14 @@ def _parse_faults(entries: Any, source: str) -> tuple[ScenarioFault, ...]:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file."""
+    """Read and validate a scenario YAML file (ScenarioError naming the file and line of a
+    YAML syntax error)."""
     path = Path(path)
-    with open(path, encoding='utf-8') as stream:
-        return parse_scenario(yaml.safe_load(stream), path.stem)
+    try:
+        document = load_yaml(path)
+    except FileSyntaxError as err:
+        raise ScenarioError(str(err)) from err
+    return parse_scenario(document, path.stem)
 
 
 @dataclass(frozen=True)
@@ -239,6 +242,16 @@ class PlannedCommand:
     target_position: float
     start_step: int
     move: ScenarioMove
+
+    def request(self) -> MoveRequest:
+        """The servo's request for this command."""
+        move = self.move
+        return MoveRequest(move_id=self.move_id, profile=PROFILES[move.profile],
+                           target_position=self.target_position, start_step=self.start_step,
+                           max_velocity=move.max_velocity,
+                           max_acceleration=move.max_acceleration, max_jerk=move.max_jerk,
+                           cruise_velocity=move.cruise_velocity,
+                           window_start=move.window_start, window_end=move.window_end)
 
 
 @dataclass(frozen=True)
@@ -532,7 +545,7 @@ class ScenarioRunner:
                 self._plan_faults(first - planned_start)
             commands.append(self._plan(0, first, record.reference_position))
         observing = self.servo_fault_step is not None  # only the end is awaited then
-        if record.state == STATE_FAULT and not observing and (
+        if record.state == _FAULT and not observing and (
                 self._final_step is None or step <= self._final_step):
             if self._first_injection is None or step < self._first_injection:
                 self._fail(f'servo fault at step {step} during move {len(self._moves)}')
@@ -543,7 +556,7 @@ class ScenarioRunner:
         planned = current.planned
         if current.reference_end_step is None and step >= planned.start_step \
                 and not observing:
-            if record.move_id == planned.move_id and record.state != STATE_MOVING:
+            if record.move_id == planned.move_id and record.state != _MOVING:
                 current.reference_end_step = step
                 # (load_scenario already refuses a hold below the lead)
                 next_start = step + max(self._steps(planned.move.hold), self._lead_steps)

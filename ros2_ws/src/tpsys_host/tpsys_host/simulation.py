@@ -23,24 +23,13 @@ from dataclasses import dataclass, field
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_on_rig, \
     load_rig, rig_file, rig_for_scenario, scenario_file
-from tpsys_host.scenario import FAULTS, PROFILES, PlannedCommand, Scenario, ScenarioError, \
+from tpsys_host.scenario import FAULTS, Scenario, ScenarioError, \
     ScenarioResult, ScenarioRunner, load_scenario, servo_fault_line
-from ywagon_common.parameters import ParameterError
+from ywagon_common.parameters import FileSyntaxError, ParameterError
 from ywagon_plant.period_schedule import ReferenceLine
 from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
 from ywagon_servo.sampled_input import SampledInput
-from ywagon_servo.servo_core import MoveRequest, ServoController, ServoCycle
-
-
-def move_request(command: PlannedCommand) -> MoveRequest:
-    """The servo core's request for a planned command."""
-    move = command.move
-    return MoveRequest(move_id=command.move_id, profile=PROFILES[move.profile],
-                       target_position=command.target_position,
-                       start_step=command.start_step, max_velocity=move.max_velocity,
-                       max_acceleration=move.max_acceleration, max_jerk=move.max_jerk,
-                       cruise_velocity=move.cruise_velocity, window_start=move.window_start,
-                       window_end=move.window_end)
+from ywagon_servo.servo_core import ServoController, ServoCycle
 
 
 @dataclass(frozen=True)
@@ -128,7 +117,7 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
             servo_records.append(cycle)
             truth_records.append(truth)
         for command in on_servo(cycle):
-            response = servo.submit(move_request(command), step)
+            response = servo.submit(command.request(), step)
             if not response.accepted:
                 runner.on_command_rejected(command.move_id, response.message,
                                            int(response.reason))
@@ -149,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         run = simulate(load_rig(rig_file(args.rig)),
                        load_scenario(scenario_file(args.scenario)))
-    except (ParameterError, ScenarioError, FileNotFoundError) as err:
+    except (ParameterError, ScenarioError, FileSyntaxError, FileNotFoundError) as err:
         print(f'error: {err}', file=sys.stderr)
         return 2
     print(format_table(run.result.moves))

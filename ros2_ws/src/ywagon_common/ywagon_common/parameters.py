@@ -194,6 +194,23 @@ def _flatten(prefix: str, tree: Mapping[str, Any], out: dict[str, Any]) -> None:
             out[name] = value
 
 
+class FileSyntaxError(ValueError):
+    """A configuration file that is not valid YAML; the message names file, line, column."""
+
+
+def load_yaml(path: str | Path) -> Any:
+    """The YAML document of a file; FileSyntaxError with the file, line and column of a
+    syntax error."""
+    with open(path, encoding='utf-8') as stream:
+        try:
+            return yaml.safe_load(stream)
+        except yaml.YAMLError as err:
+            mark = getattr(err, 'problem_mark', None)
+            where = f'{path}:{mark.line + 1}:{mark.column + 1}' if mark else str(path)
+            problem = getattr(err, 'problem', None) or str(err)
+            raise FileSyntaxError(f'{where}: not valid YAML: {problem}') from err
+
+
 def load_parameters_file(path: str | Path, node_fqn: str) -> dict[str, Any]:
     """Read a ROS 2 parameters YAML file the way a node named ``node_fqn`` would.
 
@@ -202,8 +219,7 @@ def load_parameters_file(path: str | Path, node_fqn: str) -> dict[str, Any]:
     the node's fully qualified name, with or without the leading slash.
     Nested keys are joined with dots, as ROS does.
     """
-    with open(path, encoding='utf-8') as stream:
-        return parameters_from_document(yaml.safe_load(stream) or {}, node_fqn)
+    return parameters_from_document(load_yaml(path) or {}, node_fqn)
 
 
 def parameters_from_document(document: Mapping[str, Any], node_fqn: str) -> dict[str, Any]:

@@ -24,6 +24,7 @@ import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -34,6 +35,7 @@ from ywagon_common.parameters import ParameterError, ParameterSpec, build_config
     coerce_value, parameter_fields
 
 ConfigT = TypeVar('ConfigT')
+RCLError = rclpy_implementation.RCLError
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -77,6 +79,29 @@ def _descriptor(name: str, default: Any, spec: ParameterSpec) -> ParameterDescri
     return descriptor
 
 
+def _widen_override(node: Node, name: str, default: Any) -> None:
+    """Let an integer given for a floating-point parameter (`mass: 30` in a parameter file,
+    `-p mass:=30`) stand as the float it is, where the conversion is exact: ROS would
+    refuse the type.  (rclpy keeps the file's and command line's values in the node's
+    _parameter_overrides until each parameter is declared.)"""
+    overrides = getattr(node, '_parameter_overrides', {})
+    override = overrides.get(name)
+    if override is None:
+        return
+    value = override.value
+
+    def exact(item: Any) -> bool:
+        return isinstance(item, int) and not isinstance(item, bool) and abs(item) < 2 ** 53
+
+    if isinstance(default, float) and exact(value):
+        overrides[name] = rclpy.Parameter(name, value=float(value))
+    elif isinstance(default, tuple) and not all(isinstance(d, str) for d in default) \
+            and isinstance(value, (list, tuple)) and value \
+            and all(exact(v) or isinstance(v, float) for v in value) \
+            and any(exact(v) for v in value):
+        overrides[name] = rclpy.Parameter(name, value=[float(v) for v in value])
+
+
 def declare_config(node: Node, config_cls: type[ConfigT]) -> ConfigT:
     """Declare every field of config_cls as a ROS parameter and return the validated values.
 
@@ -85,6 +110,7 @@ def declare_config(node: Node, config_cls: type[ConfigT]) -> ConfigT:
     """
     values = {}
     for name, default, spec in parameter_fields(config_cls):
+        _widen_override(node, name, default)
         ros_default = list(default) if isinstance(default, tuple) else default
         descriptor = _descriptor(name, default, spec)
         if isinstance(default, tuple) and not default:
@@ -224,7 +250,11 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     """
     prctl(PR_SET_TIMERSLACK, TIMER_SLACK_NS)  # before rclpy starts the middleware's threads
     use_loopback_transport()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as err:  # e.g. a parameter file ROS cannot parse
+        print(f'[FATAL] configuration error: {str(err).strip()}', file=sys.stderr, flush=True)
+        return EXIT_CONFIGURATION
     stop = _StopRequest()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None

@@ -60,7 +60,7 @@ are superseded by it; STOP clears every pending command.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from enum import IntEnum
 
 from ywagon_common.parameters import parameter_fields
@@ -159,15 +159,22 @@ class MoveRequest:
     window_end: float = 0.0
 
 
+#: The fields a MoveRequest and a ywagon_msgs/MoveCommand share (the command carries a
+#: start_time where the request has a start_step).
+COMMAND_FIELDS = tuple(field.name for field in fields(MoveRequest) if field.name != 'start_step')
+
+
 def move_request(command, start_step: int) -> MoveRequest:
     """The request for a ywagon_msgs/MoveCommand (any object with its fields) starting at
     start_step (0: as soon as possible)."""
-    return MoveRequest(move_id=command.move_id, profile=command.profile,
-                       target_position=command.target_position, start_step=start_step,
-                       max_velocity=command.max_velocity,
-                       max_acceleration=command.max_acceleration, max_jerk=command.max_jerk,
-                       cruise_velocity=command.cruise_velocity,
-                       window_start=command.window_start, window_end=command.window_end)
+    return MoveRequest(start_step=start_step,
+                       **{name: getattr(command, name) for name in COMMAND_FIELDS})
+
+
+def command_fields(request: MoveRequest) -> dict:
+    """The MoveCommand fields of a request (all but its start time), as plain numbers."""
+    return {name: int(value) if name == 'profile' else value
+            for name, value in ((name, getattr(request, name)) for name in COMMAND_FIELDS)}
 
 
 @dataclass(frozen=True)
@@ -225,6 +232,113 @@ class ServoCycle:
     in_position: bool
     fault: Fault
     target_position: float
+
+
+class CommandRejected(Exception):
+    """A command that cannot be carried out: the reason code and what to say."""
+
+    def __init__(self, reason: Reason, message: str) -> None:
+        super().__init__(message)
+        self.reason, self.message = reason, message
+
+
+@dataclass(frozen=True)
+class MoveChecker:
+    """What a command may ask of a rig, and its plan (no state: the scenario checks use it
+    before anything runs, the servo for every command).
+
+    limits: the rig's velocity, acceleration and jerk limits; travel: lowest and highest
+    position (m); max_duration: longest reference trajectory (s).
+    """
+
+    limits: MotionLimits
+    travel: tuple[float, float]
+    max_duration: float
+
+    @classmethod
+    def of(cls, config: ServoConfig) -> 'MoveChecker':
+        """The checker of a servo configuration."""
+        return cls(MotionLimits(config.max_velocity, config.max_acceleration, config.max_jerk),
+                   (config.travel_min, config.travel_max), config.max_move_duration)
+
+    def check_fields(self, request: MoveRequest) -> Profile:
+        """The request's profile; CommandRejected for a field no plan can take."""
+        numbers = (request.target_position, request.max_velocity, request.max_acceleration,
+                   request.max_jerk, request.cruise_velocity, request.window_start,
+                   request.window_end)
+        if not all(math.isfinite(x) for x in numbers):
+            raise CommandRejected(Reason.NOT_FINITE, 'a command field is NaN or infinite')
+        try:
+            profile = Profile(request.profile)
+        except ValueError as err:
+            raise CommandRejected(Reason.UNKNOWN_PROFILE,
+                                  f'unknown profile {request.profile}') from err
+        if any(x < 0.0 for x in (request.max_velocity, request.max_acceleration,
+                                 request.max_jerk)):
+            raise CommandRejected(Reason.INVALID_LIMIT, 'velocity, acceleration and jerk '
+                                  'limits must be positive (0: rig maximum)')
+        return profile
+
+    def limits_for(self, request: MoveRequest,
+                   profile: Profile) -> tuple[MotionLimits, list[str]]:
+        """The limits of the move (0: the rig's; above it: capped) and what was capped."""
+        wanted = [request.max_velocity, request.max_acceleration, request.max_jerk]
+        if profile is Profile.CONSTANT_VELOCITY:
+            wanted[0] = request.cruise_velocity
+        limits, capped = [], []
+        for name, value, maximum in zip(('velocity', 'acceleration', 'jerk'), wanted,
+                                        self.limits):
+            if value == 0.0:
+                limits.append(maximum)
+            elif value > maximum:
+                limits.append(maximum)
+                capped.append(f'{name} {value:g} -> {maximum:g}')
+            else:
+                limits.append(value)
+        return MotionLimits(*limits), capped
+
+    def plan(self, request: MoveRequest, profile: Profile, start: KinematicState,
+             limits: MotionLimits) -> JerkProfile:
+        """The move from the reference state start; CommandRejected with the reason
+        (outside the travel, a reversed window, infeasible, too long)."""
+        low_travel, high_travel = self.travel
+        travel = f'[{low_travel}, {high_travel}] m'
+        target = request.target_position
+        if not low_travel <= target <= high_travel:
+            raise CommandRejected(Reason.OUT_OF_TRAVEL,
+                                  f'target {target:.6f} m outside travel {travel}')
+        if profile in (Profile.CONSTANT_VELOCITY, Profile.CAT_EAR) \
+                and request.cruise_velocity <= 0.0:
+            raise CommandRejected(Reason.INVALID_LIMIT, 'cruise_velocity must be positive')
+        window = (request.window_start, request.window_end)
+        if profile is Profile.CAT_EAR:
+            if not all(low_travel <= x <= high_travel for x in window):
+                raise CommandRejected(Reason.OUT_OF_TRAVEL, f'window [{min(window):.6f}, '
+                                      f'{max(window):.6f}] m outside travel {travel}')
+            if (window[1] - window[0]) * (target - start.position) <= 0.0:
+                raise CommandRejected(Reason.INFEASIBLE, f'window_start {window[0]:.6f} m must '
+                                      f'come before window_end {window[1]:.6f} m along the '
+                                      f'move to {target:.6f} m')
+        try:
+            if profile is Profile.POINT_TO_POINT:
+                plan = to_rest(start, target, limits)
+            elif profile is Profile.CONSTANT_VELOCITY:
+                plan = constant_velocity(start, target, limits)
+            else:
+                plan = cat_ear(start, target, window, request.cruise_velocity, limits)
+        except InfeasibleMove as err:
+            raise CommandRejected(Reason.INFEASIBLE, str(err)) from err
+        if plan.duration > self.max_duration:
+            raise CommandRejected(Reason.INFEASIBLE, f'with these limits the move would take '
+                                  f'{plan.duration:.4g} s, more than max_move_duration '
+                                  f'{self.max_duration:g} s')
+        low, high = plan.position_range()
+        if low < min(low_travel, start.position) - _TRAVEL_SLACK \
+                or high > max(high_travel, start.position) + _TRAVEL_SLACK:
+            raise CommandRejected(Reason.OUT_OF_TRAVEL, f'from the current motion the move '
+                                  f'would reach [{low:.6f}, {high:.6f}] m, outside travel '
+                                  f'{travel}')
+        return plan
 
 
 @dataclass(frozen=True)
@@ -339,8 +453,8 @@ class ServoController:
 
     def _apply_writable(self, config: ServoConfig) -> None:
         """Take the writable values the control step reads into attributes."""
-        self._rig_limits = MotionLimits(config.max_velocity, config.max_acceleration,
-                                        config.max_jerk)
+        self._checker = MoveChecker.of(config)
+        self._rig_limits = self._checker.limits
         self._following_error_limit = config.following_error_limit
         self._air_pressure_min = config.air_pressure_min
         self._in_position_window = config.in_position_window
@@ -359,7 +473,6 @@ class ServoController:
         self._compensate = (config.disturbance_compensation
                             and self._estimator.estimates_disturbance)
         self._window_steps = max(1, math.ceil(config.in_position_time / self._h - 1e-9))
-        self._max_move_duration = config.max_move_duration
         self._frozen_distance = config.encoder_frozen_distance
         self._frozen_steps = max(1, math.ceil(config.encoder_frozen_time / self._h - 1e-9))
         #: |current| (A) a resting wagon cannot hold against: 1.5 x static friction and
@@ -386,84 +499,35 @@ class ServoController:
         current_step is the step of the last update (default: the controller's own); it
         only words the message about a start step that has already passed.
         """
-        def reject(reason: Reason, message: str) -> CommandResponse:
-            return CommandResponse(request.move_id, CommandResult.REJECTED, reason, message)
-
-        numbers = (request.target_position, request.max_velocity, request.max_acceleration,
-                   request.max_jerk, request.cruise_velocity, request.window_start,
-                   request.window_end)
-        if not all(math.isfinite(x) for x in numbers):
-            return reject(Reason.NOT_FINITE, 'a command field is NaN or infinite')
         try:
-            profile = Profile(request.profile)
-        except ValueError:
-            return reject(Reason.UNKNOWN_PROFILE, f'unknown profile {request.profile}')
-        if self._last_step is None:
-            return reject(Reason.NOT_READY, 'no encoder sample yet: the servo is not running')
-        if self._fault is not Fault.NONE and profile is not Profile.STOP:
-            return reject(Reason.FAULT_ACTIVE,
-                          f'servo in fault ({self._fault.name}); send STOP to clear it')
-        if any(x < 0.0 for x in (request.max_velocity, request.max_acceleration,
-                                 request.max_jerk)):
-            return reject(Reason.INVALID_LIMIT, 'velocity, acceleration and jerk limits '
-                          'must be positive (0: rig maximum)')
-        now = self._last_step if current_step is None else current_step
-        start_step = max(request.start_step, self._last_step + 1)
-        limits, capped = self._limits_for(request, profile)
-        messages = []
-        if capped:
-            messages.append('capped at the rig maximum: ' + ', '.join(capped))
-        if 0 < request.start_step <= now:
-            messages.append(f'start step {request.start_step} already passed '
-                            f'(now {now}); starts late')
-        if profile is Profile.STOP:
-            return self._submit_stop(request, start_step, limits, messages)
-        pending = [m.request.move_id for m in self._queue]
-        if request.move_id in pending or (self._move is not None
-                                          and request.move_id == self._move_id):
-            return reject(Reason.DUPLICATE_ID, f'move_id {request.move_id} is already '
-                          'active or queued: give each command its own id')
-
-        config = self._config
-        travel = f'[{config.travel_min}, {config.travel_max}] m'
-        if not config.travel_min <= request.target_position <= config.travel_max:
-            return reject(Reason.OUT_OF_TRAVEL,
-                          f'target {request.target_position:.6f} m outside travel {travel}')
-        if profile in (Profile.CONSTANT_VELOCITY, Profile.CAT_EAR) \
-                and request.cruise_velocity <= 0.0:
-            return reject(Reason.INVALID_LIMIT, 'cruise_velocity must be positive')
-        window = (request.window_start, request.window_end)
-        if profile is Profile.CAT_EAR and not all(
-                config.travel_min <= x <= config.travel_max for x in window):
-            return reject(Reason.OUT_OF_TRAVEL,
-                          f'window [{min(window):.6f}, {max(window):.6f}] m outside '
-                          f'travel {travel}')
-        kept = [m for m in self._queue if m.start_step < start_step]
-        start = self._reference_at(start_step, kept)
-        target = request.target_position
-        if profile is Profile.CAT_EAR and (window[1] - window[0]) * (
-                target - start.position) <= 0.0:
-            return reject(Reason.INFEASIBLE, f'window_start {window[0]:.6f} m must come before '
-                          f'window_end {window[1]:.6f} m along the move to {target:.6f} m')
-        try:
-            if profile is Profile.POINT_TO_POINT:
-                plan = to_rest(start, target, limits)
-            elif profile is Profile.CONSTANT_VELOCITY:
-                plan = constant_velocity(start, target, limits)
-            else:
-                plan = cat_ear(start, target, window, request.cruise_velocity, limits)
-        except InfeasibleMove as err:
-            return reject(Reason.INFEASIBLE, str(err))
-        if plan.duration > self._max_move_duration:
-            return reject(Reason.INFEASIBLE, f'with these limits the move would take '
-                          f'{plan.duration:.4g} s, more than max_move_duration '
-                          f'{self._max_move_duration:g} s')
-        low, high = plan.position_range()
-        if low < min(config.travel_min, start.position) - _TRAVEL_SLACK \
-                or high > max(config.travel_max, start.position) + _TRAVEL_SLACK:
-            return reject(Reason.OUT_OF_TRAVEL,
-                          f'from the current motion the move would reach '
-                          f'[{low:.6f}, {high:.6f}] m, outside travel {travel}')
+            profile = self._checker.check_fields(request)
+            if self._last_step is None:
+                raise CommandRejected(Reason.NOT_READY,
+                                      'no encoder sample yet: the servo is not running')
+            if self._fault is not Fault.NONE and profile is not Profile.STOP:
+                raise CommandRejected(Reason.FAULT_ACTIVE, f'servo in fault '
+                                      f'({self._fault.name}); send STOP to clear it')
+            now = self._last_step if current_step is None else current_step
+            start_step = max(request.start_step, self._last_step + 1)
+            limits, capped = self._checker.limits_for(request, profile)
+            messages = []
+            if capped:
+                messages.append('capped at the rig maximum: ' + ', '.join(capped))
+            if 0 < request.start_step <= now:
+                messages.append(f'start step {request.start_step} already passed '
+                                f'(now {now}); starts late')
+            if profile is Profile.STOP:
+                return self._submit_stop(request, start_step, limits, messages)
+            if request.move_id in [m.request.move_id for m in self._queue] or (
+                    self._move is not None and request.move_id == self._move_id):
+                raise CommandRejected(Reason.DUPLICATE_ID, f'move_id {request.move_id} is '
+                                      'already active or queued: give each command its own id')
+            kept = [m for m in self._queue if m.start_step < start_step]
+            start = self._reference_at(start_step, kept)
+            plan = self._checker.plan(request, profile, start, limits)
+        except CommandRejected as rejected:
+            return CommandResponse(request.move_id, CommandResult.REJECTED, rejected.reason,
+                                   rejected.message)
         superseded = [m.request.move_id for m in self._queue if m.start_step >= start_step]
         if superseded:
             messages.append(f'supersedes queued moves {superseded}')
@@ -506,23 +570,6 @@ class ServoController:
         position, velocity, acceleration, _ = move.profile.sample(
             (step - move.start_step) * self._h)
         return KinematicState(position, velocity, acceleration)
-
-    def _limits_for(self, request: MoveRequest, profile: Profile) -> tuple[MotionLimits, list[str]]:
-        rig = self._rig_limits
-        wanted = [request.max_velocity, request.max_acceleration, request.max_jerk]
-        if profile is Profile.CONSTANT_VELOCITY:
-            wanted[0] = request.cruise_velocity
-        names = ('velocity', 'acceleration', 'jerk')
-        limits, capped = [], []
-        for name, value, maximum in zip(names, wanted, rig):
-            if value == 0.0:
-                limits.append(maximum)
-            elif value > maximum:
-                limits.append(maximum)
-                capped.append(f'{name} {value:g} -> {maximum:g}')
-            else:
-                limits.append(value)
-        return MotionLimits(*limits), capped
 
     # ---------------------------------------------------------------- control step
     def update(self, step: int, encoder_ticks: int, encoder_ok: bool = True,
