@@ -15,7 +15,12 @@
     /diagnostics;
 (e) CPU time per node process per simulated second of the lockstep, from the kernel's
     accounting at exit: the difference between a long (benchmark_wall, ~5 s) and the
-    short scenario, so that start-up (imports, discovery) drops out.
+    short scenario, so that start-up (imports, discovery) drops out;
+(f) the default scenario --wall-runs times on the wall clock with the normal scheduler
+    (scripts/run.sh --clock wall): how many pass, the largest ratio of a move's metrics to
+    the sim-clock run's (undershoot, overshoot, settling, RMS position error; each at
+    least one count or one period in the denominator), and the fraction of periods run
+    on a held reference (late) or missed by the servo.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from tpsys_host.rigs import load_rig, rig_file, scenario_file
 from tpsys_host.scenario import load_scenario
 from tpsys_host.simulation import simulate
 from tpsys_host.timing import distribution_us
+from ywagon_plant.period_schedule import ReferenceLine
 from ywagon_plant.plant_model import WagonPlant
 from ywagon_servo.servo_core import MoveRequest, ServoController
 
@@ -114,17 +120,20 @@ def core_step_times(steps: int = 20000) -> dict:
     """(c) as a pure loop: ServoController.update and WagonPlant.update, per call."""
     rig = load_rig(rig_file(RIG))
     plant, servo = WagonPlant(rig.plant), ServoController(rig.servo)
-    servo.submit(MoveRequest(1, 0, rig.plant.initial_position + 0.3, start_step=10,
-                             max_velocity=1.0))
+    line = ReferenceLine(rig.plant.output_delay_periods)
     servo_times, plant_times = np.empty(steps), np.empty(steps)
     clock = time.perf_counter
     for step in range(steps):
-        reading = plant.latch()
+        _, ticks, signal_ok, ready, current = plant.latch()
         started = clock()
-        cycle = servo.update(step, reading.ticks)
+        cycle = servo.update(step, ticks, signal_ok, None, ready, current, step - 2)
         middle = clock()
-        plant.update(cycle.current_command, cycle.amplifier_enable)
+        plant.update(*line.send(cycle.current_command, cycle.amplifier_enable))
         servo_times[step], plant_times[step] = middle - started, clock() - middle
+        if step == 0:  # a move once the servo runs: 0.3 m at 1 m/s and back
+            for move_id, (start, by) in enumerate(((10, 0.3), (1500, -0.3)), 1):
+                servo.submit(MoveRequest(move_id, 0, rig.plant.initial_position + max(0.0, by),
+                                         start_step=start, max_velocity=1.0))
     return {'steps': steps, 'servo_update_us': distribution_us(servo_times),
             'plant_update_us': distribution_us(plant_times)}
 
@@ -152,7 +161,42 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
             'plant_overrun_percent': round(100.0 * count(plant, 'missed_cycles')
                                            / count(plant, 'cycles'), 3),
             'late_reference_percent': round(100.0 * count(plant, 'late_inputs')
-                                            / count(plant, 'cycles'), 3)}
+                                            / count(plant, 'cycles'), 3),
+            'scenario_late_percent': round(100.0 * results['late_periods']
+                                           / (results['last_step'] - results['first_step'] + 1), 3),
+            'scenario_missed_percent': round(100.0 * results['missed_periods']
+                                             / (results['last_step'] - results['first_step'] + 1),
+                                             3)}
+
+
+def wall_runs(runs: int, workdir: Path) -> dict:
+    """(f): the default scenario on the wall clock, normal scheduler, runs times."""
+    rig = load_rig(rig_file(RIG))
+    count, period = rig.plant.encoder_resolution, rig.servo.sample_period
+    sim = orchestrate('default', 'sim', 'events', workdir)['results']['moves']
+    passed, ratios, late, missed, failures = 0, [], [], [], []
+    for _ in range(runs):
+        try:
+            results = orchestrate('default', 'wall', 'events', workdir)['results']
+        except RuntimeError as err:
+            failures.append(str(err).splitlines()[-1])
+            continue
+        passed += 1
+        periods = results['last_step'] - results['first_step'] + 1
+        late.append(100.0 * results['late_periods'] / periods)
+        missed.append(100.0 * results['missed_periods'] / periods)
+        for wall, reference in zip(results['moves'], sim):
+            for key, floor in (('undershoot', count), ('overshoot', count),
+                               ('settling_time', period)):
+                ratios.append((wall[key] or 0.0) / max(reference[key] or 0.0, floor))
+            ratios.append(wall['position_error']['rms']
+                          / max(reference['position_error']['rms'], count))
+    return {'runs': runs, 'passed': passed, 'failures': failures,
+            'largest_metric_ratio_to_sim': round(max(ratios), 2) if ratios else None,
+            'late_percent': {'median': round(statistics.median(late), 2),
+                             'max': round(max(late), 2)} if late else None,
+            'missed_percent': {'median': round(statistics.median(missed), 2),
+                               'max': round(max(missed), 2)} if missed else None}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -163,6 +207,8 @@ def main(argv: list[str] | None = None) -> int:
                         help='repetitions of (b) (~0.06 s each)')
     parser.add_argument('--executors', nargs='+', default=['events'],
                         choices=['events', 'single'], help='executors to measure (a) with')
+    parser.add_argument('--wall-runs', type=int, default=20,
+                        help='repetitions of (f), the default scenario on the wall clock')
     parser.add_argument('--output', type=Path,
                         default=ROOT / 'benchmarks' / 'results' / 'latest.json')
     args = parser.parse_args(argv)
@@ -186,6 +232,7 @@ def main(argv: list[str] | None = None) -> int:
             except RuntimeError as err:
                 report['d_wall_clock'][variant] = {'error': str(err).splitlines()[0],
                                                    'detail': str(err).splitlines()[-1]}
+        report['f_wall_clock_default_scenario'] = wall_runs(args.wall_runs, workdir)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(report, indent=2) + '\n')
     print(json.dumps(report, indent=2))

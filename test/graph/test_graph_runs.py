@@ -145,17 +145,15 @@ def test_no_pin_leaves_the_loop_nodes_on_every_cpu(tmp_path):
         assert ('on CPUs' not in ready) or not unrestricted, node
 
 
-def test_rejected_move_fails_the_scenario_with_the_reason(tmp_path):
-    """A target outside the travel is rejected by the servo; the host reports why."""
+def test_a_move_the_servo_would_refuse_stops_the_run_before_it_starts(tmp_path):
+    """A target outside the travel: one line naming the move and the travel, exit code
+    2, and no node was started (the servo's own check, run before the graph)."""
     scenario = tmp_path / 'bad.yaml'
     scenario.write_text('name: bad\nstart_time: 0.05\nmoves:\n  - {target: 5.0, hold: 0.05}\n')
     code, summary, output = orchestrate(tmp_path, 'bad', '--scenario', str(scenario))
-    assert code == 1
-    errors = summary['results']['errors']
-    assert errors and 'outside travel' in errors[0], errors
-    assert summary['exit_codes']['servo'] == 0 and summary['exit_codes']['plant'] == 0
-    # the host's error line says the same as the scenario error: printed once
-    assert output.count('outside travel') == 1, output
+    assert code == 2 and summary == {}
+    assert "error: scenario 'bad', move 1: target 5.000000 m outside travel" in output
+    assert not (tmp_path / 'bad' / 'servo.err').exists()
 
 
 def test_a_servo_fault_is_reported_with_the_servo_s_own_log_line(tmp_path):

@@ -15,7 +15,7 @@ from sensor_msgs.msg import FluidPressure
 from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, PlantTruth, \
     PlantTruthBatch
 
-from ros_support import assert_batches_match, private_context, spin_until
+from ros_support import assert_batches_match, batch_rows, private_context, spin_until
 from ywagon_common.parameters import ParameterError
 from ywagon_common.ros_io import BATCH_QOS, COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos
 from ywagon_plant.config import ATMOSPHERIC_PRESSURE
@@ -69,10 +69,11 @@ def plant_graph(parameters: list[Parameter], answer: bool):
 
 @pytest.fixture
 def graph():
-    """A plant node (sim clock, fast resend) and a driver playing the servo, answering nothing."""
+    """A plant node (sim clock, fast resend) and a driver playing the servo, answering
+    nothing; the truth comes as the batches."""
     with plant_graph([], answer=False) as nodes:
         yield (nodes['plant'], nodes['reference_pub'], nodes['samples'], nodes['clocks'],
-               nodes['truths'], nodes['executor'])
+               nodes['batches'], nodes['executor'])
 
 
 def _stamp(step: int) -> Time:
@@ -94,7 +95,7 @@ def _status_by_step(samples: list[EncoderSample]) -> dict[int, int]:
 
 def test_unanswered_sample_is_resent_and_answered_sample_advances(graph):
     """Step 0 is resent until answered; the answer advances the plant to step 1."""
-    plant, reference_pub, samples, clocks, truths, executor = graph
+    plant, reference_pub, samples, clocks, batches, executor = graph
     assert spin_until(executor, lambda: len(samples) >= 2)  # the original and a resend
     assert {s.step for s in samples} == {0}
     assert all(s.ticks == 400_000 for s in samples)  # 0.2 m at 0.5 um per count
@@ -104,16 +105,17 @@ def test_unanswered_sample_is_resent_and_answered_sample_advances(graph):
     assert spin_until(executor, lambda: samples[-1].step == 1)
     stamp = samples[-1].header.stamp
     assert stamp.sec * 1_000_000_000 + stamp.nanosec == EPOCH_NS + PERIOD_NS
-    assert spin_until(executor, lambda: truths and truths[-1].step == 1)
-    assert [t.step for t in truths] == [0, 1]  # a resend repeats the sample, not the truth
+    assert spin_until(executor, lambda: 1 in batch_rows(batches))
+    rows = batch_rows(batches)
+    assert sorted(rows) == [0, 1]  # a resend repeats the sample, not the truth
     # 1 A for one period from rest: a = (Kf*1 - cogging - friction)/m, a few cm/s^2.
-    assert 0.0 < truths[-1].velocity < 1e-3
+    assert 0.0 < rows[1]['velocity'] < 1e-3
     assert plant.count_publishers('/clock') == 1
 
 
 def test_reference_for_another_step_is_ignored(graph):
     """A reference that does not answer the current step does not advance the plant."""
-    _plant, reference_pub, samples, _clocks, _truths, executor = graph
+    _plant, reference_pub, samples, _clocks, _batches, executor = graph
     assert spin_until(executor, lambda: samples)
     reference_pub.publish(CurrentReference(step=5, current=1.0, amplifier_enable=True))
     assert spin_until(executor, lambda: len(samples) >= 3)  # two resends later
@@ -127,7 +129,9 @@ def test_truth_batches_carry_the_per_cycle_truth():
         assert spin_until(executor, lambda: batches and batches[-1].step[-1] >= 40
                           and truths and truths[-1].step >= 40)
         assert max(len(batch.step) for batch in batches) == 10
-        assert_batches_match(batches, truths, range(41))
+        assert sorted(batch_rows(batches))[:41] == list(range(41))
+        # the per-cycle topic is best effort (a live view): what came equals the batches
+        assert_batches_match(batches, truths, [t.step for t in truths if t.step <= 40])
 
 
 def test_inconsistent_cogging_arrays_fail_at_declaration():

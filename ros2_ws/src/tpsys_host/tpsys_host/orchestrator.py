@@ -268,7 +268,8 @@ def _wait_connected(environment: dict[str, str], checks: list[tuple[str, str, in
                 return
             dead = graph.dead()
             if dead:
-                raise RuntimeError(f'{dead[0].name} exited while the graph was connecting')
+                raise RuntimeError(f'{dead[0].name} died (exit code {dead[0].exit_code}) while '
+                                   'the graph was connecting')
             if time.monotonic() > deadline:
                 raise TimeoutError(f'graph not connected after {timeout:.0f} s: missing '
                                    + ', '.join(f'{n} {k}s on {t}' for t, k, n in missing))

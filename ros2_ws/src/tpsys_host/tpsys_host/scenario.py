@@ -698,8 +698,12 @@ class ScenarioRunner:
                 value = metrics
                 for part in name.split('.'):
                     value = getattr(value, part)
-                if not value * scale <= bound:
-                    errors.append(f'move {metrics.move_id}: {key.rsplit("_", 1)[0]} '
-                                  f'{value * scale:.3g} {key.rsplit("_", 1)[1]} above the '
-                                  f'expected {bound:g}')
+                metric, unit = key.rsplit('_', 1)
+                if math.isnan(value):
+                    errors.append(f'move {metrics.move_id}: no {metric} within its window '
+                                  f'(it never settled), where at most {bound:g} {unit} was '
+                                  'expected')
+                elif not value * scale <= bound:
+                    errors.append(f'move {metrics.move_id}: {metric} {value * scale:.3g} '
+                                  f'{unit} above the expected {bound:g}')
         return errors

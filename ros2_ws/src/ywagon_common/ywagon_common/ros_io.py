@@ -22,23 +22,29 @@ LOG_DEPTH = 1000
 def control_qos(reliability: str, depth: int = 10) -> QoSProfile:
     """Encoder samples and current references.
 
-    A few deep by default; the servo takes the encoder samples one deep in wall mode
-    (only the newest sample is worth a control step, see sample_clock).
+    A few deep: a sample that arrives while the servo is busy with the previous one
+    waits; in wall mode it still reaches the plant in time when it drives the next
+    period (output_delay_periods 1), and sample_clock skips one that is overtaken.
     """
     policy = (ReliabilityPolicy.RELIABLE if reliability == 'reliable'
               else ReliabilityPolicy.BEST_EFFORT)
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=policy)
 
 
-#: Per-cycle logs (servo state, plant truth): every sample matters to the host and bags.
-#: Transient-local, so a subscriber that matches late (discovery takes a few ms while
-#: the sim-clock loop already runs) still gets the samples it missed.
+#: Per-cycle logs (servo_state, plant_truth): for live views -- ros2 topic echo,
+#: PlotJuggler -- best effort, as sensor data: a subscriber that cannot keep up at 2.4 kHz
+#: (a Python echo cannot, on 2 cores) then costs the loop no repair traffic, where a
+#: reliable one made the servo's answers stop for ~0.3 s.  The complete record is the
+#: batch topics (BATCH_QOS), which the host and the recorder take.
 LOG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=LOG_DEPTH,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                     reliability=ReliabilityPolicy.BEST_EFFORT,
+                     durability=DurabilityPolicy.VOLATILE)
 
-#: Batches of the per-cycle logs (servo_state_batch, plant_truth_batch): like LOG_QOS;
-#: with log_batch_size >= 10 the history spans at least LOG_DEPTH records.
+#: Batches of the per-cycle logs (servo_state_batch, plant_truth_batch): every record
+#: matters to the host and the bags.  Reliable and transient-local, so a subscriber that
+#: matches late (discovery takes a few ms while the sim-clock loop already runs) still
+#: gets the records it missed; with log_batch_size >= 10 the history spans at least
+#: LOG_DEPTH records.
 BATCH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)

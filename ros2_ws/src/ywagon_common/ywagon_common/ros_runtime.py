@@ -242,13 +242,39 @@ def use_loopback_transport(environment: dict[str, str] | os._Environ = os.enviro
     return True
 
 
-def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
+#: Niceness the control loop's nodes (plant, servo) ask for: ahead of a ``ros2 topic echo``
+#: or a recorder on a 2-core machine (measured: an echo of a per-cycle topic takes a core).
+#: YWAGON_LOOP_NICENESS overrides it; without the permission (CAP_SYS_NICE) the nodes run
+#: at their inherited niceness and say so.
+LOOP_NICENESS = -10
+
+
+def raise_priority(niceness: int) -> bool:
+    """Lower this process's niceness to niceness (YWAGON_LOOP_NICENESS if set) if it is
+    higher, before any thread is started: the middleware's threads inherit it.  False
+    when that is not permitted."""
+    wanted = int(os.environ.get('YWAGON_LOOP_NICENESS', niceness))
+    if wanted >= os.getpriority(os.PRIO_PROCESS, 0):
+        return True
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, wanted)
+    except PermissionError:
+        return False
+    return True
+
+
+def run_node(make_node: Callable[[], Node], args: list[str] | None = None,
+             niceness: int | None = None) -> int:
     """Create a node, spin it until a signal or its ``finished`` future, and clean up.
 
     The node may define ``finished: rclpy.task.Future``; its result (an int) becomes the
-    exit code.  Returns the exit code: 0 after a signal, 2 for a configuration error.
+    exit code.  niceness: ask for it first (raise_priority; the loop's nodes).  Returns
+    the exit code: 0 after a signal, 2 for a configuration error.
     """
     prctl(PR_SET_TIMERSLACK, TIMER_SLACK_NS)  # before rclpy starts the middleware's threads
+    if niceness is not None and not raise_priority(niceness):
+        print(f'[WARN] niceness {niceness} is not permitted here (it needs CAP_SYS_NICE): the '
+              'loop runs at the niceness it was started with', file=sys.stderr, flush=True)
     use_loopback_transport()
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

@@ -353,11 +353,12 @@ class PlantLoopConfig:
         0.05, 'sim mode: wall time after which an unanswered encoder sample is sent again',
         unit='s', minimum=1e-3, maximum=60.0)
     reference_timeout: float = parameter(
-        0.02, 'wall mode: no current reference for this long trips the amplifier\'s '
-        'watchdog -- the output stage off, its ready line low -- until references come '
-        'again (a servo that died must not leave the motor driven).  48 periods: on a '
-        '2-core machine\'s normal scheduler the answers were seen to stop for up to 11 '
-        'periods in a row', unit='s', minimum=1e-4, maximum=10.0)
+        0.05, 'wall mode: once the servo has answered, no current reference for this long '
+        'trips the amplifier\'s watchdog -- the output stage off, its ready line low -- '
+        'until references come again (a servo that died must not leave the motor driven).  '
+        '119 periods: with a ros2 topic echo of a per-cycle topic taking a core of a '
+        '2-core machine the answers were seen to stop for up to 40 periods', unit='s',
+        minimum=1e-4, maximum=10.0)
     air_pressure_period: float = parameter(
         0.01, 'air_pressure is published every this much ROS time (rounded to whole sample '
         'periods), stamped with its sample instant; the servo uses a reading from the next '

@@ -13,9 +13,10 @@ servo's first answers the line carries 0 A with the amplifier enabled, as at pow
   clock ticks, and a period can be integrated once the answer that drives it has come
   and its sample has gone out.  In wall mode a tick whose period is still waiting
   integrates it with the newest reference instead -- the line holds its last value --
-  and counts it late; ``timeout_periods`` late periods in a row trip the watchdog, which
-  holds the amplifier's output stage off (its ready line low) until an answer comes
-  again.  With d = 1 the answer to sample k may come up to two periods after the sample
+  and counts it late; once answers have come, ``timeout_periods`` late periods in a row
+  trip the watchdog, which holds the amplifier's output stage off (its ready line low)
+  until an answer comes again.  (Before the first answer the plant waits for a servo,
+  its amplifier enabled at 0 A: no servo is no servo that died.)  With d = 1 the answer to sample k may come up to two periods after the sample
   left (before the tick that must publish sample k+2), with d = 0 one period.
 """
 
@@ -98,7 +99,10 @@ class PeriodSchedule:
 
     def held(self) -> Reference | None:
         """A period whose answer has not come is integrated now: the newest reference
-        (None: the watchdog has tripped, output off)."""
+        (None: the watchdog has tripped, output off).  Before the first answer it is
+        POWER_UP, not late."""
+        if self.latest is POWER_UP:
+            return POWER_UP
         self.late += 1
         self._missing += 1
         self.longest_gap = max(self.longest_gap, self._missing)

@@ -67,8 +67,8 @@ from ywagon_common.loop_statistics import LoopStatistics
 from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
     STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status, \
     time_from_ns, time_to_ns
-from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node, \
-    scheduling
+from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
+    run_node, scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
@@ -342,4 +342,4 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run ywagon_plant plant``."""
-    return run_node(PlantNode, args)
+    return run_node(PlantNode, args, niceness=LOOP_NICENESS)

@@ -177,9 +177,9 @@ class ServoConfig:
         'the current asks for 1.5 times more force than static friction and cogging hold',
         unit='s', minimum=1e-3, maximum=10.0, read_only=False)
     encoder_timeout: float = parameter(
-        0.05, 'wall clock: no encoder sample for this long is an encoder fault (output off); '
-        'a stalled plant process pauses the rig, so this sits above its stalls',
-        unit='s', minimum=1e-3, maximum=10.0, read_only=False)
+        0.1, 'wall clock: no encoder sample for this long is an encoder fault (output off); '
+        'a stalled plant process pauses the rig, so this sits well above its stalls on a '
+        'loaded machine (tens of ms)', unit='s', minimum=1e-3, maximum=10.0, read_only=False)
     amplifier_current_tolerance: float = parameter(
         1.0, "amplifier fault: the current monitor differs from the current commanded for "
         "the period by more than this (or the ready line is low) for amplifier_fault_periods",

@@ -52,9 +52,10 @@ class Lockstep:
 
     def on_sample(self, sample: tuple) -> bool:
         """A sample (stamp ns, step, ...) arrived; True when its step was answered already
-        (the caller answers it again)."""
-        if sample[1] == self.answered_step:
-            return True
+        (the caller answers it again).  One older than that is ignored."""
+        answered = self.answered_step
+        if answered is not None and sample[1] <= answered:
+            return sample[1] == answered
         self.sample = sample
         return False
 
@@ -82,6 +83,8 @@ class Lockstep:
         if clock_ns < sample[0]:
             return Wait.CLOCK
         step = sample[1]
+        if self.answered_step is not None and step != self.answered_step + 1:
+            return Wait.OUT_OF_ORDER
         if self._wait_for_host:
             last_step, commands_sent = self._horizon
             if step > last_step or self._commands_received < commands_sent:
@@ -89,8 +92,6 @@ class Lockstep:
                     self._waited_step = step
                     self.host_waits += 1
                 return Wait.HORIZON if step > last_step else Wait.COMMAND
-        if self.answered_step is not None and step != self.answered_step + 1:
-            return Wait.OUT_OF_ORDER
         return None
 
     def answer(self) -> tuple:

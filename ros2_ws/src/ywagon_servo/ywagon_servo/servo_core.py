@@ -420,6 +420,11 @@ class ServoController:
         return self._state
 
     @property
+    def fault(self) -> Fault:
+        """The latched fault (Fault.NONE without one)."""
+        return self._fault
+
+    @property
     def fault_message(self) -> str:
         """What the latched fault is and what the servo does about it ('' without one)."""
         return self._fault_message
@@ -746,7 +751,7 @@ class ServoController:
         if periods < self._timeout_steps or not (
                 self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE):
             return False
-        self._enter_fault(Fault.ENCODER, self._last_step or 0,
+        self._enter_fault(Fault.ENCODER, (self._last_step or 0) + periods,
                           f'no encoder sample for {periods} periods '
                           f'({periods * self._h * 1e3:.1f} ms): output off')
         self._last_command, self._last_enable = 0.0, False

@@ -33,7 +33,7 @@ clock_mode 'wall': the plant's wall-clock timer is the sample clock, as the CMOT
 counter latch is, and the step a sample carries is the servo's time base: the control
 step runs when a latched sample arrives (like the CMOT's latch interrupt), so that its
 reference reaches the plant within the same period, and a sample that never came is a
-period the core coasts over.  The encoder subscription keeps only the newest sample.
+period the core coasts over.
 The servo's timer, on the system clock, supervises: a tick without a new sample counts
 as a late input, and no sample for encoder_timeout latches the encoder fault and
 switches the amplifier off (the watchdog of a CMOT whose counter interrupt stops).
@@ -72,8 +72,8 @@ from ywagon_common.loop_statistics import LoopStatistics
 from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
     STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status, \
     time_to_ns
-from ywagon_common.ros_runtime import ConfigParameters, declare_config, run_node, \
-    scheduling
+from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
+    run_node, scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
 from ywagon_servo.sample_clock import Lockstep, Wait, WallSampleClock
@@ -309,10 +309,11 @@ class ServoNode(Node):
         msg.command_message = response.message
         if cycle is not None:
             msg.step = cycle.step
-            msg.state = int(cycle.state)
+            # state and fault from the core: its watchdog can latch between steps
+            msg.state = int(self._core.state)
             msg.in_position = cycle.in_position
             msg.active_move_id = cycle.move_id
-            msg.fault = int(cycle.fault)
+            msg.fault = int(self._core.fault)
             msg.fault_message = self._core.fault_message
             msg.position = cycle.measured_position
             msg.target_position = cycle.target_position
@@ -333,9 +334,9 @@ class ServoNode(Node):
         level, message = DiagnosticStatus.OK, 'running'
         if cycle is None:
             level, message = DiagnosticStatus.WARN, 'waiting for encoder samples'
-        elif cycle.fault is not Fault.NONE:
+        elif self._core.fault is not Fault.NONE:
             level, message = DiagnosticStatus.ERROR, \
-                f'fault: {cycle.fault.name.lower()}: {self._core.fault_message}'
+                f'fault: {self._core.fault.name.lower()}: {self._core.fault_message}'
         elif values['late_inputs'] or values['missed_cycles'] or values['compute_overruns']:
             level, message = DiagnosticStatus.WARN, \
                 'late inputs, missed cycles or control steps longer than the period'
@@ -353,4 +354,4 @@ class ServoNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run ywagon_servo servo``."""
-    return run_node(ServoNode, args)
+    return run_node(ServoNode, args, niceness=LOOP_NICENESS)
