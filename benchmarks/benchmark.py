@@ -170,12 +170,21 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
 
 
 def wall_runs(runs: int, workdir: Path) -> dict:
-    """(f): the default scenario on the wall clock, normal scheduler, runs times."""
+    """(f): the default scenario on the wall clock, normal scheduler, runs times.
+
+    Each move's metrics against the sim-clock run's, as a ratio with a floor of one
+    encoder count (undershoot, overshoot, RMS error) or one period (settling time) under
+    the sim value; per metric the largest ratio, the run and move it came from, and the
+    share of the runs' moves within 2x.
+    """
     rig = load_rig(rig_file(RIG))
     count, period = rig.plant.encoder_resolution, rig.servo.sample_period
+    floors = {'undershoot': count, 'overshoot': count, 'settling_time': period,
+              'position_error_rms': count}
     sim = orchestrate('default', 'sim', 'events', workdir)['results']['moves']
-    passed, ratios, late, missed, failures = 0, [], [], [], []
-    for _ in range(runs):
+    passed, late, missed, failures = 0, [], [], []
+    ratios: dict[str, list[tuple[float, int, int, float, float]]] = {k: [] for k in floors}
+    for run in range(runs):
         try:
             results = orchestrate('default', 'wall', 'events', workdir)['results']
         except RuntimeError as err:
@@ -186,13 +195,22 @@ def wall_runs(runs: int, workdir: Path) -> dict:
         late.append(100.0 * results['late_periods'] / periods)
         missed.append(100.0 * results['missed_periods'] / periods)
         for wall, reference in zip(results['moves'], sim):
-            for key, floor in (('undershoot', count), ('overshoot', count),
-                               ('settling_time', period)):
-                ratios.append((wall[key] or 0.0) / max(reference[key] or 0.0, floor))
-            ratios.append(wall['position_error']['rms']
-                          / max(reference['position_error']['rms'], count))
-    return {'runs': runs, 'passed': passed, 'failures': failures,
-            'largest_metric_ratio_to_sim': round(max(ratios), 2) if ratios else None,
+            for key, floor in floors.items():
+                def value(metrics: dict, name: str = key) -> float:
+                    if name == 'position_error_rms':
+                        return metrics['position_error']['rms'] or 0.0
+                    return metrics[name] or 0.0
+                ratios[key].append((value(wall) / max(value(reference), floor), run,
+                                    wall['move_id'], value(wall), value(reference)))
+    metrics = {}
+    for key, found in ratios.items():
+        if found:
+            worst = max(found)
+            metrics[key] = {'largest_ratio': round(worst[0], 2), 'run': worst[1],
+                            'move': worst[2], 'wall': worst[3], 'sim': worst[4],
+                            'within_2x_percent': round(100.0 * sum(r[0] <= 2.0 for r in found)
+                                                       / len(found), 1)}
+    return {'runs': runs, 'passed': passed, 'failures': failures, 'metrics_to_sim': metrics,
             'late_percent': {'median': round(statistics.median(late), 2),
                              'max': round(max(late), 2)} if late else None,
             'missed_percent': {'median': round(statistics.median(missed), 2),

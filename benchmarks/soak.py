@@ -38,24 +38,26 @@ ROOT = Path(__file__).resolve().parent.parent
 INSTALL = ROOT / 'ros2_ws' / 'install'
 RIG = INSTALL / 'tpsys_host' / 'share' / 'tpsys_host' / 'rigs' / 'air_y.yaml'
 ECHO = '''
+import signal
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, DurabilityPolicy, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from ywagon_msgs.msg import ServoState
-rclpy.init()
+# A flag, not KeyboardInterrupt: an exception raised inside take_message surfaces as
+# pybind11's "Unable to convert call argument" RuntimeError.
+stopped = []
+signal.signal(signal.SIGINT, lambda *_: stopped.append(True))
+rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
 node = rclpy.create_node('echo_like', namespace='ywagon')
 count = [0]
 node.create_subscription(ServoState, 'servo_state', lambda m: count.__setitem__(0, count[0] + 1),
                          QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT,
                                     durability=DurabilityPolicy.VOLATILE))
-try:
-    rclpy.spin(node)
-except (KeyboardInterrupt, ExternalShutdownException):
-    pass
-finally:
-    print(count[0], flush=True)
-    node.destroy_node()
-    rclpy.try_shutdown()
+while not stopped:
+    rclpy.spin_once(node, timeout_sec=0.1)
+print(count[0], flush=True)
+node.destroy_node()
+rclpy.try_shutdown()
 '''
 
 
