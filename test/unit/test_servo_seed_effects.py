@@ -128,8 +128,9 @@ def rms(values: np.ndarray) -> float:
 
 # ----------------------------------------------------------------------------- Figs. 5.2, 5.3
 def test_raw_velocity_removes_the_observer_undershoot():
-    """Figs. 5.2/5.3: with a model error (Kf believed sqrt 2 too high, the thesis's Kf
-    mix-up) the observer's velocity lags at the stop and the wagon undershoots; the raw
+    """Figs. 5.2/5.3: with a model error (Kf believed sqrt 2 too high: a motor weaker than
+    the servo assumes, as the as-built air rig's at its raised flying height) the
+    observer's velocity lags at the stop and the wagon undershoots; the raw
     differentiated velocity removes it, at the price of a noisy current.
     Measured: 10 mm step, undershoot 29.5 um (luenberger) vs 4.5 um (raw_difference);
     current spread at standstill 0.016 A vs 0.098 A."""

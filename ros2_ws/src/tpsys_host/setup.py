@@ -26,5 +26,7 @@ setup(
         'orchestrate = tpsys_host.orchestrator:main',
         'simulate = tpsys_host.simulation:main',
         'bag = tpsys_host.bag_tool:main',
+        'fit = tpsys_host.calibration:main',
+        'report = tpsys_host.report:main',
     ]},
 )

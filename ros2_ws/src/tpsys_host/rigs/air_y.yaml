@@ -91,8 +91,9 @@
                                      #   touch down (plant: 4 bar lift, 1 s time constant),
                                      #   room for the 0.215 s stop from 2 m/s
     # Truth vs belief: the seed's mismatches, one servo line each (the plant keeps the truth)
-    # force_constant: 13.54          # Sec. 6: Kf set to the peak-to-peak value where the
-    #                                #   RMS one was right, believed/true = 1 / (2 sqrt 2)
+    # force_constant: 27.08          # Sec. 6: Kf mix-up, the N/A_pk figure where the drive
+    #                                #   takes A_rms: believed/true = 1/sqrt 2 (the loop 1.41x
+    #                                #   too stiff; docs/calibration.md says why)
     # friction_coulomb_positive: 12.0  # Fig. 5.6: static friction set too high
     # velocity_estimator: luenberger   # Sec. 5.4-5.5: the first controller (benchmark of
     # feedforward_cogging: false       #   Tables 5.1-5.4), without the later additions

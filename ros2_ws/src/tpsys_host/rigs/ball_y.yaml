@@ -69,7 +69,8 @@
     friction_viscous_negative: 9.87
     static_friction: 40.0              # N, breakaway measured in Sec. 4.3.1 (supervision only)
     # Truth vs belief: the seed's mismatches, one servo line each (the plant keeps the truth)
-    # force_constant: 13.54            # Sec. 6 / Fig. 4.3: Kf set to the peak-to-peak
-    #                                  #   value where the RMS one was right (1 / (2 sqrt 2))
+    # force_constant: 27.08            # Sec. 6 / Fig. 4.3: Kf mix-up, the N/A_pk figure
+    #                                  #   where the drive takes A_rms: believed/true =
+    #                                  #   1/sqrt 2 (docs/calibration.md says why)
     # friction_coulomb_positive: 40.0  # Fig. 5.6: static friction set too high (the
     # friction_coulomb_negative: 40.0  #   breakaway force used as the sliding friction)

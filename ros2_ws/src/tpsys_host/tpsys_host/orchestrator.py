@@ -37,7 +37,8 @@ import yaml
 from tpsys_host.bags import DEFAULT_TOPICS
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, check_scenario_on_rig, load_rig, \
-    rig_file, rig_for_scenario, scenario_file, scenario_parameters_document
+    rig_document, rig_file, rig_files, rig_for_scenario, scenario_file, \
+    scenario_parameters_document
 from tpsys_host.scenario import ScenarioError, load_scenario, servo_fault_line
 from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
 from ywagon_common.parameters import FileSyntaxError, ParameterError
@@ -335,6 +336,7 @@ def _scenario_parameters(rig, scenario, log_dir: Path) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     """Run one scenario on the graph; return the exit code."""
     rig_path = rig_file(args.rig)
+    rig_paths = rig_files(rig_path)
     scenario_path = scenario_file(args.scenario)
     rig = load_rig(rig_path, NAMESPACE)  # fail early, with the parameter's name
     scenario = load_scenario(scenario_path)
@@ -344,6 +346,10 @@ def run(args: argparse.Namespace) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     results_path = log_dir / 'host_results.json'
     results_path.unlink(missing_ok=True)  # (a log directory used before)
+    recorded_rig = rig_path
+    if len(rig_paths) > 1:  # an overlay: the recording keeps the rig the nodes ran
+        recorded_rig = log_dir / 'rig.yaml'
+        recorded_rig.write_text(yaml.safe_dump(rig_document(rig_path)), encoding='utf-8')
     with domain_lease(args.domain_id) as domain:
         environment = dict(os.environ)
         environment.pop('ROS_LOCALHOST_ONLY', None)
@@ -356,7 +362,8 @@ def run(args: argparse.Namespace) -> int:
             environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         environment['PYTHONUNBUFFERED'] = '1'
         graph = Graph(log_dir, environment)
-        common = ['--ros-args', '-r', f'__ns:={NAMESPACE}', '--params-file', str(rig_path),
+        common = ['--ros-args', '-r', f'__ns:={NAMESPACE}',
+                  *(item for path in rig_paths for item in ('--params-file', str(path))),
                   *_scenario_parameters(rig, scenario, log_dir), '-p', f'clock_mode:={args.clock}']
         recorded = tuple(args.record_topics.split(',')) if args.record else ()
         subscribers = subscriber_counts(args.clock, recorded)
@@ -375,7 +382,7 @@ def run(args: argparse.Namespace) -> int:
             if args.record:
                 recorder = graph.start('recorder', 'tpsys_host', 'recorder', common + [
                     '-p', f'output:={Path(args.record).resolve()}',
-                    '-p', f"topics:=[{','.join(recorded)}]", '-p', f'rig_file:={rig_path}',
+                    '-p', f"topics:=[{','.join(recorded)}]", '-p', f'rig_file:={recorded_rig}',
                     '-p', f'scenario_file:={scenario_path}'], niceness=BACKGROUND_NICENESS)
             # In sim mode the host is part of the lockstep (see CommandHorizon).
             servo = graph.start('servo', 'ywagon_servo', 'servo', common + [

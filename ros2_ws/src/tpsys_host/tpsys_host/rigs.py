@@ -4,6 +4,10 @@ A rig file is a ROS 2 parameters YAML file with sections for ``/**`` (every node
 ``/**/plant`` (the rig's truth) and ``/**/servo`` (the controller's belief).  The ROS
 nodes read it with ``--params-file``; :func:`load_rig` reads it the same way for the
 in-process loop and rejects names that no node declares (ROS would ignore a typo).
+
+An as-built rig, ``<rig>_as_built.yaml``, is an overlay: it holds only what the rig as
+the thesis measured it has on top of ``<rig>.yaml`` beside it, and the nodes read both,
+in that order (``--params-file air_y.yaml --params-file air_y_as_built.yaml``).
 """
 
 from __future__ import annotations
@@ -20,7 +24,9 @@ from ywagon_servo.config import ServoConfig, ServoLoopConfig
 from ywagon_servo.planner import KinematicState
 from ywagon_servo.servo_core import CommandRejected, MoveChecker
 
-RIGS = ('air_y', 'ball_y', 'x_axis')
+RIGS = ('air_y', 'ball_y', 'x_axis', 'air_y_as_built', 'ball_y_as_built')
+#: The name ending of an overlay on the rig file of the name without it.
+AS_BUILT_SUFFIX = '_as_built'
 DEFAULT_RIG = 'air_y'
 DEFAULT_SCENARIO = 'default'
 
@@ -60,6 +66,39 @@ def rig_file(name_or_path: str) -> Path:
     return _resolve(name_or_path, 'rigs')
 
 
+def rig_files(name_or_path: str | Path) -> list[Path]:
+    """The parameter files of a rig in the order the nodes read them: the file itself, or
+    for an as-built overlay the rig file it overlays (beside it) and then the overlay."""
+    path = rig_file(str(name_or_path))
+    if path.stem.endswith(AS_BUILT_SUFFIX):
+        base = path.with_name(path.stem[:-len(AS_BUILT_SUFFIX)] + path.suffix)
+        if not base.is_file():
+            raise FileNotFoundError(f'{path} overlays {base}, which does not exist')
+        return [base, path]
+    return [path]
+
+
+def merged_documents(documents: list[dict]) -> dict:
+    """ROS parameter documents as one: later files' values win, section by section."""
+    merged: dict = {}
+    for document in documents:
+        for section, content in document.items():
+            values = (content or {}).get('ros__parameters', {}) or {}
+            merged.setdefault(section, {'ros__parameters': {}})['ros__parameters'].update(values)
+    return merged
+
+
+def rig_document(path: str | Path) -> dict:
+    """The parameters document of a rig file, merged with what it overlays (rig_files)."""
+    documents = []
+    for part in rig_files(path):
+        document = load_yaml(part) or {}
+        if not isinstance(document, dict):
+            raise FileSyntaxError(f'{part}: a rig file must be a YAML mapping of node sections')
+        documents.append(document)
+    return merged_documents(documents)
+
+
 def scenario_file(name_or_path: str) -> Path:
     """Path of a scenario file: an installed scenario name or a path."""
     return _resolve(name_or_path, 'scenarios')
@@ -81,14 +120,12 @@ class Rig:
 
 
 def load_rig(path: str | Path, namespace: str = '/ywagon') -> Rig:
-    """Read a rig file as the plant and servo nodes in ``namespace`` would.
+    """Read a rig file (with what it overlays) as the plant and servo nodes in
+    ``namespace`` would.
 
     Raises ParameterError for a name that neither node declares, or a bad value.
     """
-    document = load_yaml(path) or {}
-    if not isinstance(document, dict):
-        raise FileSyntaxError(f'{path}: a rig file must be a YAML mapping of node sections')
-    return rig_from_document(document, str(path), namespace)
+    return rig_from_document(rig_document(path), str(path), namespace)
 
 
 def rig_from_document(document: dict, source: str, namespace: str = '/ywagon') -> Rig:

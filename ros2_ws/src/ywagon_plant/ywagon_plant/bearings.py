@@ -12,6 +12,12 @@ J phi'' = F r_F - 4 d_x r_b^2 phi' - 4 k_x r_b^2 phi with J = m (L^2 + W^2) / 12
 (Eq. 4.5), and the read head at r_enc from the centre of mass then reads
 dy = r_enc sin(phi) too far (Eq. 4.8).  In the seed's model z and x do not reach the
 Y reading, so the plant integrates only the yaw mode.
+
+The seed's model takes the wagon as stiff; Sec. 8.1 says the air wagon was not, for its
+body and the pads' mounting.  A mounting stiffness k_m per lateral pad in series with the
+pad gives k_x = 1 / (1 / (k sin 40 deg) + 1 / k_m) for the lateral and yaw modes, damped
+then by the mounting (bearing_mount_damping_ratio), since the squeeze film in series with
+a far softer spring hardly moves.
 """
 
 from __future__ import annotations
@@ -33,16 +39,29 @@ class BearingModes:
 
 
 def bearing_modes(config: PlantConfig) -> BearingModes:
-    """Eq. 4.1-4.5 for the configured pads, geometry and moving mass."""
+    """Eq. 4.1-4.5 for the configured pads, geometry, mounting and moving mass."""
     k, d, angle = config.bearing_stiffness, config.bearing_damping, config.bearing_pad_angle
     k_z, k_x = k * math.cos(angle), k * math.sin(angle)
     d_z, d_x = d * math.cos(angle), d * math.sin(angle)
     arm_squared = config.bearing_lever_arm ** 2
     inertia = config.mass * (config.wagon_length ** 2 + config.wagon_width ** 2) / 12.0
+    vertical = SecondOrderMode(config.mass, 2.0 * d + 4.0 * d_z, 2.0 * k + 4.0 * k_z)
+    mount = config.bearing_mount_stiffness
+    if mount == 0.0:
+        return BearingModes(
+            vertical=vertical,
+            lateral=SecondOrderMode(config.mass, 4.0 * d_x, 4.0 * k_x),
+            yaw=SecondOrderMode(inertia, 4.0 * d_x * arm_squared, 4.0 * k_x * arm_squared))
+    k_x = 1.0 / (1.0 / k_x + 1.0 / mount)
+    ratio = config.bearing_mount_damping_ratio
+    lateral_stiffness, yaw_stiffness = 4.0 * k_x, 4.0 * k_x * arm_squared
     return BearingModes(
-        vertical=SecondOrderMode(config.mass, 2.0 * d + 4.0 * d_z, 2.0 * k + 4.0 * k_z),
-        lateral=SecondOrderMode(config.mass, 4.0 * d_x, 4.0 * k_x),
-        yaw=SecondOrderMode(inertia, 4.0 * d_x * arm_squared, 4.0 * k_x * arm_squared))
+        vertical=vertical,
+        lateral=SecondOrderMode(config.mass,
+                                2.0 * ratio * math.sqrt(lateral_stiffness * config.mass),
+                                lateral_stiffness),
+        yaw=SecondOrderMode(inertia, 2.0 * ratio * math.sqrt(yaw_stiffness * inertia),
+                            yaw_stiffness))
 
 
 def encoder_offset(yaw_angle: float, lever_arm: float) -> float:

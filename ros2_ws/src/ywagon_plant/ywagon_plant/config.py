@@ -108,9 +108,10 @@ class PlantConfig:
         'interrupt (it also gives the wall clock a budget of two periods for the exchange)',
         minimum=0, maximum=10)
     output_delay: float = parameter(
-        0.0, 'computation and output delay of the CMOT within a period, on top of '
-        'output_delay_periods: the new current reference takes effect this long after the '
-        'period starts, the previous one applies before (not given by the thesis)',
+        0.0, 'delay from the sample instant to the new current taking effect, on top of '
+        "output_delay_periods: the CMOT's computation within a period and the amplifier's "
+        'own sampling of the reference line.  In seconds, so it stays the same when the '
+        'sample period changes; it may be longer than a period.  Not given by the thesis',
         unit='s', minimum=0.0, maximum=10e-3)
     force_ripple_amplitudes: tuple = parameter(
         (), 'force ripple (Eq. 3.7): relative amplitude r of each harmonic of '
@@ -153,6 +154,15 @@ class PlantConfig:
         1e-5, 'Karnopp band: below this speed the wagon sticks if the applied force is '
         "below breakaway ('stick_slip', and touched-down air pads)", unit='m/s',
         minimum=1e-9, maximum=1e-2)
+    friction_presliding_distance: float = parameter(
+        0.0, "'stick_slip' model: elastic displacement of a stuck wagon at breakaway (the "
+        "rolling elements' presliding, a spring of breakaway / distance with a damper "
+        'to where the wagon stuck); 0: a stuck wagon stays exactly still (Karnopp).  '
+        'Linear ball guides presslide some micrometres; not given by the thesis',
+        unit='m', minimum=0.0, maximum=1e-3)
+    friction_presliding_damping_ratio: float = parameter(
+        1.0, 'damping ratio of the presliding spring with the moving mass (1: critical, '
+        "the usual choice for a LuGre model's bristle damping)", minimum=0.0, maximum=10.0)
     cable_chain_forces_positive: tuple = parameter(
         (1.5, 2.0), 'cable chain (Sec. 5.3): peak of each Gaussian bump of extra friction '
         'for v > 0 (largest before the chain falls into its holder and at the end of the '
@@ -281,6 +291,30 @@ class PlantConfig:
         0.4, 'wagon width W across the axis (Eq. 4.5; not given)', unit='m',
         minimum=1e-3, maximum=5.0)
 
+    bearing_mount_stiffness: float = parameter(
+        0.0, "lateral stiffness of each lateral pad's mounting on the wagon (the wagon body "
+        "and the pad's attachment), in series with the pad's k sin(40 deg); it sets the "
+        'lateral and yaw modes of Eq. 4.3-4.4.  Sec. 8.1: the air wagon was soft sideways, '
+        'not for its air film but for the wagon and how the pads were attached.  0: rigid',
+        unit='N/m', minimum=0.0, maximum=1e12)
+    bearing_mount_damping_ratio: float = parameter(
+        0.05, 'damping ratio of the lateral and yaw modes when bearing_mount_stiffness is '
+        "set (the mounting's structural damping: the pads' squeeze film, in series with "
+        'the far softer mounting, hardly moves; not given by the thesis)',
+        minimum=0.0, maximum=10.0)
+
+    # --- noise (seeded: a run is reproducible) ------------------------------------------
+    current_noise: float = parameter(
+        0.0, "RMS of the amplifier's current noise: a new Gaussian value every sample period "
+        'added to the current it drives; 0: none', unit='A', minimum=0.0, maximum=10.0)
+    encoder_noise: float = parameter(
+        0.0, "RMS of the read head's position jitter against the scale (vibration, "
+        'interpolation), a new Gaussian value at every latch, before the counter quantises '
+        'it; 0: none', unit='m', minimum=0.0, maximum=1e-3)
+    noise_seed: int = parameter(
+        1, 'seed of the current and encoder noise (each its own stream: switching one on '
+        'does not change the other)', minimum=0, maximum=2 ** 31 - 1)
+
     # --- air supply (Sec. 2.3, 4.1, 8.2) -----------------------------------------------
     air_bearings: bool = parameter(
         True, 'the wagon flies on air pads fed from a supply whose pressure can be lost '
@@ -330,9 +364,6 @@ class PlantConfig:
             raise ParameterError('initial_position', self.initial_position,
                                  f'must lie between the end stops ({self.end_stop_min}, '
                                  f'{self.end_stop_max})')
-        if self.output_delay >= self.sample_period:
-            raise ParameterError('output_delay', self.output_delay,
-                                 f'must be shorter than sample_period = {self.sample_period}')
         if self.payload_mass >= self.mass:
             raise ParameterError('payload_mass', self.payload_mass,
                                  f'must be less than mass = {self.mass} (it is part of it)')

@@ -8,11 +8,15 @@ the run; RK4's error at 10 sub-steps, ~1e-11 m, makes that rare enough for the s
 metrics not to depend on the sub-step, see test_plant_convergence.)  The current
 reference is held over the period (zero-order hold, like the CMOT's DAC); with an
 output delay the previous reference holds until the delay has passed, and the period
-is integrated in two segments split exactly there.
+is integrated in two segments split exactly there (a delay of more than a period takes
+its whole periods from a history of the references).
 
 Stick-slip follows Karnopp: when the velocity reaches zero (or a small band around it)
 and the force needed to hold the wagon is below breakaway, the wagon sticks, and it
-stays exactly still until that force exceeds breakaway.  Sticking is decided per
+stays exactly still until that force exceeds breakaway -- or, with a presliding
+distance (ball guides' elastic micro-motion before they roll), a stuck wagon hangs on
+a spring and damper to where it stuck, the spring holding the force it stuck with, and
+slides when their force exceeds breakaway.  Sticking is decided per
 sub-step, so it cannot chatter: a stuck wagon needs more than the breakaway force to
 move, a sliding one must come to rest to stick.  Within a sliding sub-step no stage
 velocity may pass zero against the motion (Coulomb friction cannot push back).
@@ -43,6 +47,7 @@ applies the reference of step k for one period and returns the truth at k+1.
 from __future__ import annotations
 
 import bisect
+import collections
 import itertools
 import math
 from dataclasses import dataclass
@@ -61,6 +66,7 @@ from ywagon_plant.config import PlantConfig
 from ywagon_plant.disturbances import Disturbances
 from ywagon_plant.forces import BREAKAWAY, CableChain, MotorForce, chain_level, cogging, \
     force_ripple, friction_coefficients, harmonic_series, sliding_friction, sliding_law
+from ywagon_plant.noise import GaussianNoise
 
 
 class FaultKind(IntEnum):
@@ -127,9 +133,20 @@ class _Segment:
         return tuple(self.start + 0.5 * self.dt * k for k in range(2 * self.substeps + 1))
 
 
+def delay_split(config: PlantConfig) -> tuple[int, float]:
+    """output_delay as (whole sample periods, the rest within a period, s)."""
+    whole = math.floor(config.output_delay / config.sample_period)
+    rest = config.output_delay - whole * config.sample_period
+    if rest < 1e-12 * config.sample_period:
+        rest = 0.0
+    return whole, rest
+
+
 def _segments(config: PlantConfig) -> tuple[_Segment, ...]:
-    """The period split at the output delay, with the sub-steps shared in proportion."""
-    period, substeps, delay = config.sample_period, config.substeps, config.output_delay
+    """The period split where the delayed reference changes, the sub-steps shared in
+    proportion."""
+    period, substeps = config.sample_period, config.substeps
+    _, delay = delay_split(config)
     if delay == 0.0:
         return (_Segment(substeps, period / substeps, 0.0, True),)
     before = max(1, round(substeps * delay / period))
@@ -186,12 +203,14 @@ class WagonPlant:
         self._sampled_sub_models = (self._disturbances.has_frame_motion
                                     or self._disturbances.has_force)
         self._resolution = config.encoder_resolution
+        self._current_noise = GaussianNoise(config.current_noise, config.noise_seed, 'current')
+        self._encoder_noise = GaussianNoise(config.encoder_noise, config.noise_seed, 'encoder')
         # kernel arrays (see "kernels" below)
         self._model = self._kernel_model(config)
         self._drive = np.zeros((sum(s.substeps for s in self._segments), FRAME_END + 1))
         self._drive[:, DT] = [s.dt for s in self._segments for _ in range(s.substeps)]
-        self._state = np.zeros(COGGING + 1)
-        self._state[X] = config.initial_position
+        self._state = np.zeros(ANCHOR + 1)
+        self._state[X] = self._state[ANCHOR] = config.initial_position
         self._state[DIRECTION] = 1.0
         self._state[STUCK] = sliding_law(self._model[FRICTION_COEFFICIENTS:TABLES],
                                          0.0, 0.0, 0.0)[BREAKAWAY] > 0.0
@@ -199,7 +218,11 @@ class WagonPlant:
         self._advance_period = _entry_point(_advance_period, self._state, self._drive,
                                             self._model, 0.0, 0.0)
         self._step = 0
-        self._held_reference = 0.0
+        # the references of the last periods, newest last: the period's new one is
+        # whole delay periods old, the one before it holds until the rest has passed
+        self._delay_periods = delay_split(config)[0]
+        self._references = collections.deque([0.0] * (self._delay_periods + 2),
+                                             maxlen=self._delay_periods + 2)
         self._motor_force = 0.0
         # faults and encoder
         self._pending: list[tuple[int, int, FaultKind, bool]] = []
@@ -243,6 +266,11 @@ class WagonPlant:
         model[COGGING_TERMS] = len(self._cogging.terms)
         model[CHAIN_POSITIVE_BUMPS] = len(chain.positive)
         model[CHAIN_NEGATIVE_BUMPS] = len(chain.negative)
+        if config.friction_model == 'stick_slip' and config.friction_presliding_distance > 0.0:
+            stiffness = config.friction_breakaway / config.friction_presliding_distance
+            model[PRESLIDING_STIFFNESS] = stiffness
+            model[PRESLIDING_DAMPING] = (2.0 * config.friction_presliding_damping_ratio
+                                         * math.sqrt(stiffness * config.mass))
         model[FRICTION_COEFFICIENTS:TABLES] = friction_coefficients(config)
         return np.concatenate((model, self._cogging.terms.ravel(), chain.positive.ravel(),
                                chain.negative.ravel()))
@@ -293,11 +321,12 @@ class WagonPlant:
                        frame_displacement: float, stuck: bool) -> PlantSample:
         """Make the wagon state (SI units) that of instant self._step: scale, faults, truth.
 
-        The scale count is floor((x + head offset) / resolution); frame_displacement is s
+        The scale count is floor((x + head offset + jitter) / resolution); frame_displacement is s
         without the prescribed frame motion, payload_displacement q.
         """
         offset = self._encoder_offset
-        self._scale_count = math.floor((position + offset) / self._resolution)
+        jitter = self._encoder_noise.sample() if self._encoder_noise else 0.0
+        self._scale_count = math.floor((position + offset + jitter) / self._resolution)
         if self._pending:
             self._apply_due_faults()
         step, disturbance = self._step, 0.0
@@ -367,7 +396,12 @@ class WagonPlant:
         (wall clock); it is noted in the truth of the period's end.
         """
         self._reference_late = reference_late
-        reference = self._amplifier.reference(current_reference)
+        references = self._references
+        references.append(self._amplifier.reference(current_reference))
+        reference, held = references[-1 - self._delay_periods], references[-2 - self._delay_periods]
+        if self._current_noise:
+            noise = self._current_noise.sample()
+            reference, held = reference + noise, held + noise
         output_on = amplifier_enable and not self._output_disabled
         if self._constant_drive:
             force = self._motor.force(reference) if output_on else 0.0
@@ -378,27 +412,27 @@ class WagonPlant:
                 self._yaw.advance(force, segment.substeps * segment.dt)
         else:
             force = 0.0
-            self._fill_drive(reference, output_on)
+            self._fill_drive(reference, held, output_on)
         if self._yaw is not None:
             self._encoder_offset = self._yaw.encoder_offset
         self._advance_period(self._state, self._drive, self._model,
                              0.0 if self._air is None else self._air.advance(), force)
-        self._held_reference = reference
         self._step += 1
         position, velocity, _, stuck, friction_force, payload_displacement, _, \
-            frame_displacement, _, cogging_force = self._state.tolist()
+            frame_displacement, _, cogging_force, _ = self._state.tolist()
         return self._enter_instant(position, velocity,
                                    (velocity - self._truth.velocity) / self._period,
                                    friction_force, cogging_force, payload_displacement,
                                    frame_displacement, stuck != 0.0)
 
-    def _fill_drive(self, reference: float, output_on: bool) -> None:
-        """The drive rows of the period's sub-steps, segment by segment; advances the yaw."""
+    def _fill_drive(self, reference: float, held: float, output_on: bool) -> None:
+        """The drive rows of the period's sub-steps, segment by segment (held: the
+        reference before the delay's rest has passed); advances the yaw."""
         x_start, v_start = self._truth.position, self._truth.velocity
         period_start = self._step * self._period
         row = 0
         for segment in self._segments:
-            segment_reference = reference if segment.new_reference else self._held_reference
+            segment_reference = reference if segment.new_reference else held
             drive, mean_motor_force = self._segment_drive(segment, segment_reference,
                                                           output_on, period_start,
                                                           x_start, v_start)
@@ -456,8 +490,9 @@ class WagonPlant:
 # of the period's sub-steps and the rig's constants, indexed by the names below.
 
 #: Kernel state: wagon position, velocity, direction (+1/-1), stuck (1/0), friction
-#: force; payload q, q'; frame s, s'; and out: the cogging force at the new position.
-X, V, DIRECTION, STUCK, FRICTION, Q, W, S, U, COGGING = range(10)
+#: force; payload q, q'; frame s, s'; out: the cogging force at the new position; the
+#: presliding anchor (where a stuck wagon's friction spring is relaxed, m).
+X, V, DIRECTION, STUCK, FRICTION, Q, W, S, U, COGGING, ANCHOR = range(11)
 #: Drive rows, one per sub-step: (start, midpoint, end) drive force (N), the sub-step
 #: (s) and the (start, midpoint, end) prescribed frame acceleration (m/s^2).
 DRIVE_START, DRIVE_MID, DRIVE_END, DT, FRAME_START, FRAME_MID, FRAME_END = range(7)
@@ -468,7 +503,7 @@ INVERSE_MASS, STICK_VELOCITY, END_STOP_MIN, END_STOP_MAX, CONSTANT_DRIVE, COUPLE
     HAS_PAYLOAD, INVERSE_WAGON_MASS, INVERSE_PAYLOAD_MASS, PAYLOAD_STIFFNESS, \
     PAYLOAD_DAMPING, INVERSE_FRAME_MASS, FRAME_STIFFNESS, FRAME_DAMPING, \
     CHAIN_INVERSE_WIDTH, COGGING_TERMS, CHAIN_POSITIVE_BUMPS, CHAIN_NEGATIVE_BUMPS, \
-    FRICTION_COEFFICIENTS = range(19)
+    PRESLIDING_STIFFNESS, PRESLIDING_DAMPING, FRICTION_COEFFICIENTS = range(21)
 TABLES = FRICTION_COEFFICIENTS + 8
 
 
@@ -524,6 +559,25 @@ def _no_reversal(velocity, direction, sticky):
 
 
 @njit(cache=True)
+def _presliding_hold(x, v, anchor, stiffness, damping, breakaway, stuck, direction):
+    """(stuck, direction) after a substep of a presliding contact: the guides let go
+    when their spring force (N) leaves +-breakaway, in its direction."""
+    friction_force = stiffness * (x - anchor) + damping * v
+    if not -breakaway <= friction_force <= breakaway:
+        return False, 1.0 if friction_force > 0.0 else -1.0
+    return stuck, direction
+
+
+@njit(cache=True)
+def _stage_friction(x, v, direction, law, presliding, anchor, stiffness, damping):
+    """Friction at an RK4 stage (N): the sliding law, or while a stuck wagon presslides
+    the spring and damper to its anchor."""
+    if presliding:
+        return stiffness * (x - anchor) + damping * v
+    return sliding_friction(v, direction, law)
+
+
+@njit(cache=True)
 def _integrate_rigid(state, drive, model, constant_force, law, cogging):
     """RK4 sub-steps of the wagon alone: m x'' = drive - F_fric(x') - F_cog(x)."""
     inverse_mass = model[INVERSE_MASS]
@@ -531,7 +585,8 @@ def _integrate_rigid(state, drive, model, constant_force, law, cogging):
     constant = model[CONSTANT_DRIVE] != 0.0
     breakaway = law[BREAKAWAY]
     sticky = breakaway > 0.0
-    x, v = state[X], state[V]
+    stiffness, damping = model[PRESLIDING_STIFFNESS], model[PRESLIDING_DAMPING]
+    x, v, anchor = state[X], state[V], state[ANCHOR]
     direction, stuck, friction_force = state[DIRECTION], state[STUCK] != 0.0, state[FRICTION]
     drive_start = drive_mid = drive_end = constant_force
     for row in range(drive.shape[0]):
@@ -540,39 +595,50 @@ def _integrate_rigid(state, drive, model, constant_force, law, cogging):
         if not constant:
             drive_start, drive_mid, drive_end = \
                 drive[row, DRIVE_START], drive[row, DRIVE_MID], drive[row, DRIVE_END]
-        if stuck:
+        presliding = stuck and stiffness > 0.0
+        if stuck and not presliding:
             applied = drive_start - harmonic_series(x, cogging)
             if -breakaway <= applied <= breakaway:
                 friction_force = applied
                 continue
             stuck = False
             direction = 1.0 if applied > 0.0 else -1.0
-        friction_force = sliding_friction(v, direction, law)
+        reversal = sticky and not presliding
+        friction_force = _stage_friction(x, v, direction, law, presliding, anchor,
+                                         stiffness, damping)
         a1 = (drive_start - friction_force - harmonic_series(x, cogging)) * inverse_mass
-        v2 = _no_reversal(v + a1 * half_dt, direction, sticky)
+        v2 = _no_reversal(v + a1 * half_dt, direction, reversal)
         x2 = x + v * half_dt
-        a2 = (drive_mid - sliding_friction(v2, direction, law)
+        a2 = (drive_mid - _stage_friction(x2, v2, direction, law, presliding, anchor,
+                                          stiffness, damping)
               - harmonic_series(x2, cogging)) * inverse_mass
-        v3 = _no_reversal(v + a2 * half_dt, direction, sticky)
+        v3 = _no_reversal(v + a2 * half_dt, direction, reversal)
         x3 = x + v2 * half_dt
-        a3 = (drive_mid - sliding_friction(v3, direction, law)
+        a3 = (drive_mid - _stage_friction(x3, v3, direction, law, presliding, anchor,
+                                          stiffness, damping)
               - harmonic_series(x3, cogging)) * inverse_mass
-        v4 = _no_reversal(v + a3 * dt, direction, sticky)
+        v4 = _no_reversal(v + a3 * dt, direction, reversal)
         x4 = x + v3 * dt
-        a4 = (drive_end - sliding_friction(v4, direction, law)
+        a4 = (drive_end - _stage_friction(x4, v4, direction, law, presliding, anchor,
+                                          stiffness, damping)
               - harmonic_series(x4, cogging)) * inverse_mass
         x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
         v_new = v + (a1 + 2.0 * (a2 + a3) + a4) * sixth_dt
-        if sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
+        if presliding:
+            stuck, direction = _presliding_hold(x_new, v_new, anchor, stiffness, damping,
+                                                breakaway, stuck, direction)
+        elif sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
             applied = drive_end - harmonic_series(x_new, cogging)
             x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
                                                      applied, breakaway, half_dt)
             if stuck:
                 friction_force = applied
+                if stiffness > 0.0:
+                    anchor = x_new - applied / stiffness
         elif v_new != 0.0:
             direction = 1.0 if v_new > 0.0 else -1.0
         x, v = x_new, v_new
-    state[X], state[V] = x, v
+    state[X], state[V], state[ANCHOR] = x, v, anchor
     state[DIRECTION], state[STUCK], state[FRICTION] = direction, 1.0 if stuck else 0.0, \
         friction_force
 
@@ -616,7 +682,8 @@ def _integrate_coupled(state, drive, model, constant_force, law, cogging):
     constant = model[CONSTANT_DRIVE] != 0.0
     breakaway = law[BREAKAWAY]
     sticky = breakaway > 0.0
-    x, v = state[X], state[V]
+    stiffness, damping = model[PRESLIDING_STIFFNESS], model[PRESLIDING_DAMPING]
+    x, v, anchor = state[X], state[V], state[ANCHOR]
     q, w, s, u = state[Q], state[W], state[S], state[U]
     direction, stuck, friction_force = state[DIRECTION], state[STUCK] != 0.0, state[FRICTION]
     drive_start = drive_mid = drive_end = constant_force
@@ -628,7 +695,8 @@ def _integrate_coupled(state, drive, model, constant_force, law, cogging):
                 drive[row, DRIVE_START], drive[row, DRIVE_MID], drive[row, DRIVE_END]
         frame_start, frame_mid, frame_end = \
             drive[row, FRAME_START], drive[row, FRAME_MID], drive[row, FRAME_END]
-        if stuck:
+        presliding = stuck and stiffness > 0.0
+        if stuck and not presliding:
             applied = _holding_force(drive_start, frame_start, x, q, w, s, u, model, cogging)
             if -breakaway <= applied <= breakaway:
                 aq1, as1 = _locked(drive_start, frame_start, x, q, w, s, u, model, cogging)
@@ -648,23 +716,31 @@ def _integrate_coupled(state, drive, model, constant_force, law, cogging):
                 continue
             stuck = False
             direction = 1.0 if applied > 0.0 else -1.0
-        friction_force = sliding_friction(v, direction, law)
+        reversal = sticky and not presliding
+        friction_force = _stage_friction(x, v, direction, law, presliding, anchor,
+                                         stiffness, damping)
         ax1, aq1, as1 = _rates(drive_start, frame_start, friction_force, x, q, w, s, u,
                                model, cogging)
-        v2 = _no_reversal(v + ax1 * half_dt, direction, sticky)
+        v2 = _no_reversal(v + ax1 * half_dt, direction, reversal)
         x2, q2, w2, s2, u2 = (x + v * half_dt, q + w * half_dt, w + aq1 * half_dt,
                               s + u * half_dt, u + as1 * half_dt)
-        ax2, aq2, as2 = _rates(drive_mid, frame_mid, sliding_friction(v2, direction, law),
+        ax2, aq2, as2 = _rates(drive_mid, frame_mid,
+                               _stage_friction(x2, v2, direction, law, presliding, anchor,
+                                               stiffness, damping),
                                x2, q2, w2, s2, u2, model, cogging)
-        v3 = _no_reversal(v + ax2 * half_dt, direction, sticky)
+        v3 = _no_reversal(v + ax2 * half_dt, direction, reversal)
         x3, q3, w3, s3, u3 = (x + v2 * half_dt, q + w2 * half_dt, w + aq2 * half_dt,
                               s + u2 * half_dt, u + as2 * half_dt)
-        ax3, aq3, as3 = _rates(drive_mid, frame_mid, sliding_friction(v3, direction, law),
+        ax3, aq3, as3 = _rates(drive_mid, frame_mid,
+                               _stage_friction(x3, v3, direction, law, presliding, anchor,
+                                               stiffness, damping),
                                x3, q3, w3, s3, u3, model, cogging)
-        v4 = _no_reversal(v + ax3 * dt, direction, sticky)
+        v4 = _no_reversal(v + ax3 * dt, direction, reversal)
         x4, q4, w4, s4, u4 = x + v3 * dt, q + w3 * dt, w + aq3 * dt, s + u3 * dt, \
             u + as3 * dt
-        ax4, aq4, as4 = _rates(drive_end, frame_end, sliding_friction(v4, direction, law),
+        ax4, aq4, as4 = _rates(drive_end, frame_end,
+                               _stage_friction(x4, v4, direction, law, presliding, anchor,
+                                               stiffness, damping),
                                x4, q4, w4, s4, u4, model, cogging)
         x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
         v_new = v + (ax1 + 2.0 * (ax2 + ax3) + ax4) * sixth_dt
@@ -672,16 +748,21 @@ def _integrate_coupled(state, drive, model, constant_force, law, cogging):
                 w + (aq1 + 2.0 * (aq2 + aq3) + aq4) * sixth_dt)
         s, u = (s + (u + 2.0 * (u2 + u3) + u4) * sixth_dt,
                 u + (as1 + 2.0 * (as2 + as3) + as4) * sixth_dt)
-        if sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
+        if presliding:
+            stuck, direction = _presliding_hold(x_new, v_new, anchor, stiffness, damping,
+                                                breakaway, stuck, direction)
+        elif sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
             applied = _holding_force(drive_end, frame_end, x_new, q, w, s, u, model, cogging)
             x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
                                                      applied, breakaway, half_dt)
             if stuck:
                 friction_force = applied
+                if stiffness > 0.0:
+                    anchor = x_new - applied / stiffness
         elif v_new != 0.0:
             direction = 1.0 if v_new > 0.0 else -1.0
         x, v = x_new, v_new
-    state[X], state[V] = x, v
+    state[X], state[V], state[ANCHOR] = x, v, anchor
     state[Q], state[W], state[S], state[U] = q, w, s, u
     state[DIRECTION], state[STUCK], state[FRICTION] = direction, 1.0 if stuck else 0.0, \
         friction_force

@@ -73,11 +73,12 @@ rosbag2_bagfile_information:
       \ before the pads\n                                     #   touch down (plant:\
       \ 4 bar lift, 1 s time constant),\n                                     #  \
       \ room for the 0.215 s stop from 2 m/s\n    # Truth vs belief: the seed's mismatches,\
-      \ one servo line each (the plant keeps the truth)\n    # force_constant: 13.54\
-      \          # Sec. 6: Kf set to the peak-to-peak value where the\n    #     \
-      \                           #   RMS one was right, believed/true = 1 / (2 sqrt\
-      \ 2)\n    # friction_coulomb_positive: 12.0  # Fig. 5.6: static friction set\
-      \ too high\n    # velocity_estimator: luenberger   # Sec. 5.4-5.5: the first\
+      \ one servo line each (the plant keeps the truth)\n    # force_constant: 27.08\
+      \          # Sec. 6: Kf mix-up, the N/A_pk figure where the drive\n    #   \
+      \                             #   takes A_rms: believed/true = 1/sqrt 2 (the\
+      \ loop 1.41x\n    #                                #   too stiff; docs/calibration.md\
+      \ says why)\n    # friction_coulomb_positive: 12.0  # Fig. 5.6: static friction\
+      \ set too high\n    # velocity_estimator: luenberger   # Sec. 5.4-5.5: the first\
       \ controller (benchmark of\n    # feedforward_cogging: false       #   Tables\
       \ 5.1-5.4), without the later additions\n    # The cable-chain terms above have\
       \ no counterpart here: the feedforward never knows\n    # them (Sec. 5.3).\n"
@@ -92,15 +93,15 @@ rosbag2_bagfile_information:
       \ frame starts at rest\n"
     scenario_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/scenarios/standstill_disturbance.yaml
   duration:
-    nanoseconds: 461160000
+    nanoseconds: 447720000
   files:
   - duration:
-      nanoseconds: 461160000
-    message_count: 222
+      nanoseconds: 447720000
+    message_count: 172
     path: air_y_standstill_disturbance.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
-  message_count: 222
+  message_count: 172
   relative_file_paths:
   - air_y_standstill_disturbance.mcap
   ros_distro: jazzy
@@ -108,21 +109,21 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 54
+  - message_count: 50
     topic_metadata:
       name: /ywagon/servo_state_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/ServoStateBatch
       type_description_hash: RIHS01_8b6d9832efacbdb5d2f7e44a89b084970ae943413946c6c5a125e5885360413a
-  - message_count: 54
+  - message_count: 51
     topic_metadata:
       name: /ywagon/plant_truth_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/PlantTruthBatch
       type_description_hash: RIHS01_f689ad76eb253cfae25dfab6b9615dc18e731bb923d0f9603c57d0e6e41a5324
-  - message_count: 62
+  - message_count: 24
     topic_metadata:
       name: /ywagon/servo_status
       offered_qos_profiles: ''
@@ -136,7 +137,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ywagon_msgs/msg/MoveCommand
       type_description_hash: RIHS01_b8c917c66997f03360c9e0a5cdb807c170ab35dc75238a968d4f0f24de634842
-  - message_count: 46
+  - message_count: 45
     topic_metadata:
       name: /ywagon/air_pressure
       offered_qos_profiles: ''
@@ -150,7 +151,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ywagon_msgs/msg/FaultCommand
       type_description_hash: RIHS01_280fb6fd6b0a9b864af7f67854e6faa597aea7896e1a37aa53e4da75e9e908f3
-  - message_count: 5
+  - message_count: 1
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles: ''

@@ -50,10 +50,11 @@ rosbag2_bagfile_information:
       \ 10.91\n    friction_viscous_negative: 9.87\n    static_friction: 40.0    \
       \          # N, breakaway measured in Sec. 4.3.1 (supervision only)\n    # Truth\
       \ vs belief: the seed's mismatches, one servo line each (the plant keeps the\
-      \ truth)\n    # force_constant: 13.54            # Sec. 6 / Fig. 4.3: Kf set\
-      \ to the peak-to-peak\n    #                                  #   value where\
-      \ the RMS one was right (1 / (2 sqrt 2))\n    # friction_coulomb_positive: 40.0\
-      \  # Fig. 5.6: static friction set too high (the\n    # friction_coulomb_negative:\
+      \ truth)\n    # force_constant: 27.08            # Sec. 6 / Fig. 4.3: Kf mix-up,\
+      \ the N/A_pk figure\n    #                                  #   where the drive\
+      \ takes A_rms: believed/true =\n    #                                  #   1/sqrt\
+      \ 2 (docs/calibration.md says why)\n    # friction_coulomb_positive: 40.0  #\
+      \ Fig. 5.6: static friction set too high (the\n    # friction_coulomb_negative:\
       \ 40.0  #   breakaway force used as the sliding friction)\n"
     rig_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/rigs/ball_y.yaml
     scenario: "# Thesis Table 6.2: the wagon holds its position while the rig is moved\
@@ -66,15 +67,15 @@ rosbag2_bagfile_information:
       \ frame starts at rest\n"
     scenario_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/scenarios/standstill_disturbance.yaml
   duration:
-    nanoseconds: 414120000
+    nanoseconds: 410340000
   files:
   - duration:
-      nanoseconds: 414120000
-    message_count: 162
+      nanoseconds: 410340000
+    message_count: 119
     path: ball_y_standstill_disturbance.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
-  message_count: 162
+  message_count: 119
   relative_file_paths:
   - ball_y_standstill_disturbance.mcap
   ros_distro: jazzy
@@ -82,21 +83,21 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 49
+  - message_count: 47
     topic_metadata:
       name: /ywagon/servo_state_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/ServoStateBatch
       type_description_hash: RIHS01_8b6d9832efacbdb5d2f7e44a89b084970ae943413946c6c5a125e5885360413a
-  - message_count: 49
+  - message_count: 46
     topic_metadata:
       name: /ywagon/plant_truth_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/PlantTruthBatch
       type_description_hash: RIHS01_f689ad76eb253cfae25dfab6b9615dc18e731bb923d0f9603c57d0e6e41a5324
-  - message_count: 58
+  - message_count: 24
     topic_metadata:
       name: /ywagon/servo_status
       offered_qos_profiles: ''
@@ -124,7 +125,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ywagon_msgs/msg/FaultCommand
       type_description_hash: RIHS01_280fb6fd6b0a9b864af7f67854e6faa597aea7896e1a37aa53e4da75e9e908f3
-  - message_count: 5
+  - message_count: 1
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles: ''

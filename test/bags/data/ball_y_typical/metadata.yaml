@@ -50,10 +50,11 @@ rosbag2_bagfile_information:
       \ 10.91\n    friction_viscous_negative: 9.87\n    static_friction: 40.0    \
       \          # N, breakaway measured in Sec. 4.3.1 (supervision only)\n    # Truth\
       \ vs belief: the seed's mismatches, one servo line each (the plant keeps the\
-      \ truth)\n    # force_constant: 13.54            # Sec. 6 / Fig. 4.3: Kf set\
-      \ to the peak-to-peak\n    #                                  #   value where\
-      \ the RMS one was right (1 / (2 sqrt 2))\n    # friction_coulomb_positive: 40.0\
-      \  # Fig. 5.6: static friction set too high (the\n    # friction_coulomb_negative:\
+      \ truth)\n    # force_constant: 27.08            # Sec. 6 / Fig. 4.3: Kf mix-up,\
+      \ the N/A_pk figure\n    #                                  #   where the drive\
+      \ takes A_rms: believed/true =\n    #                                  #   1/sqrt\
+      \ 2 (docs/calibration.md says why)\n    # friction_coulomb_positive: 40.0  #\
+      \ Fig. 5.6: static friction set too high (the\n    # friction_coulomb_negative:\
       \ 40.0  #   breakaway force used as the sliding friction)\n"
     rig_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/rigs/ball_y.yaml
     scenario: "# The typical cases of thesis Sec. 2.5.2 on a Y rig, for the regression\
@@ -67,15 +68,15 @@ rosbag2_bagfile_information:
       \ hold: 0.1}\n"
     scenario_file: /work/main/ros2_ws/install/tpsys_host/share/tpsys_host/scenarios/typical.yaml
   duration:
-    nanoseconds: 1935360000
+    nanoseconds: 1989540000
   files:
   - duration:
-      nanoseconds: 1935360000
-    message_count: 542
+      nanoseconds: 1989540000
+    message_count: 521
     path: ball_y_typical.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
-  message_count: 542
+  message_count: 521
   relative_file_paths:
   - ball_y_typical.mcap
   ros_distro: jazzy
@@ -83,21 +84,21 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 220
+  - message_count: 219
     topic_metadata:
       name: /ywagon/servo_state_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/ServoStateBatch
       type_description_hash: RIHS01_8b6d9832efacbdb5d2f7e44a89b084970ae943413946c6c5a125e5885360413a
-  - message_count: 221
+  - message_count: 218
     topic_metadata:
       name: /ywagon/plant_truth_batch
       offered_qos_profiles: ''
       serialization_format: cdr
       type: ywagon_msgs/msg/PlantTruthBatch
       type_description_hash: RIHS01_f689ad76eb253cfae25dfab6b9615dc18e731bb923d0f9603c57d0e6e41a5324
-  - message_count: 88
+  - message_count: 73
     topic_metadata:
       name: /ywagon/servo_status
       offered_qos_profiles: ''
@@ -125,7 +126,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ywagon_msgs/msg/FaultCommand
       type_description_hash: RIHS01_280fb6fd6b0a9b864af7f67854e6faa597aea7896e1a37aa53e4da75e9e908f3
-  - message_count: 9
+  - message_count: 7
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles: ''
