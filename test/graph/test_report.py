@@ -1,5 +1,6 @@
-"""The report's experiments give the same numbers through the ROS graph (orchestrator,
-three node processes, sim clock, figures from the bag) as in-process."""
+"""The report's and the identification's experiments give the same numbers through the
+ROS graph (orchestrator, three node processes, sim clock, figures from the bag) as
+in-process."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import pytest
 from ros_support import INSTALL
 from tpsys_host import calibration as cal
 from tpsys_host import experiments as ex
+from tpsys_host import identification as idf
 from tpsys_host.comparison import table_d1, table_6_2
 from tpsys_host.rigs import load_rig, rig_file
 
@@ -54,3 +56,15 @@ def test_graph_and_in_process_report_cells_agree(outcomes):
         assert ([c.as_dict() for c in table(graph)]
                 == [c.as_dict() for c in table(in_process)]), table.__name__
     assert len(table_d1(graph)) == 36
+
+
+def test_identification_runs_agree_through_the_graph(tmp_path):
+    """The static-friction runs (breakaway forces) and a short friction sweep."""
+    rig = load_rig(rig_file('ball_y'))
+    for experiment in idf.experiments_for('ball_y', rig, (2.0,)):
+        if experiment.name == 'stribeck':
+            continue  # the slowest runs: the longest, and nothing the others do not use
+        graph = ex.run_graph(experiment, 'ball_y', tmp_path, ORCHESTRATE)
+        in_process = ex.run_in_process(experiment, rig)
+        for field, column in in_process.servo.items():
+            np.testing.assert_array_equal(graph.servo[field], column, err_msg=field)

@@ -28,5 +28,6 @@ setup(
         'bag = tpsys_host.bag_tool:main',
         'fit = tpsys_host.calibration:main',
         'report = tpsys_host.report:main',
+        'identify = tpsys_host.identify_tool:main',
     ]},
 )

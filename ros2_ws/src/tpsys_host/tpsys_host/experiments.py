@@ -185,9 +185,10 @@ def run_in_process(experiment: Experiment, rig: Rig) -> Outcome:
 
 
 def run_graph(experiment: Experiment, rig_name: str, workdir: Path,
-              orchestrate: Path) -> Outcome:
-    """Run an experiment through the ROS graph (the orchestrator, sim clock), recorded;
-    its figures from the bag.  Raises RuntimeError if the run fails."""
+              orchestrate: Path, params_files: tuple[Path, ...] = ()) -> Outcome:
+    """Run an experiment through the ROS graph (the orchestrator, sim clock), recorded,
+    the nodes reading params_files after the rig's; its figures from the bag.  Raises
+    RuntimeError if the run fails."""
     from tpsys_host.bags import Recording
     workdir.mkdir(parents=True, exist_ok=True)
     scenario = workdir / f'{experiment.name}.yaml'
@@ -196,7 +197,8 @@ def run_graph(experiment: Experiment, rig_name: str, workdir: Path,
     completed = subprocess.run(
         [str(orchestrate), '--rig', rig_name, '--scenario', str(scenario), '--clock', 'sim',
          '--record', str(bag), '--results', str(results),
-         '--log-dir', str(workdir / f'{experiment.name}_logs')],
+         '--log-dir', str(workdir / f'{experiment.name}_logs'),
+         *(item for path in params_files for item in ('--params-file', str(path)))],
         capture_output=True, text=True, timeout=900, check=False)
     summary = json.loads(results.read_text()) if results.exists() else {}
     if 'results' not in summary:
@@ -204,11 +206,26 @@ def run_graph(experiment: Experiment, rig_name: str, workdir: Path,
                            f'{completed.stderr}')
     recording = Recording(bag)
     servo_table, truth_table = recording.records('servo'), recording.records('truth')
-    servo = {name: servo_table.columns[name] for name in SERVO_FIELDS}
+    moves = _moves(summary['results']['moves'])
+    # the scenario's records: the host lingers after its last step so the loop stops first
+    kept = servo_table.columns['step'] <= summary['results']['last_step']
+    servo = {name: servo_table.columns[name][kept] for name in SERVO_FIELDS
+             if name != 'target_position'}
+    servo['target_position'] = _targets(servo, moves)
     truth = _aligned_truth(servo['step'], {name: truth_table.columns[name]
                                            for name in TRUTH_FIELDS})
-    rig = rig_for_scenario(load_rig(rig_file(rig_name)), scenario_of(experiment))
-    return Outcome(_moves(summary['results']['moves']), servo, truth, rig.servo.sample_period)
+    rig = rig_for_scenario(load_rig(rig_file(rig_name), extra=params_files),
+                           scenario_of(experiment))
+    return Outcome(moves, servo, truth, rig.servo.sample_period)
+
+
+def _targets(servo: dict[str, np.ndarray], moves: list[dict]) -> np.ndarray:
+    """The servo's target per record, as its core logs it and ServoState does not carry:
+    the active move's target, the reference (the hold) before the first move."""
+    targets = servo['reference_position'].copy()
+    for move in moves:
+        targets[servo['move_id'] == move['move_id']] = move['target_position']
+    return targets
 
 
 Runner = Callable[[Experiment], Outcome]

@@ -336,9 +336,10 @@ def _scenario_parameters(rig, scenario, log_dir: Path) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     """Run one scenario on the graph; return the exit code."""
     rig_path = rig_file(args.rig)
-    rig_paths = rig_files(rig_path)
+    extra = tuple(rig_file(path) for path in args.params_file)
+    rig_paths = [*rig_files(rig_path), *extra]
     scenario_path = scenario_file(args.scenario)
-    rig = load_rig(rig_path, NAMESPACE)  # fail early, with the parameter's name
+    rig = load_rig(rig_path, NAMESPACE, extra)  # fail early, with the parameter's name
     scenario = load_scenario(scenario_path)
     rig = rig_for_scenario(rig, scenario)
     check_scenario_on_rig(scenario, rig)
@@ -347,9 +348,10 @@ def run(args: argparse.Namespace) -> int:
     results_path = log_dir / 'host_results.json'
     results_path.unlink(missing_ok=True)  # (a log directory used before)
     recorded_rig = rig_path
-    if len(rig_paths) > 1:  # an overlay: the recording keeps the rig the nodes ran
+    if len(rig_paths) > 1:  # overlays: the recording keeps the rig the nodes ran
         recorded_rig = log_dir / 'rig.yaml'
-        recorded_rig.write_text(yaml.safe_dump(rig_document(rig_path)), encoding='utf-8')
+        recorded_rig.write_text(yaml.safe_dump(rig_document(rig_path, extra)),
+                                encoding='utf-8')
     with domain_lease(args.domain_id) as domain:
         environment = dict(os.environ)
         environment.pop('ROS_LOCALHOST_ONLY', None)
@@ -486,6 +488,9 @@ def main(argv: list[str] | None = None) -> int:
         description='Run a scenario on the plant, servo and host nodes.')
     parser.add_argument('--rig', default=DEFAULT_RIG,
                         help='rig name (air_y, ball_y, x_axis) or parameters file')
+    parser.add_argument('--params-file', action='append', default=[], metavar='FILE',
+                        help="a further parameters file the nodes read after the rig's "
+                             '(repeatable): e.g. the servo belief scripts/identify.sh wrote')
     parser.add_argument('--scenario', default=DEFAULT_SCENARIO,
                         help='scenario name or YAML file')
     parser.add_argument('--clock', choices=('sim', 'wall'), default='sim',

@@ -360,19 +360,19 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
                 'ideal': comparisons['ideal'].as_dict(), 'unknowns': values,
                 'ablation': ablation_rows, 'robustness': robust, 'plots': plots,
                 'wall_time_s': round(wall_time, 1)}
-    (out_dir / 'report.json').write_text(json.dumps(_plain(document), indent=2) + '\n',
+    (out_dir / 'report.json').write_text(json.dumps(plain(document), indent=2) + '\n',
                                          encoding='utf-8')
     (out_dir / 'report.md').write_text(markdown(comparisons, values, ablation_rows, robust,
                                                 plots, mode, wall_time), encoding='utf-8')
     return Report(comparisons, document)
 
 
-def _plain(value):
+def plain(value):
     """JSON-safe: NaN as null, numpy scalars as floats."""
     if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, (np.floating, float)):
         return None if math.isnan(float(value)) else float(value)
     if isinstance(value, np.bool_):

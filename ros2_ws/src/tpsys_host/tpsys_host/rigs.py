@@ -88,10 +88,12 @@ def merged_documents(documents: list[dict]) -> dict:
     return merged
 
 
-def rig_document(path: str | Path) -> dict:
-    """The parameters document of a rig file, merged with what it overlays (rig_files)."""
+def rig_document(path: str | Path, extra: tuple[Path, ...] = ()) -> dict:
+    """The parameters document of a rig file, merged with what it overlays (rig_files)
+    and then with further parameter files (extra, in order: e.g. an identified servo
+    belief)."""
     documents = []
-    for part in rig_files(path):
+    for part in [*rig_files(path), *extra]:
         document = load_yaml(part) or {}
         if not isinstance(document, dict):
             raise FileSyntaxError(f'{part}: a rig file must be a YAML mapping of node sections')
@@ -119,13 +121,14 @@ class Rig:
     loop: LoopConfig
 
 
-def load_rig(path: str | Path, namespace: str = '/ywagon') -> Rig:
-    """Read a rig file (with what it overlays) as the plant and servo nodes in
-    ``namespace`` would.
+def load_rig(path: str | Path, namespace: str = '/ywagon',
+             extra: tuple[Path, ...] = ()) -> Rig:
+    """Read a rig file (with what it overlays, then the extra parameter files) as the
+    plant and servo nodes in ``namespace`` would.
 
     Raises ParameterError for a name that neither node declares, or a bad value.
     """
-    return rig_from_document(rig_document(path), str(path), namespace)
+    return rig_from_document(rig_document(path, extra), str(path), namespace)
 
 
 def rig_from_document(document: dict, source: str, namespace: str = '/ywagon') -> Rig:
