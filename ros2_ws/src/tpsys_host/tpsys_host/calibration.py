@@ -290,9 +290,10 @@ def fit(start: dict[str, float], generations: int, population: int, seed: int,
     return _values_at(best), best_loss
 
 
-def _number(value: float) -> str:
-    """A value to six significant digits as a YAML float (PyYAML reads '1e+06' as text)."""
-    text = f'{value:.6g}'
+def _number(value: float, digits: int | None = 6) -> str:
+    """A value as a YAML float (PyYAML reads '1e+06' as text): to six significant
+    digits, or exactly (digits None: repr)."""
+    text = repr(float(value)) if digits is None else f'{value:.{digits}g}'
     mantissa, _, exponent = text.partition('e')
     if '.' not in mantissa and exponent:
         text = f'{mantissa}.0e{exponent}'
@@ -319,12 +320,13 @@ def overlay_text(rig: str, values: dict[str, float], loss: float) -> str:
                      f'(bound {_number(unknown.low)} .. {_number(unknown.high)})')
     lines += ['/**/plant:', '  ros__parameters:']
     for name, value in parameters.items():
+        # exactly: the fit judged these numbers, and a run is chaotic in the last digits
         if isinstance(value, list):
-            text = '[' + ', '.join(_number(v) for v in value) + ']'
+            text = '[' + ', '.join(_number(v, None) for v in value) + ']'
         elif isinstance(value, (str, int)):
             text = str(value)
         else:
-            text = _number(value)
+            text = _number(value, None)
         lines.append(f'    {name}: {text}')
     return '\n'.join(lines) + '\n'
 
