@@ -151,6 +151,7 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
     def count(report: dict, key: str) -> int:
         return int(report.get(key, 0))
 
+    steps = results['last_step'] - results['first_step'] + 1
     return {'executor': executor, 'options': list(options), 'cycles': cycles,
             'period_error_us': timing.get('period_error_us'),
             'servo_compute_time_us': timing['compute_time_us'],
@@ -162,11 +163,8 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
                                            / count(plant, 'cycles'), 3),
             'late_reference_percent': round(100.0 * count(plant, 'late_inputs')
                                             / count(plant, 'cycles'), 3),
-            'scenario_late_percent': round(100.0 * results['late_periods']
-                                           / (results['last_step'] - results['first_step'] + 1), 3),
-            'scenario_missed_percent': round(100.0 * results['missed_periods']
-                                             / (results['last_step'] - results['first_step'] + 1),
-                                             3)}
+            'scenario_late_percent': round(100.0 * results['late_periods'] / steps, 3),
+            'scenario_missed_percent': round(100.0 * results['missed_periods'] / steps, 3)}
 
 
 def wall_runs(runs: int, workdir: Path) -> dict:

@@ -169,7 +169,8 @@ def main(argv: list[str] | None = None) -> int:
     report = {'minutes': args.minutes, 'joins': len(joins), 'faults': faults,
               'watchdog_trip_reports': len(trips),
               'plant_cycles': cycles,
-              'late_reference_percent': round(100.0 * int(plant.get('late_inputs', 0)) / cycles, 3),
+              'late_reference_percent': round(100.0 * int(plant.get('late_inputs', 0))
+                                              / cycles, 3),
               'plant_missed_cycles': int(plant.get('missed_cycles', 0)),
               'servo_missed_samples': int(servo.get('missed_cycles', 0)),
               'longest_reference_gap_periods': int(plant.get('longest_reference_gap', 0)),

@@ -17,7 +17,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
 
 from ros_support import INSTALL
-from tpsys_host.bag_tool import info_text, recorded_result
+from tpsys_host.bag_tool import info_text
 from tpsys_host.bags import Recording, check_steps
 from tpsys_host.scenario import servo_record_bytes, truth_record_bytes
 

@@ -72,12 +72,12 @@ def test_force_factors_scale_the_motor_and_what_was_identified_through_it(ideal)
     plant = cal.plant_values(values, 'air', air)
     assert plant['force_constant'] == pytest.approx(air.force_constant * 0.72)
     assert plant['peak_force'] == pytest.approx(air.peak_force * 0.72)
-    # friction and cogging were identified as current x the data sheet's force constant:
-    # their true force scales with the motor, not with the air rig's flying height
+    # friction and cogging were identified as current x the data sheet's force constant
+    # on the rig as it was: their true force scales with the true constant
     assert plant['friction_coulomb_positive'] == pytest.approx(
-        air.friction_coulomb_positive * 0.9)
+        air.friction_coulomb_positive * 0.72)
     assert plant['cogging_amplitudes'] == pytest.approx(
-        [a * 0.9 for a in air.cogging_amplitudes])
+        [a * 0.72 for a in air.cogging_amplitudes])
     # the magnetic attraction falls with the square of the field across the gap
     assert plant['magnetic_attraction'] == pytest.approx(air.magnetic_attraction * 0.64)
 

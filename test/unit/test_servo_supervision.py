@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from test_servo_core import DEFAULT, NO_FRICTION, DoubleIntegrator, move, running
+from test_servo_core import DEFAULT, NO_FRICTION, move, running
 from tpsys_host.rigs import load_rig, rig_file
 from tpsys_host.scenario import parse_scenario
 from tpsys_host.simulation import simulate

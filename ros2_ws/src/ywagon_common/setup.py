@@ -15,6 +15,7 @@ setup(
     zip_safe=True,
     maintainer='ywagon emulator developers',
     maintainer_email='ywagon@example.com',
-    description='Shared parameter specifications, time base and node runtime of the ywagon emulator.',
+    description='Shared parameter specifications, time base and node runtime of the '
+                'ywagon emulator.',
     license='Apache-2.0',
 )

@@ -1,4 +1,5 @@
-"""``ros2 run tpsys_host bag``: what a user reaches for instead of ``ros2 bag`` (not installable here).
+"""``ros2 run tpsys_host bag``: what a user reaches for instead of ``ros2 bag`` (not
+installable here).
 
     bag info BAG              topics, types, counts, duration, step gaps and duplicates,
                               and whether the recording was finalised

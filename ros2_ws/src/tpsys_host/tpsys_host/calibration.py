@@ -75,7 +75,9 @@ UNKNOWNS = (
             "the motor's true force constant over the data sheet's 38.3 N/A, which the "
             'servo uses: Table 2.1 states every figure to +-10 %.  The friction and cogging '
             'the thesis identified from the current times 38.3 N/A (Sec. 4.3.1, 4.3.2, '
-            '4.4) are in truth this much larger, so their current stays as measured'),
+            '4.4) are in truth this much larger (with the flying-height factor on the air '
+            'rig, where they were measured with the motor raised), so their current stays '
+            'as measured'),
     Unknown('flying_height_force_factor', ('air',), 0.60, 1.00, '1',
             'the air rig only: its motor was mounted at a flying height above the '
             'recommended to cut the magnetic attraction the pads carry (Sec. 4.1, 8.1: '
@@ -152,10 +154,12 @@ def plant_values(values: dict[str, float], rig: str, ideal: Any) -> dict[str, An
     if force != 1.0:
         out['force_constant'] = ideal.force_constant * force
         out['peak_force'] = ideal.peak_force * force
+        # identified as current x 38.3 N/A on the rig as it was (the air motor raised):
+        # the true forces are the true constant's share of the identified ones
         for name in ('friction_coulomb_positive', 'friction_coulomb_negative',
                      'friction_viscous_positive', 'friction_viscous_negative'):
-            out[name] = getattr(ideal, name) * motor
-        out['cogging_amplitudes'] = [a * motor for a in ideal.cogging_amplitudes]
+            out[name] = getattr(ideal, name) * force
+        out['cogging_amplitudes'] = [a * force for a in ideal.cogging_amplitudes]
     if gap != 1.0:
         out['magnetic_attraction'] = ideal.magnetic_attraction * gap * gap
     if 'cmot_delay_periods' in mine:

@@ -499,7 +499,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--record-topics', default=','.join(DEFAULT_TOPICS),
                         help='comma-separated topics to record (default: the batch logs, '
                         'which hold every record in both clock modes, and the low-rate '
-                        f"topics: %(default)s); add e.g. servo_state,encoder for PlotJuggler")
+                        "topics: %(default)s); add e.g. servo_state,encoder for PlotJuggler")
     parser.add_argument('--results', metavar='FILE', help='write the results JSON here')
     parser.add_argument('--log-dir', help='node logs (default: a new temporary directory)')
     parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a free one '

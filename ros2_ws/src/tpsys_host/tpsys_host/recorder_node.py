@@ -136,7 +136,8 @@ class RecorderNode(Node):
     def _run_metadata(self) -> dict[str, str]:
         """The texts stored in the bag: clock mode, rig file and scenario of the run."""
         values = {'clock_mode': self._config.clock_mode}
-        for key, path in (('rig', self._config.rig_file), ('scenario', self._config.scenario_file)):
+        for key, path in (('rig', self._config.rig_file),
+                          ('scenario', self._config.scenario_file)):
             if path:
                 values[key] = Path(path).read_text(encoding='utf-8')
                 values[f'{key}_file'] = str(path)

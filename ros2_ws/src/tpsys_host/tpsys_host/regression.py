@@ -12,10 +12,10 @@ Three comparisons, each with a tolerance that says what it allows and why:
   recorded magnitude, is 10^6 above that and far below any change of behaviour: a 5 %
   gain change moves the current by 1e-3 of its range at the first moving step.
 * **Plant replay.**  The plant core is fed the recorded current commands and enable line
-  (each driving the period its output delay says) and faults; its truth is compared field by field with the same tolerance, and its
-  encoder latch with the counts the servo used -- exactly, except where the replayed
-  position lies within the position tolerance of a count boundary (there the rounding
-  decides the count).
+  (each driving the period its output delay says) and faults; its truth is compared
+  field by field with the same tolerance, and its encoder latch with the counts the
+  servo used -- exactly, except where the replayed position lies within the position
+  tolerance of a count boundary (there the rounding decides the count).
 * **Closed loop.**  The scenario run again in-process from the stored rig and scenario:
   the step indices exactly, and every metric within its measurement resolution
   (metric_resolution: one encoder count for positions, one period for times).  In the

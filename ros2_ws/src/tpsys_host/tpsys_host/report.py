@@ -30,7 +30,7 @@ from tpsys_host import calibration as cal
 from tpsys_host import experiments as ex
 from tpsys_host.comparison import Comparison, compare, table_d1, tables_5
 from tpsys_host.rigs import load_rig, rig_file
-from tpsys_host.thesis import D1_MOVES, FIG_5_4_FILTERED, FIG_5_6_RMS, HELD_OUT, TABLE_D1
+from tpsys_host.thesis import FIG_5_4_FILTERED, FIG_5_6_RMS, HELD_OUT, TABLE_D1
 
 #: The rig sets of the report: name -> rig per 'air' and 'ball'.
 RIG_SETS = {'as_built': cal.AS_BUILT_RIGS, 'ideal': cal.IDEAL_RIGS}
@@ -234,13 +234,15 @@ def _figure(value: float, digits: int = 1) -> str:
 def _cells_md(comparisons: dict[str, Comparison], table: str, keys: tuple[str, str],
               digits: int) -> list[str]:
     """A fitted table's cells, as built beside the thesis and the ideal rigs."""
-    lines = [f'| {keys[0]} | {keys[1]} | metric | thesis | as built | in band | ideal |',
-             '| --- | --- | --- | ---: | ---: | :---: | ---: |']
+    lines = [f'| {keys[0]} | {keys[1]} | metric | thesis | as built | residual | in band '
+             '| ideal |', '| --- | --- | --- | ---: | ---: | ---: | :---: | ---: |']
     ideal = {(c.key, c.metric): c for c in getattr(comparisons['ideal'], table)}
     for cell in getattr(comparisons['as_built'], table):
         key = dict(cell.key)
         lines.append(f"| {key[keys[0]]} | {key[keys[1]]} | {cell.metric} | {cell.seed:g} | "
-                     f"{_figure(cell.emulator, digits)} | {'yes' if cell.in_band else 'no'} | "
+                     f"{_figure(cell.emulator, digits)} | "
+                     f"{_figure(cell.emulator - cell.seed, digits)} | "
+                     f"{'yes' if cell.in_band else 'no'} | "
                      f"{_figure(ideal[(cell.key, cell.metric)].emulator, digits)} |")
     return lines
 

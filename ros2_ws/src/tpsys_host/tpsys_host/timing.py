@@ -2,8 +2,8 @@
 
 The servo stamps each ServoState with its sample instant (sim time in sim mode, the
 tick's wall-clock time in wall mode) and the wall-clock compute time of its control
-step.  The host adds the wall-clock arrival time of the batch that brought it.  From these: the real-time factor,
-the compute-time distribution and, in wall mode, the period jitter.
+step.  The host adds the wall-clock arrival time of the batch that brought it.  From
+these: the real-time factor, the compute-time distribution and, in wall mode, the period jitter.
 """
 
 from __future__ import annotations

@@ -16,8 +16,9 @@ servo's first answers the line carries 0 A with the amplifier enabled, as at pow
   and counts it late; once answers have come, ``timeout_periods`` late periods in a row
   trip the watchdog, which holds the amplifier's output stage off (its ready line low)
   until an answer comes again.  (Before the first answer the plant waits for a servo,
-  its amplifier enabled at 0 A: no servo is no servo that died.)  With d = 1 the answer to sample k may come up to two periods after the sample
-  left (before the tick that must publish sample k+2), with d = 0 one period.
+  its amplifier enabled at 0 A: no servo is no servo that died.)  With d = 1 the answer
+  to sample k may come up to two periods after the sample left (before the tick that
+  must publish sample k+2), with d = 0 one period.
 """
 
 from __future__ import annotations

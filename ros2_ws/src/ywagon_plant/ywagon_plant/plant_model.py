@@ -398,7 +398,8 @@ class WagonPlant:
         self._reference_late = reference_late
         references = self._references
         references.append(self._amplifier.reference(current_reference))
-        reference, held = references[-1 - self._delay_periods], references[-2 - self._delay_periods]
+        delay = self._delay_periods
+        reference, held = references[-1 - delay], references[-2 - delay]
         if self._current_noise:
             noise = self._current_noise.sample()
             reference, held = reference + noise, held + noise

@@ -71,7 +71,7 @@ from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_c
     run_node, scheduling
 from ywagon_common.timebase import TimeBase
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
-from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
+from ywagon_plant.plant_model import FaultKind, WagonPlant
 from ywagon_plant.period_schedule import PeriodSchedule, Reference
 
 

@@ -1,8 +1,8 @@
 """The servo's parameters: what the CMOT believes about the rig, and how it controls it.
 
 The plant's parameters are the rig's truth; these are the controller's belief.  The
-two may differ on purpose (thesis Sec. 5.5, 6: Kf per A_pk where the drive takes A_rms, friction set
-too high, cogging amplitudes of Eq. 5.5 vs Eq. 4.14).
+two may differ on purpose (thesis Sec. 5.5, 6: Kf per A_pk where the drive takes A_rms,
+friction set too high, cogging amplitudes of Eq. 5.5 vs Eq. 4.14).
 """
 
 from __future__ import annotations

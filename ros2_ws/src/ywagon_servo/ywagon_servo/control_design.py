@@ -99,7 +99,8 @@ def state_feedback_gains(poles_hz: Sequence[float], period: float, force_constan
     poles_hz: three continuous closed-loop poles in Hz, e.g. (-70, -50, -40).
     """
     if len(poles_hz) != 3:
-        raise ValueError(f'state feedback with integral action needs 3 poles, got {list(poles_hz)}')
+        raise ValueError('state feedback with integral action needs 3 poles, got '
+                         f'{list(poles_hz)}')
     phi, gamma = augmented_model(period, force_constant / mass)
     return ackermann(phi, gamma, discrete_poles(poles_hz, period))
 
