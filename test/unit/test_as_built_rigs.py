@@ -9,7 +9,8 @@ from tpsys_host import calibration as cal
 from tpsys_host.comparison import air_worse_than_ball, table_d1
 from tpsys_host.rigs import load_rig, rig_file
 
-#: Table D.1 cells in band the calibration reached (docs/calibration.md; the target is 30 of 36).
+#: Table D.1 cells in band the calibration reached (docs/calibration.md: the target of
+#: 30 is not reached).
 D1_IN_BAND_AT_LEAST = 28
 
 

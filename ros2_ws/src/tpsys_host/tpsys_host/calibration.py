@@ -17,6 +17,7 @@ period) are not fitted: they check the calibration.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import random
 import sys
@@ -233,7 +234,8 @@ def perturbed(values: dict[str, float], generator: random.Random,
             for name, value in values.items()}
 
 
-def objective(values: dict[str, float], ideal: dict[str, Rig] | None = None) -> float:
+def objective(values: dict[str, float], ideal: dict[str, Rig] | None = None,
+              draws: int = ROBUST_DRAWS) -> float:
     """The fit's objective for the unknowns' values: half the mean cell loss of Table D.1
     and Tables 5.1-5.4 at the values (each table weighted alike), half the mean Table D.1
     loss at ROBUST_DRAWS seeded joint draws within +-5 % (a fit that holds only at one
@@ -245,8 +247,8 @@ def objective(values: dict[str, float], ideal: dict[str, Rig] | None = None) -> 
     generator = random.Random(ROBUST_SEED)
     spread = [_d1_loss(run_experiments(_as_built(perturbed(values, generator, ROBUST_SPREAD),
                                                  ideal), ('steps_air', 'steps_ball')))
-              for _ in range(ROBUST_DRAWS)]
-    return 0.5 * nominal + 0.5 * sum(spread) / len(spread)
+              for _ in range(draws)]
+    return 0.5 * nominal + 0.5 * sum(spread) / len(spread) if spread else nominal
 
 
 def _values_at(fractions: tuple[float, ...]) -> dict[str, float]:
@@ -256,16 +258,16 @@ def _values_at(fractions: tuple[float, ...]) -> dict[str, float]:
     return {u.name: float(_number(u.value_at(f))) for u, f in zip(UNKNOWNS, fractions)}
 
 
-def _evaluate(fractions: tuple[float, ...]) -> float:
+def _evaluate(fractions: tuple[float, ...], draws: int = ROBUST_DRAWS) -> float:
     values = _values_at(fractions)
     try:
-        return objective(values)
+        return objective(values, draws=draws)
     except Exception:  # a value the plant or servo refuses: as bad as can be
         return math.inf
 
 
 def fit(start: dict[str, float], generations: int, population: int, seed: int,
-        workers: int) -> tuple[dict[str, float], float]:
+        workers: int, draws: int = ROBUST_DRAWS) -> tuple[dict[str, float], float]:
     """A seeded (1+lambda) evolution strategy in the unknowns' bounds (as fractions):
     each candidate moves a random third of the unknowns from the best point so far by a
     Gaussian step; the step grows by 1.3 when a generation improves and shrinks by 0.85
@@ -274,7 +276,8 @@ def fit(start: dict[str, float], generations: int, population: int, seed: int,
     best = tuple(u.fraction_of(start[u.name]) for u in UNKNOWNS)
     moved = max(1, len(UNKNOWNS) // 3)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        best_loss, step = _evaluate(best), 0.15
+        evaluate = functools.partial(_evaluate, draws=draws)
+        best_loss, step = evaluate(best), 0.15
         for generation in range(generations):
             candidates = []
             for _ in range(population):
@@ -282,7 +285,7 @@ def fit(start: dict[str, float], generations: int, population: int, seed: int,
                 candidates.append(tuple(
                     min(1.0, max(0.0, f + generator.gauss(0.0, step))) if i in chosen else f
                     for i, f in enumerate(best)))
-            losses = list(pool.map(_evaluate, candidates))
+            losses = list(pool.map(evaluate, candidates))
             index = min(range(population), key=losses.__getitem__)
             if losses[index] < best_loss:
                 best, best_loss = candidates[index], losses[index]
@@ -359,6 +362,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--population', type=int, default=8)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--workers', type=int, default=2)
+    parser.add_argument('--robust-draws', type=int, default=ROBUST_DRAWS,
+                        help='joint +-5 %% draws in the objective (0: the values alone)')
     parser.add_argument('--from-scratch', action='store_true',
                         help='start from the middle of the bounds, not from the overlays')
     args = parser.parse_args(argv)
@@ -366,7 +371,8 @@ def main(argv: list[str] | None = None) -> int:
     if start is None:
         start = {u.name: u.value_at(0.5) for u in UNKNOWNS}
     started = time.monotonic()
-    values, loss = fit(start, args.generations, args.population, args.seed, args.workers)
+    values, loss = fit(start, args.generations, args.population, args.seed, args.workers,
+                       args.robust_draws)
     for unknown in UNKNOWNS:
         print(f'{unknown.name:32s} {_number(values[unknown.name]):>12s} {unknown.unit}')
     print(f'objective {loss:.4f} in {time.monotonic() - started:.0f} s')

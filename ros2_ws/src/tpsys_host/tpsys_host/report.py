@@ -151,6 +151,8 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
     def window(outcome: ex.Outcome, move_id: int, before: float, after: float):
         servo = outcome.servo
         mine = np.flatnonzero(servo['move_id'] == move_id)
+        if mine.size == 0:  # the run faulted before the move
+            return None, None
         rest = mine[(servo['reference_velocity'][mine] == 0.0)
                     & (servo['reference_position'][mine] == servo['target_position'][mine])]
         end = rest[0] if rest.size else mine[-1]
@@ -186,6 +188,9 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
     for label in ex.VELOCITY_ESTIMATORS:
         outcome = outcomes[f'velocity_{label}']
         t, index = window(outcome, 2, 0.03, 0.14)
+        if index is None:
+            axes[0].plot([], [], label=f'{label} velocity: the servo faulted before the step')
+            continue
         servo = outcome.servo
         axes[0].plot(t, (servo['measured_position'][index] - servo['target_position'][index])
                      * 1e6, label=f'{label} velocity ({seed_text[label]})')
