@@ -39,6 +39,9 @@ def test_band_is_the_looser_of_thirty_percent_and_the_absolute_slack():
     assert band(0.69, '5.x um') == 0.5
     assert in_band(26, 33.8, 'D.1 um') and not in_band(26, 33.9, 'D.1 um')
     assert not in_band(26, math.nan, 'D.1 um')
+    # two encoder counts off a target that is not a whole count: on the band's edge
+    assert in_band(1.5, 0.9999999999871223, '5.x um')
+    assert not in_band(1.5, 0.999, '5.x um')
 
 
 def test_held_out_figures_are_compared_within_a_factor_of_two():

@@ -23,6 +23,10 @@ RELATIVE_BAND = 0.30
 ABSOLUTE_BAND = {'D.1 um': 3.0, 'D.1 ms': 10.0, '5.x um': 0.5}
 #: Held-out figures: within this factor of the thesis's, either way.
 HELD_OUT_FACTOR = 2.0
+#: Slack of the band's edge, in the tables' units (um, ms): the emulator's figures are
+#: differences of positions on the 0.5 um encoder grid, off the grid by ~1e-11 um where
+#: a target is not a whole count (two counts print as 0.9999999999871 um).
+EDGE_SLACK = 1e-9
 
 #: Table D.1, the order of its rows: (move label, distance m).
 D1_MOVES = (('1.1 m +', 1.1), ('1.1 m -', -1.1), ('0.01 m +', 0.01), ('0.01 m -', -0.01),
@@ -74,7 +78,7 @@ def band(seed: float, kind: str) -> float:
 
 def in_band(seed: float, emulator: float, kind: str) -> bool:
     """Whether an emulated figure lies in the band of the thesis's (NaN: never)."""
-    return not math.isnan(emulator) and abs(emulator - seed) <= band(seed, kind)
+    return not math.isnan(emulator) and abs(emulator - seed) <= band(seed, kind) + EDGE_SLACK
 
 
 def within_factor(seed: float, emulator: float, factor: float = HELD_OUT_FACTOR) -> bool:
