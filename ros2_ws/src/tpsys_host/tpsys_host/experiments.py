@@ -26,7 +26,6 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -228,7 +227,11 @@ def _targets(servo: dict[str, np.ndarray], moves: list[dict]) -> np.ndarray:
     return targets
 
 
-Runner = Callable[[Experiment], Outcome]
+def orchestrator() -> Path:
+    """The installed orchestrator executable (for run_graph)."""
+    from tpsys_host.orchestrator import executable
+    return executable('tpsys_host', 'orchestrate')
+
 
 
 # ------------------------------------------------------------------------------ figures

@@ -74,16 +74,14 @@ def _ramp_distance(speed: float, rig: Rig) -> float:
     return speed * (speed / servo.max_acceleration + servo.max_acceleration / servo.max_jerk)
 
 
-def _cruise_runs(speeds: tuple[float, ...], cruise_time: float, rig: Rig,
-                 shortest: float) -> list[dict]:
+def _cruise_runs(speeds: tuple[float, ...], cruise_time: float, rig: Rig) -> list[dict]:
     """Scenario moves: for each speed out from START and back, each with at least
-    cruise_time (s) at constant speed after the transient and shortest (m) at least, up
-    to FAR_END (an infinite cruise_time: every run over the whole stretch)."""
+    cruise_time (s) at constant speed after the transient, up to FAR_END (an infinite
+    cruise_time: every run over the whole stretch)."""
     moves = [{'target': START, 'hold': 0.2}]
     for speed in speeds:
-        distance = _ramp_distance(speed, rig) + max(
-            shortest, speed * (cruise_time + ex.CRUISE_TRANSIENT))
-        distance = min(distance, FAR_END - START)
+        distance = min(_ramp_distance(speed, rig) + speed * (cruise_time + ex.CRUISE_TRANSIENT),
+                       FAR_END - START)
         moves += [{'by': distance, 'profile': 'constant_velocity', 'cruise_velocity': speed,
                    'hold': 0.1},
                   {'by': -distance, 'profile': 'constant_velocity', 'cruise_velocity': speed,
@@ -101,10 +99,10 @@ def experiments_for(rig_name: str, rig: Rig,
     servo = {'feedforward_cogging': False}
     found = [ex.Experiment('friction', rig_name, {
         'name': 'identification_friction', 'start_time': 0.05, 'servo': servo,
-        'moves': _cruise_runs(speeds, math.inf, rig, 0.0)})]
+        'moves': _cruise_runs(speeds, math.inf, rig)})]
     found.append(ex.Experiment('stribeck', rig_name, {
         'name': 'identification_stribeck', 'start_time': 0.05, 'servo': servo,
-        'moves': _cruise_runs(STRIBECK_SPEEDS, STRIBECK_CRUISE, rig, 0.0)}))
+        'moves': _cruise_runs(STRIBECK_SPEEDS, STRIBECK_CRUISE, rig)}))
     step = rig.servo.electrical_cycle / (2.0 * STATIC_TRIALS + 1.0)
     moves = [{'target': START, 'hold': 0.3}]
     for _ in range(STATIC_TRIALS):

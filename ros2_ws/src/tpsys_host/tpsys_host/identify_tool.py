@@ -48,8 +48,7 @@ def run_all(rig_name: str, rig: Rig, graph: bool, workdir: Path) -> dict[str, ex
     outcomes = {}
     orchestrate = None
     if graph:
-        from tpsys_host.orchestrator import executable
-        orchestrate = executable('tpsys_host', 'orchestrate')
+        orchestrate = ex.orchestrator()
     runs = idf.experiments_for(rig_name, rig)
     for number, experiment in enumerate(runs, 1):
         started = time.monotonic()
@@ -85,9 +84,9 @@ def _chain_mean(rig: Rig, sign: float, window: tuple[float, float]) -> float:
                        if sign > 0 else
                        (plant.cable_chain_forces_negative, plant.cable_chain_positions_negative))
     x = np.linspace(*window, 2001)
-    total = sum(f * np.exp(-0.5 * ((x - c) / plant.cable_chain_width) ** 2)
-                for f, c in zip(forces, centres))
-    return float(np.mean(total)) if np.ndim(total) else 0.0
+    total = sum((f * np.exp(-0.5 * ((x - c) / plant.cable_chain_width) ** 2)
+                 for f, c in zip(forces, centres)), np.zeros_like(x))
+    return float(np.mean(total))
 
 
 def truth(rig: Rig) -> dict:
@@ -114,7 +113,7 @@ def truth(rig: Rig) -> dict:
     return found
 
 
-def typical_cases(rig_name: str, rig: Rig, identified: Path, graph: bool,
+def typical_cases(rig_name: str, identified: Path, graph: bool,
                   workdir: Path) -> dict[str, list[dict]]:
     """The typical cases with the hand-typed and with the identified belief: per belief,
     each move's metrics."""
@@ -124,18 +123,13 @@ def typical_cases(rig_name: str, rig: Rig, identified: Path, graph: bool,
     for label, extra in (('hand-typed', ()), ('identified', (identified,))):
         started = time.monotonic()
         if graph:
-            outcome = ex.run_graph(experiment, rig_name, workdir / label, _orchestrate(),
+            outcome = ex.run_graph(experiment, rig_name, workdir / label, ex.orchestrator(),
                                    extra)
         else:
             outcome = ex.run_in_process(experiment, load_rig(rig_file(rig_name), extra=extra))
         found[label] = outcome.moves
         _progress(f'typical cases, {label} belief: {time.monotonic() - started:.1f} s')
     return found
-
-
-def _orchestrate() -> Path:
-    from tpsys_host.orchestrator import executable
-    return executable('tpsys_host', 'orchestrate')
 
 
 def _metric(move: dict, name: str) -> float:
@@ -221,7 +215,7 @@ def identify(rig_name: str, out_dir: Path, graph: bool) -> dict:
             f'--rig {rig_name} --params-file {identified.name}\n'
             + yaml.safe_dump({'/**/servo': {'ros__parameters': parameters}},
                              sort_keys=False), encoding='utf-8')
-        cases = typical_cases(rig_name, rig, identified, graph, Path(work))
+        cases = typical_cases(rig_name, identified, graph, Path(work))
     table, as_good = typical_table(cases)
     plots = _plots(outcomes['friction'], rig, friction, cogging, stiction, out_dir)
     hand = rig.servo

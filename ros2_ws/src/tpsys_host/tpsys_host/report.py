@@ -66,8 +66,7 @@ def run_set(set_name: str, rigs: dict[str, str], graph: bool, workdir: Path,
     loaded = {rig: load_rig(rig_file(name)) for rig, name in rigs.items()}
     orchestrate = None
     if graph:
-        from tpsys_host.orchestrator import executable
-        orchestrate = executable('tpsys_host', 'orchestrate')
+        orchestrate = ex.orchestrator()
     for experiment in ex.experiments(rigs):
         counter[0] += 1
         started = time.monotonic()
