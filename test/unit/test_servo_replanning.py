@@ -107,10 +107,18 @@ def ruckig_duration(state: KinematicState, limits: MotionLimits, target: float |
 @settings(max_examples=200)
 @given(replans())
 def test_replan_starts_exactly_at_the_state(replan):
-    """The new profile starts at the state: no jump in position, velocity or acceleration."""
+    """The new profile starts at the state: no jump in position, velocity or acceleration.
+
+    (A distance of a few denormals takes no representable time: that profile has zero
+    duration and is at the target at once, a jump within rounding of the positions.)
+    """
     state, target, limits = replan
     profile = to_rest(state, target, limits)
     p, v, a, _ = profile.sample(0.0)
+    if profile.duration == 0.0:
+        assert (p, v, a) == (target, 0.0, 0.0) and state.velocity == state.acceleration == 0.0
+        assert abs(target - state.position) <= 4 * EPS * max(1.0, abs(target))
+        return
     assert (p, v, a) == tuple(state)
     # ... and stays continuous right after the replan instant (jerk-limited).
     dt = 1e-7

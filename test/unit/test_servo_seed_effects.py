@@ -18,6 +18,7 @@ import math
 import numpy as np
 import pytest
 
+from tpsys_host.rigs import load_rig, rig_file
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.plant_model import WagonPlant
 from ywagon_servo.config import ServoConfig
@@ -29,16 +30,10 @@ START = 0.2                                     # m, where the wagon rests at st
 #: The air-bearing rig (PlantConfig's defaults) and the servo's belief (ServoConfig's).
 AIR_PLANT = PlantConfig(initial_position=START)
 AIR_SERVO = ServoConfig()
-#: The ball-bearing rig, thesis Sec. 4.3.1 and 6 (rig file ball_y).
-BALL_PLANT = PlantConfig(
-    initial_position=START, mass=40.0, friction_model='stick_slip', friction_breakaway=40.0,
-    friction_coulomb_positive=27.92, friction_coulomb_negative=26.34,
-    friction_viscous_positive=10.91, friction_viscous_negative=9.87,
-    cogging_amplitudes=(10.0,), cogging_harmonics=(1.0,), cogging_phases=(0.5,))
-BALL_SERVO = ServoConfig(
-    mass=40.0, controller_poles_hz=(-100.0, -30.0, -80.0), observer_poles_hz=(-100.0, -100.1),
-    friction_coulomb_positive=27.92, friction_coulomb_negative=26.34,
-    friction_viscous_positive=10.91, friction_viscous_negative=9.87)
+#: The ball-bearing rig, thesis Sec. 4.3.1 and 6, as the rig file ball_y gives it.
+BALL = load_rig(rig_file('ball_y'))
+BALL_PLANT = dataclasses.replace(BALL.plant, initial_position=START)
+BALL_SERVO = BALL.servo
 
 
 @dataclasses.dataclass

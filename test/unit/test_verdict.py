@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from test_metrics import PERIOD, UM, feed_move, servo_record, truth_record, two_move_scenario
+from test_scenario import PERIOD, UM, feed_move, servo_record, truth_record, two_move_scenario
 from tpsys_host.scenario import MAXIMUM_LATE_FRACTION, MAXIMUM_SATURATION, ScenarioError, \
     ScenarioRunner, parse_scenario
 

@@ -32,6 +32,7 @@ from tpsys_host.bags import RECORD_DEFAULTS, BagError, Recording, StepCheck, che
     message_fields
 from tpsys_host.metrics import format_table
 from tpsys_host.scenario import ScenarioError, ScenarioResult, ScenarioRunner, parse_scenario
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND
 
 #: Topics whose messages carry one step index (per-cycle) or an array of them (batch).
 STEP_TOPICS = ('servo_state', 'plant_truth', 'encoder', 'current_reference',
@@ -142,7 +143,7 @@ def plot(recording: Recording, output: Path) -> None:
     import matplotlib.pyplot as plt
 
     servo = recording.records('servo').columns
-    time = (servo['stamp'] - servo['stamp'][0]) * 1e-9
+    time = (servo['stamp'] - servo['stamp'][0]) / NANOSECONDS_PER_SECOND
     figure, (top, middle, bottom) = plt.subplots(3, 1, sharex=True, figsize=(10, 8))
     top.plot(time, servo['reference_position'], label='reference')
     top.plot(time, servo['measured_position'], label='measured (encoder)')
@@ -153,8 +154,8 @@ def plot(recording: Recording, output: Path) -> None:
     bottom.plot(time, servo['current_command'], label='commanded')
     try:
         truth = recording.records('truth').columns
-        bottom.plot((truth['stamp'] - servo['stamp'][0]) * 1e-9, truth['current'],
-                    label='actual (plant)', alpha=0.7)
+        bottom.plot((truth['stamp'] - servo['stamp'][0]) / NANOSECONDS_PER_SECOND,
+                    truth['current'], label='actual (plant)', alpha=0.7)
     except BagError:
         pass
     bottom.set_ylabel('current [A]')
@@ -197,12 +198,13 @@ def _rows(log_time: int, message: Any) -> Iterator[dict[str, Any]]:
     _flatten('', message, flat)
     arrays = {k: v for k, v in flat.items() if isinstance(v, np.ndarray)}
     lengths = {len(v) for v in arrays.values()}
-    base = {'time': log_time * 1e-9, **{k: v for k, v in flat.items() if k not in arrays}}
+    base = {'time': log_time / NANOSECONDS_PER_SECOND,
+            **{k: v for k, v in flat.items() if k not in arrays}}
     if len(lengths) == 1 and 'stamp' in arrays:  # a ywagon batch: a row per record
         base = {k: v for k, v in base.items() if not k.startswith('header.')}
         for index in range(lengths.pop()):
             yield {**base, **{k: v[index].item() for k, v in arrays.items()},
-                   'time': arrays['stamp'][index].item() * 1e-9}
+                   'time': arrays['stamp'][index].item() / NANOSECONDS_PER_SECOND}
     else:
         yield {**base, **{k: json.dumps(v.tolist()) for k, v in arrays.items()}}
 

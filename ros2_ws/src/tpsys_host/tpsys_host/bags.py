@@ -38,6 +38,8 @@ from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, time_to_ns
+
 #: rosbag2 metadata.yaml version written (Jazzy's).
 ROSBAG2_VERSION = 9
 #: Name of the MCAP metadata record that holds the run's rig file and scenario.
@@ -295,7 +297,7 @@ class Recording:
         if not self._messages:
             return 0.0
         times = [log_time for _, log_time, _ in self._messages]
-        return (max(times) - min(times)) * 1e-9
+        return (max(times) - min(times)) / NANOSECONDS_PER_SECOND
 
     def records(self, stream: str) -> 'RecordTable':
         """The servo ('servo') or plant ('truth') records of the run, batch topic preferred.
@@ -339,8 +341,7 @@ class RecordTable:
         """From per-cycle messages: the header stamp and each field."""
         rows: dict[str, list[Any]] = {}
         for message in messages:
-            stamp = message.header.stamp
-            rows.setdefault('stamp', []).append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+            rows.setdefault('stamp', []).append(time_to_ns(message.header.stamp))
             for name in message_fields(message):
                 if name != 'header':
                     rows.setdefault(name, []).append(getattr(message, name))

@@ -42,7 +42,7 @@ from ywagon_common.parameters import parameter, parameter_config
 from ywagon_common.ros_io import BATCH_QOS, COMMAND_QOS, STATUS_QOS, PolledSubscription, \
     time_from_ns
 from ywagon_common.ros_runtime import EXIT_FAILURE, EXIT_OK, declare_config, run_node
-from ywagon_common.timebase import seconds_to_ns
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, seconds_to_ns
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_SCENARIO, scenario_file
 from tpsys_host.scenario import ScenarioRunner, load_scenario, servo_fault_line
@@ -124,7 +124,7 @@ class HostNode(Node):
     def _take_records(self) -> None:
         for raw, received_ns in self._states.take_all():
             records = self._state_layout.decode_records(raw)
-            self._timing.add_records(records, received_ns * 1e-9)
+            self._timing.add_records(records, received_ns / NANOSECONDS_PER_SECOND)
             for record in records:
                 self._on_state(record)
             if records and records[-1].step > self._last_step:

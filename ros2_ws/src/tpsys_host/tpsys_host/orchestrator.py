@@ -36,10 +36,10 @@ import yaml
 
 from tpsys_host.bags import DEFAULT_TOPICS
 from tpsys_host.metrics import format_table
-from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, check_scenario_on_rig, load_rig, \
-    rig_document, rig_file, rig_files, rig_for_scenario, scenario_file, \
+from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_on_rig, \
+    load_rig, rig_document, rig_file, rig_files, rig_for_scenario, scenario_file, \
     scenario_parameters_document
-from tpsys_host.scenario import ScenarioError, load_scenario, servo_fault_line
+from tpsys_host.scenario import Scenario, ScenarioError, load_scenario, servo_fault_line
 from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
 from ywagon_common.parameters import FileSyntaxError, ParameterError
 
@@ -333,11 +333,26 @@ def _scenario_parameters(rig, scenario, log_dir: Path) -> list[str]:
     return ['--params-file', str(path)]
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run one scenario on the graph; return the exit code."""
+@dataclass(frozen=True)
+class RunPlan:
+    """What a run needs before any node starts: the rig and scenario, checked, and where
+    the logs, the results and the recorded rig go."""
+
+    rig_path: Path
+    rig_paths: list[Path]         # the rig file, its base files and the --params-file overlays
+    scenario_path: Path
+    rig: Rig                      # the scenario's parameters applied
+    scenario: Scenario
+    log_dir: Path
+    results_path: Path            # the host writes it when the scenario ends
+    recorded_rig: Path            # the rig the recording keeps
+
+
+def plan_run(args: argparse.Namespace) -> RunPlan:
+    """Load and check the rig and the scenario (fails early, naming the parameter) and
+    prepare the log directory."""
     rig_path = rig_file(args.rig)
     extra = tuple(rig_file(path) for path in args.params_file)
-    rig_paths = [*rig_files(rig_path), *extra]
     scenario_path = scenario_file(args.scenario)
     rig = load_rig(rig_path, NAMESPACE, extra)  # fail early, with the parameter's name
     scenario = load_scenario(scenario_path)
@@ -347,119 +362,168 @@ def run(args: argparse.Namespace) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     results_path = log_dir / 'host_results.json'
     results_path.unlink(missing_ok=True)  # (a log directory used before)
+    rig_paths = [*rig_files(rig_path), *extra]
     recorded_rig = rig_path
     if len(rig_paths) > 1:  # overlays: the recording keeps the rig the nodes ran
         recorded_rig = log_dir / 'rig.yaml'
         recorded_rig.write_text(yaml.safe_dump(rig_document(rig_path, extra)),
                                 encoding='utf-8')
-    with domain_lease(args.domain_id) as domain:
-        environment = dict(os.environ)
-        environment.pop('ROS_LOCALHOST_ONLY', None)
-        environment['ROS_DOMAIN_ID'] = str(domain)
-        if args.multi_host:
-            environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'
-        else:
-            # Static peers are contacted whatever the discovery range: drop the user's.
-            environment.pop('ROS_STATIC_PEERS', None)
-            environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        environment['PYTHONUNBUFFERED'] = '1'
-        graph = Graph(log_dir, environment)
-        common = ['--ros-args', '-r', f'__ns:={NAMESPACE}',
-                  *(item for path in rig_paths for item in ('--params-file', str(path))),
-                  *_scenario_parameters(rig, scenario, log_dir), '-p', f'clock_mode:={args.clock}']
-        recorded = tuple(args.record_topics.split(',')) if args.record else ()
-        subscribers = subscriber_counts(args.clock, recorded)
-        print(f'rig {rig_path.stem}, scenario {scenario.name}, clock {args.clock}, '
-              f'ROS_DOMAIN_ID {domain}, logs in {log_dir}', flush=True)
-        started = time.monotonic()
-        previous = {s: signal.signal(s, _raise_interrupted)
-                    for s in (signal.SIGINT, signal.SIGTERM)}
-        host = recorder = servo = plant = None
-        failure = None
-        try:
-            host = graph.start('host', 'tpsys_host', 'host', common + [
-                '-p', f'scenario:={scenario_path}', '-p', f'results_file:={results_path}',
-                '-p', f'sample_period:={rig.servo.sample_period}', '-p', 'linger:=true'],
-                niceness=BACKGROUND_NICENESS)
-            if args.record:
-                recorder = graph.start('recorder', 'tpsys_host', 'recorder', common + [
-                    '-p', f'output:={Path(args.record).resolve()}',
-                    '-p', f"topics:=[{','.join(recorded)}]", '-p', f'rig_file:={recorded_rig}',
-                    '-p', f'scenario_file:={scenario_path}'], niceness=BACKGROUND_NICENESS)
-            # In sim mode the host is part of the lockstep (see CommandHorizon).
-            servo = graph.start('servo', 'ywagon_servo', 'servo', common + [
-                '-p', f"wait_for_subscribers:={subscribers['current_reference']}",
-                '-p', 'wait_for_log_subscribers:='
-                f"{subscribers['servo_state'] + subscribers['servo_state_batch']}",
-                '-p', f"wait_for_host:={str(args.clock == 'sim').lower()}"],
-                **loop_node_options('servo', args))
-            # Everyone but the plant is up: their subscriptions must be matched before the
-            # plant starts the clock (a late subscriber would miss the first samples).
-            before_plant = subscriber_counts(args.clock, recorded, with_plant=False)
-            _wait_connected(environment,
-                            [('move_command', 'pub', 1), ('servo_state', 'pub', 1),
-                             *((topic, 'sub', count) for topic, count in before_plant.items())],
-                            graph, CONNECT_TIMEOUT)
-            plant = graph.start('plant', 'ywagon_plant', 'plant', common + [
-                '-p', f"wait_for_subscribers:={subscribers['encoder']}",
-                '-p', 'wait_for_log_subscribers:='
-                f"{subscribers['plant_truth'] + subscribers['plant_truth_batch']}"],
-                **loop_node_options('plant', args))
-            deadline = started + args.timeout
-            while not results_path.exists():  # the host writes it when the scenario ends
-                dead = graph.dead()
-                if dead:
-                    failure = f'{dead[0].name} died (exit code {dead[0].exit_code})'
-                    break
-                if time.monotonic() > deadline:
-                    failure = f'scenario not finished after {args.timeout:.0f} s'
-                    break
-                time.sleep(0.05)
-        except Interrupted as reason:
-            failure = f'interrupted by {reason}'
-        except (RuntimeError, TimeoutError, FileNotFoundError) as err:
-            failure = str(err)
-        finally:
-            # The loop first, both at once (neither faults on the other's going); the
-            # recorder last, to take everything the others delivered before they left.
-            graph.stop([[n for n in (plant, servo) if n is not None],
-                        [n for n in (host,) if n is not None],
-                        [n for n in (recorder,) if n is not None]])
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
-        wall_time = time.monotonic() - started
+    return RunPlan(rig_path, rig_paths, scenario_path, rig, scenario, log_dir, results_path,
+                   recorded_rig)
 
-    summary = {'rig': rig_path.stem, 'rig_file': str(rig_path), 'scenario': scenario.name,
-               'clock_mode': args.clock, 'ros_domain_id': domain, 'wall_time': wall_time,
-               'log_dir': str(log_dir), 'bag': str(Path(args.record).resolve())
-               if args.record else None,
+
+def node_environment(domain: int, multi_host: bool) -> dict[str, str]:
+    """The nodes' environment: this one on the leased domain, discovery on localhost
+    unless multi_host."""
+    environment = dict(os.environ)
+    environment.pop('ROS_LOCALHOST_ONLY', None)
+    environment['ROS_DOMAIN_ID'] = str(domain)
+    if multi_host:
+        environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'
+    else:
+        # Static peers are contacted whatever the discovery range: drop the user's.
+        environment.pop('ROS_STATIC_PEERS', None)
+        environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    environment['PYTHONUNBUFFERED'] = '1'
+    return environment
+
+
+def start_nodes(graph: Graph, plan: RunPlan, args: argparse.Namespace,
+                nodes: dict[str, NodeProcess]) -> None:
+    """Start host, recorder (with --record), servo and, once they are connected, the
+    plant, which starts the clock; each goes into nodes as soon as it runs."""
+    rig, scenario = plan.rig, plan.scenario
+    common = ['--ros-args', '-r', f'__ns:={NAMESPACE}',
+              *(item for path in plan.rig_paths for item in ('--params-file', str(path))),
+              *_scenario_parameters(rig, scenario, plan.log_dir),
+              '-p', f'clock_mode:={args.clock}']
+    recorded = tuple(args.record_topics.split(',')) if args.record else ()
+    subscribers = subscriber_counts(args.clock, recorded)
+    nodes['host'] = graph.start('host', 'tpsys_host', 'host', common + [
+        '-p', f'scenario:={plan.scenario_path}', '-p', f'results_file:={plan.results_path}',
+        '-p', f'sample_period:={rig.servo.sample_period}', '-p', 'linger:=true'],
+        niceness=BACKGROUND_NICENESS)
+    if args.record:
+        nodes['recorder'] = graph.start('recorder', 'tpsys_host', 'recorder', common + [
+            '-p', f'output:={Path(args.record).resolve()}',
+            '-p', f"topics:=[{','.join(recorded)}]", '-p', f'rig_file:={plan.recorded_rig}',
+            '-p', f'scenario_file:={plan.scenario_path}'], niceness=BACKGROUND_NICENESS)
+    # In sim mode the host is part of the lockstep (see CommandHorizon).
+    nodes['servo'] = graph.start('servo', 'ywagon_servo', 'servo', common + [
+        '-p', f"wait_for_subscribers:={subscribers['current_reference']}",
+        '-p', 'wait_for_log_subscribers:='
+        f"{subscribers['servo_state'] + subscribers['servo_state_batch']}",
+        '-p', f"wait_for_host:={str(args.clock == 'sim').lower()}"],
+        **loop_node_options('servo', args))
+    # Everyone but the plant is up: their subscriptions must be matched before the
+    # plant starts the clock (a late subscriber would miss the first samples).
+    before_plant = subscriber_counts(args.clock, recorded, with_plant=False)
+    _wait_connected(graph.environment,
+                    [('move_command', 'pub', 1), ('servo_state', 'pub', 1),
+                     *((topic, 'sub', count) for topic, count in before_plant.items())],
+                    graph, CONNECT_TIMEOUT)
+    nodes['plant'] = graph.start('plant', 'ywagon_plant', 'plant', common + [
+        '-p', f"wait_for_subscribers:={subscribers['encoder']}",
+        '-p', 'wait_for_log_subscribers:='
+        f"{subscribers['plant_truth'] + subscribers['plant_truth_batch']}"],
+        **loop_node_options('plant', args))
+
+
+def await_results(graph: Graph, results_path: Path, started: float,
+                  timeout: float) -> str | None:
+    """Wait until the host has written the results; the failure if a node died first or
+    timeout (s) passed since started (time.monotonic), else None."""
+    deadline = started + timeout
+    while not results_path.exists():
+        dead = graph.dead()
+        if dead:
+            return f'{dead[0].name} died (exit code {dead[0].exit_code})'
+        if time.monotonic() > deadline:
+            return f'scenario not finished after {timeout:.0f} s'
+        time.sleep(0.05)
+    return None
+
+
+def stop_nodes(graph: Graph, nodes: dict[str, NodeProcess]) -> None:
+    """The loop first, both at once (neither faults on the other's going); the recorder
+    last, to take everything the others delivered before they left."""
+    groups = (('plant', 'servo'), ('host',), ('recorder',))
+    graph.stop([[nodes[name] for name in group if name in nodes] for group in groups])
+
+
+def summarise(plan: RunPlan, args: argparse.Namespace, graph: Graph, domain: int,
+              wall_time: float, failure: str | None) -> dict:
+    """The run's summary: rig, scenario, clock, nodes' exit codes and CPU times, the
+    host's results and the failure if any."""
+    summary = {'rig': plan.rig_path.stem, 'rig_file': str(plan.rig_path),
+               'scenario': plan.scenario.name, 'clock_mode': args.clock,
+               'ros_domain_id': domain, 'wall_time': wall_time, 'log_dir': str(plan.log_dir),
+               'bag': str(Path(args.record).resolve()) if args.record else None,
                'exit_codes': {n.name: n.exit_code for n in graph.nodes},
                'cpu_time': {n.name: n.cpu_time for n in graph.nodes}}
-    crashed = [n for n in graph.nodes if n.exit_code not in (0, None)]
-    if results_path.exists():
-        summary['results'] = json.loads(results_path.read_text())
-        print(format_table_from_dict(summary['results']))
-        fault_line = servo_fault_line(summary['results'].get('servo_fault_step'),
-                                      rig.servo.sample_period)
-        if fault_line:
-            print(fault_line)
+    if plan.results_path.exists():
+        summary['results'] = json.loads(plan.results_path.read_text())
     if failure:
         summary['failure'] = failure
-        print(f'FAILED: {failure}', file=sys.stderr)
+    return summary
+
+
+def report(summary: dict, plan: RunPlan, graph: Graph) -> bool:
+    """Print the metrics table, the failure and what the nodes said went wrong; return
+    whether the run is ok."""
+    crashed = [n for n in graph.nodes if n.exit_code not in (0, None)]
+    results = summary.get('results', {})
+    if results:
+        print(format_table_from_dict(results))
+        fault_line = servo_fault_line(results.get('servo_fault_step'),
+                                      plan.rig.servo.sample_period)
+        if fault_line:
+            print(fault_line)
+    if 'failure' in summary:
+        print(f'FAILED: {summary["failure"]}', file=sys.stderr)
     for node in crashed:
         print(f'--- {node.name} exited with {node.exit_code}; last lines of its output:\n'
               f'{node.tail()}', file=sys.stderr)
-    ok = (not failure and not crashed and summary.get('results', {}).get('ok', False))
-    if summary.get('results') and not summary['results']['ok']:
-        for error in summary['results']['errors']:
+    ok = 'failure' not in summary and not crashed and results.get('ok', False)
+    if results and not results['ok']:
+        for error in results['errors']:
             print(f'scenario error: {error}', file=sys.stderr)
     if not ok:  # what the nodes said went wrong (a crashed node's tail is printed above)
-        reported = summary.get('results', {}).get('errors', [])
+        reported = results.get('errors', [])
         for node in graph.nodes:
             if node not in crashed:
                 for line in node.errors():
                     if not any(error in line for error in reported):  # not said twice
                         print(f'{node.name}: {line}', file=sys.stderr)
+    return ok
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run one scenario on the graph: plan, start, await, stop, summarise, report; return
+    the exit code."""
+    plan = plan_run(args)
+    with domain_lease(args.domain_id) as domain:
+        graph = Graph(plan.log_dir, node_environment(domain, args.multi_host))
+        print(f'rig {plan.rig_path.stem}, scenario {plan.scenario.name}, clock {args.clock}, '
+              f'ROS_DOMAIN_ID {domain}, logs in {plan.log_dir}', flush=True)
+        started = time.monotonic()
+        previous = {s: signal.signal(s, _raise_interrupted)
+                    for s in (signal.SIGINT, signal.SIGTERM)}
+        nodes: dict[str, NodeProcess] = {}
+        try:
+            start_nodes(graph, plan, args, nodes)
+            failure = await_results(graph, plan.results_path, started, args.timeout)
+        except Interrupted as reason:
+            failure = f'interrupted by {reason}'
+        except (RuntimeError, TimeoutError, FileNotFoundError) as err:
+            failure = str(err)
+        finally:
+            stop_nodes(graph, nodes)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+        wall_time = time.monotonic() - started
+    summary = summarise(plan, args, graph, domain, wall_time, failure)
+    ok = report(summary, plan, graph)
     if args.results:
         Path(args.results).write_text(json.dumps(summary, indent=2))
     print(f'{"ok" if ok else "FAILED"} in {wall_time:.1f} s', flush=True)

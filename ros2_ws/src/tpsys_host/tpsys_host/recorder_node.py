@@ -35,6 +35,7 @@ from ywagon_common.loop_config import CLOCK_MODES
 from ywagon_common.parameters import ParameterError, parameter, parameter_config
 from ywagon_common.ros_io import LOG_DEPTH, PolledSubscription
 from ywagon_common.ros_runtime import declare_config, run_node
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND
 from tpsys_host.bags import DEFAULT_TOPICS, BagWriter, ywagon_typestore
 
 #: How often the recorder looks for the publishers of topics of unknown type (wall), s.
@@ -174,7 +175,7 @@ class RecorderNode(Node):
             for raw, _ in subscription.take_all():
                 if sample_stamped:
                     seconds, nanoseconds = _STAMP.unpack_from(raw, 4)
-                    log_time = seconds * 1_000_000_000 + nanoseconds
+                    log_time = seconds * NANOSECONDS_PER_SECOND + nanoseconds
                     self._latest_stamp = max(self._latest_stamp or 0, log_time)
                 elif not self._sim:
                     log_time = self.get_clock().now().nanoseconds

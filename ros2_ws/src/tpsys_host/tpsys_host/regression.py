@@ -41,7 +41,7 @@ from tpsys_host.bags import BagError, Recording, RecordTable
 from tpsys_host.rigs import Rig, rig_for_scenario, rig_from_document
 from tpsys_host.scenario import Scenario, parse_scenario
 from tpsys_host.simulation import SimulationRun, simulate
-from ywagon_common.timebase import TimeBase
+from ywagon_common.timebase import TimeBase, seconds_to_ns, time_to_ns
 from ywagon_plant.period_schedule import ReferenceLine
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 from ywagon_servo.sampled_input import SampledInput
@@ -156,16 +156,16 @@ def replay_servo(run: RecordedRun, servo: ServoController | None = None) -> Dive
     topic = run.recording.topic_named('move_command')
     if topic is not None:
         for _, command in run.recording.messages(topic):
-            start_ns = command.start_time.sec * 1_000_000_000 + command.start_time.nanosec
+            start_ns = time_to_ns(command.start_time)
             start = timebase.first_step_at_or_after(start_ns) if start_ns > 0 else 0
             commands.append((start, command))
     readings = []
     topic = run.recording.topic_named('air_pressure')
     if topic is not None:
-        readings = [(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m.fluid_pressure)
+        readings = [(time_to_ns(m.header.stamp), m.fluid_pressure)
                     for _, m in run.recording.messages(topic)]
         readings.sort(key=lambda reading: reading[0])
-    pressure = SampledInput(round(run.rig.servo_loop.air_pressure_timeout * 1e9))
+    pressure = SampledInput(seconds_to_ns(run.rig.servo_loop.air_pressure_timeout))
     scales = _scales(run.servo, SERVO_FIELDS)
     first = True
     for record in _sorted_rows(run.servo):
@@ -195,7 +195,7 @@ def replay_plant(run: RecordedRun, plant: WagonPlant | None = None) -> Divergenc
     topic = run.recording.topic_named('fault_command')
     if topic is not None:
         for _, command in run.recording.messages(topic):
-            start_ns = command.start_time.sec * 1_000_000_000 + command.start_time.nanosec
+            start_ns = time_to_ns(command.start_time)
             plant.schedule_fault(timebase.first_step_at_or_after(start_ns),
                                  FaultKind(command.fault), command.inject)
     send = ReferenceLine(run.rig.plant.output_delay_periods).send

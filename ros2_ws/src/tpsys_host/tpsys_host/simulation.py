@@ -26,6 +26,7 @@ from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_o
 from tpsys_host.scenario import FAULTS, Scenario, ScenarioError, \
     ScenarioResult, ScenarioRunner, load_scenario, servo_fault_line
 from ywagon_common.parameters import FileSyntaxError, ParameterError
+from ywagon_common.timebase import seconds_to_ns
 from ywagon_plant.period_schedule import ReferenceLine
 from ywagon_plant.plant_model import FaultKind, PlantSample, WagonPlant
 from ywagon_servo.sampled_input import SampledInput
@@ -71,8 +72,8 @@ def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
             return update(step, ticks, signal_ok, None, ready, current, max(-1, step - lag))
         return control
     every = max(1, round(rig.plant_loop.air_pressure_period / rig.plant.sample_period))
-    period_ns = round(rig.servo.sample_period * 1e9)
-    readings = SampledInput(round(rig.servo_loop.air_pressure_timeout * 1e9))
+    period_ns = seconds_to_ns(rig.servo.sample_period)
+    readings = SampledInput(seconds_to_ns(rig.servo_loop.air_pressure_timeout))
 
     def control_with_pressure(step: int, ticks: int, signal_ok: bool, ready: bool,
                               current: float) -> ServoCycle:

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND
+
 
 def distribution_us(values: np.ndarray) -> dict[str, float]:
     """Mean, median, 99th percentile and maximum of values in s, as µs (2 decimals)."""
@@ -36,7 +38,7 @@ class LoopTiming:
     def add_records(self, records: list, arrival: float) -> None:
         """Record servo cycles (ServoState records) that arrived together at arrival (s)."""
         self.steps.extend(record.step for record in records)
-        self.stamps.extend(record.stamp_ns * 1e-9 for record in records)
+        self.stamps.extend(record.stamp_ns / NANOSECONDS_PER_SECOND for record in records)
         self.compute.extend(record.compute_time for record in records)
         self.arrivals.extend([arrival] * len(records))
 

@@ -23,13 +23,14 @@ from typing import Any
 
 import numpy as np
 
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, time_to_ns
+
 #: ROS primitive type -> struct code (CDR aligns each primitive to its size).
 _CODES = {'boolean': '?', 'octet': 'B', 'byte': 'B', 'uint8': 'B', 'int8': 'b', 'char': 'B',
           'uint16': 'H', 'int16': 'h', 'uint32': 'I', 'int32': 'i', 'uint64': 'Q',
           'int64': 'q', 'float': 'f', 'float32': 'f', 'double': 'd', 'float64': 'd'}
 #: The 4-byte encapsulation header of XCDR1 little endian (0x00 0x01 0x00 0x00).
 _ENCAPSULATION = 0x0100
-_NANOSECONDS = 1_000_000_000
 _HEADER_TYPES = ('std_msgs/Header', 'std_msgs/msg/Header')
 _TIME_TYPES = ('builtin_interfaces/Time', 'builtin_interfaces/msg/Time')
 
@@ -72,7 +73,7 @@ class CdrLayout:
 
     def encode(self, stamp_ns: int, *values: Any) -> bytes:
         """Serialized message: the stamp (ns) and the field values (frame_id empty)."""
-        seconds, nanoseconds = divmod(stamp_ns, _NANOSECONDS)
+        seconds, nanoseconds = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
         if self._header:
             return self._struct.pack(_ENCAPSULATION, seconds, nanoseconds, 1, b'', *values)
         return self._struct.pack(_ENCAPSULATION, seconds, nanoseconds, *values)
@@ -82,14 +83,14 @@ class CdrLayout:
         if len(raw) == self._struct.size and (not self._header or raw[12] == 1):
             unpacked = self._struct.unpack(raw)
             start = 5 if self._header else 3
-            return (unpacked[1] * _NANOSECONDS + unpacked[2], *unpacked[start:])
+            return (unpacked[1] * NANOSECONDS_PER_SECOND + unpacked[2], *unpacked[start:])
         return self._decode_general(raw)
 
     def _decode_general(self, raw: bytes) -> tuple:
         from rclpy.serialization import deserialize_message
         message = deserialize_message(raw, self.msg_type)
         stamp = message.header.stamp if self._header else getattr(message, self._stamp_field)
-        return (stamp.sec * _NANOSECONDS + stamp.nanosec,
+        return (time_to_ns(stamp),
                 *(getattr(message, name) for name in self.field_names))
 
 
@@ -134,7 +135,7 @@ class CdrColumns:
 
     def encode(self, stamp_ns: int, columns: Sequence[Sequence[Any]]) -> bytes:
         """Serialized batch: the header stamp (ns, empty frame_id) and one value list per field."""
-        seconds, nanoseconds = divmod(stamp_ns, _NANOSECONDS)
+        seconds, nanoseconds = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
         parts = [struct.pack('<IiII', _ENCAPSULATION, seconds, nanoseconds, 1), b'\0']
         offset = 13
         for (typecode, dtype), values in zip(self._codes, columns, strict=True):
@@ -162,7 +163,7 @@ class CdrColumns:
                 offset += -offset % dtype.itemsize
             columns.append(np.frombuffer(raw, dtype, count, offset + 4))
             offset += count * dtype.itemsize
-        return (seconds * _NANOSECONDS + nanoseconds, *columns)
+        return (seconds * NANOSECONDS_PER_SECOND + nanoseconds, *columns)
 
     def decode_records(self, raw: bytes) -> list[tuple]:
         """The rows of a serialized batch as record_type named tuples (Python scalars)."""

@@ -14,6 +14,7 @@ from rclpy.type_support import check_is_valid_msg_type
 
 from ywagon_common.cdr import CdrColumns
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND
+from ywagon_common.timebase import time_to_ns as time_to_ns  # re-exported for the nodes
 
 #: Depth of the per-cycle log topics: 0.42 s of samples at 420 us.
 LOG_DEPTH = 1000
@@ -70,11 +71,6 @@ def time_from_ns(nanoseconds: int) -> Time:
     """builtin_interfaces/Time from integer nanoseconds."""
     seconds, rest = divmod(nanoseconds, NANOSECONDS_PER_SECOND)
     return Time(sec=seconds, nanosec=rest)
-
-
-def time_to_ns(stamp: Time) -> int:
-    """Integer nanoseconds from builtin_interfaces/Time."""
-    return stamp.sec * NANOSECONDS_PER_SECOND + stamp.nanosec
 
 
 def diagnostic_status(name: str, hardware_id: str, level: int, message: str,

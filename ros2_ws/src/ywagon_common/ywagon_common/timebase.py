@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 NANOSECONDS_PER_SECOND = 1_000_000_000
 
@@ -10,6 +11,12 @@ NANOSECONDS_PER_SECOND = 1_000_000_000
 def seconds_to_ns(seconds: float) -> int:
     """Round a duration in seconds to whole nanoseconds."""
     return round(seconds * NANOSECONDS_PER_SECOND)
+
+
+def time_to_ns(stamp: Any) -> int:
+    """Integer nanoseconds from a builtin_interfaces/Time (rclpy's, or a bag reader's:
+    anything with sec and nanosec)."""
+    return stamp.sec * NANOSECONDS_PER_SECOND + stamp.nanosec
 
 
 @dataclass(frozen=True)

@@ -69,7 +69,7 @@ from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, 
     time_from_ns, time_to_ns
 from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
     run_node, scheduling
-from ywagon_common.timebase import TimeBase
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 from ywagon_plant.period_schedule import PeriodSchedule, Reference
@@ -130,8 +130,8 @@ class PlantNode(Node):
             self._start_when_subscribed()
         else:
             self._last_tick: float | None = None
-            self.create_timer((self._timebase.period_ns + 0.5) * 1e-9, self._on_wall_tick,
-                              clock=steady)
+            self.create_timer((self._timebase.period_ns + 0.5) / NANOSECONDS_PER_SECOND,
+                              self._on_wall_tick, clock=steady)
         self._window_start = (time.monotonic(), self._plant.step)
         self.create_timer(BATCH_FLUSH_PERIOD, self._truth_batch.flush, clock=steady)
         self.create_timer(self._loop.diagnostics_period, self._publish_diagnostics,

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence
 
 _EPS = 2.220446049250313e-16    # float64 machine epsilon
 
@@ -312,23 +312,10 @@ def _cover(start: KinematicState, distance: float, end_velocity: float, lowest: 
     The peak velocity v_p lies in [lowest, highest]; beyond the distances these two
     cover, the profile cruises at highest (or at lowest when it is negative).  Returns the
     stretches and whether the profile cruises.  Raises InfeasibleMove when even the lowest
-    peak covers more than the distance and cannot cruise backwards.
-
-    Notes
-    -----
-    Let v_c be the velocity at which the start acceleration, ramped straight to zero,
-    arrives.  The covered distance D(v_p) is monotonic outside the interval between v_c
-    and end_velocity; inside it D has a hump (change, pause at zero acceleration, change
-    again), which is never the fastest way.  D(end_velocity) is the direct change.  When
-    the start acceleration already points the way of the direct change and that change
-    needs the acceleration limit, D(v_c) differs from it, and the distances in between
-    are covered fastest by a *dented* direct change: the acceleration first ramps toward
-    zero, to a1 between a0 and 0, then on to the limit.  The search runs on the first of
-    these pieces that brackets the distance: the dent, the v_p beyond v_c, the v_p beyond
-    end_velocity, and, should none (a start outside the limits), all of [lowest, highest].
-    Each is a bracketed root search (Illinois), so the distance is always met exactly.
+    peak covers more than the distance and cannot cruise backwards.  In between, a
+    bracketed root search (Illinois) on the first piece of _search_pieces that brackets
+    the distance meets it exactly.
     """
-    velocity, acceleration = start.velocity, start.acceleration
     tolerance = 4.0 * _EPS * max(1.0, abs(distance), abs(start.position))
     rise, fall, covered = _via_peak(start, highest, end_velocity, limits)
     if distance >= covered:
@@ -340,6 +327,37 @@ def _cover(start: KinematicState, distance: float, end_velocity: float, lowest: 
         if covered - distance > tolerance:
             raise InfeasibleMove(f'needs at least {covered:.6g} m, has {distance:.6g} m')
         return rise + fall, False
+    for evaluate, length in _search_pieces(start, end_velocity, lowest, highest, limits):
+        error_start = evaluate(0.0)[1] - distance
+        error_end = evaluate(length)[1] - distance
+        if error_start * error_end <= 0.0:
+            return _solve(evaluate, length, error_start, error_end, distance, tolerance), False
+    raise AssertionError('unreachable: D is continuous and brackets the distance')
+
+
+#: A piece of the search: x in [0, length] -> (stretches, the distance they cover in m).
+_Piece = Callable[[float], tuple[list, float]]
+
+
+def _search_pieces(start: KinematicState, end_velocity: float, lowest: float, highest: float,
+                   limits: MotionLimits) -> list[tuple[_Piece, float]]:
+    """The pieces of the peak-velocity range [lowest, highest] the search runs on, in
+    order, each with its length.
+
+    Notes
+    -----
+    Let v_c be the velocity at which the start acceleration, ramped straight to zero,
+    arrives.  The covered distance D(v_p) is monotonic outside the interval between v_c
+    and end_velocity; inside it D has a hump (change, pause at zero acceleration, change
+    again), which is never the fastest way.  D(end_velocity) is the direct change.  When
+    the start acceleration already points the way of the direct change and that change
+    needs the acceleration limit, D(v_c) differs from it, and the distances in between
+    are covered fastest by a *dented* direct change: the acceleration first ramps toward
+    zero, to a1 between a0 and 0, then on to the limit.  The pieces are: the dent, the
+    v_p beyond v_c, the v_p beyond end_velocity, and, should none bracket the distance (a
+    start outside the limits), all of [lowest, highest].
+    """
+    velocity, acceleration = start.velocity, start.acceleration
     j_max = limits.jerk
     coasting = _coasting(velocity, acceleration, j_max)
 
@@ -371,7 +389,7 @@ def _cover(start: KinematicState, distance: float, end_velocity: float, lowest: 
     def reach(edge: float, outward: float) -> float:
         return math.sqrt(max(0.0, highest - edge if outward > 0.0 else edge - lowest))
 
-    pieces = []
+    pieces: list[tuple[_Piece, float]] = []
     direct_sign = 1.0 if end_velocity >= coasting else -1.0
     if direct_sign * acceleration > 0.0:
         pieces.append((dented, 1.0))
@@ -382,12 +400,7 @@ def _cover(start: KinematicState, distance: float, end_velocity: float, lowest: 
         outward = 1.0 if end_velocity > coasting else -1.0
         pieces.append((beyond_end(outward), reach(end_velocity, outward)))
     pieces.append(((lambda x: at_peak(lowest + x)), highest - lowest))
-    for evaluate, length in pieces:
-        error_start = evaluate(0.0)[1] - distance
-        error_end = evaluate(length)[1] - distance
-        if error_start * error_end <= 0.0:
-            return _solve(evaluate, length, error_start, error_end, distance, tolerance), False
-    raise AssertionError('unreachable: D is continuous and brackets the distance')
+    return pieces
 
 
 def _solve(evaluate, length: float, error_start: float, error_end: float, distance: float,

@@ -341,6 +341,11 @@ class MoveChecker:
         return plan
 
 
+
+def _periods(duration: float, period: float) -> int:
+    """Whole sample periods (at least one) that a duration (s) takes, to rounding."""
+    return max(1, math.ceil(duration / period - 1e-9))
+
 @dataclass(frozen=True)
 class _PlannedMove:
     request: MoveRequest
@@ -389,6 +394,8 @@ class ServoController:
         self._integral = 0.0
         self._in_position_steps = 0
         self._last_step: int | None = None
+        #: The step that follows the last without a gap (None: none has run yet).
+        self._next_step: int | None = None
         self._fault_clear_requested = False
         # supervision of the inputs
         self._last_ticks: int | None = None
@@ -477,14 +484,14 @@ class ServoController:
                 config.electrical_cycle, config.cogging_table_size).force
         self._compensate = (config.disturbance_compensation
                             and self._estimator.estimates_disturbance)
-        self._window_steps = max(1, math.ceil(config.in_position_time / self._h - 1e-9))
+        self._window_steps = _periods(config.in_position_time, self._h)
         self._frozen_distance = config.encoder_frozen_distance
-        self._frozen_steps = max(1, math.ceil(config.encoder_frozen_time / self._h - 1e-9))
+        self._frozen_steps = _periods(config.encoder_frozen_time, self._h)
         #: |current| (A) a resting wagon cannot hold against: 1.5 x static friction and
         #: the cogging the servo believes in.
         self._unexplained_current = 1.5 * (config.static_friction + sum(
             config.cogging_amplitudes)) / config.force_constant
-        self._timeout_steps = max(1, math.ceil(config.encoder_timeout / self._h - 1e-9))
+        self._timeout_steps = _periods(config.encoder_timeout, self._h)
         self._amplifier_tolerance = config.amplifier_current_tolerance
         self._amplifier_periods = config.amplifier_fault_periods
 
@@ -592,6 +599,45 @@ class ServoController:
         docstring).
         """
         measured = encoder_ticks * self._resolution
+        if step != self._next_step or self._fault_clear_requested:
+            self._advance_time_base(step, measured)
+        self._last_step = step
+        self._next_step = step + 1
+        driving = self._supervise_inputs(step, encoder_ok, air_pressure, amplifier_ready,
+                                         current_monitor, applied_step)
+        p_ref, v_ref, a_ref, j_ref = self._reference(step)
+        self._watch_counter(encoder_ticks, p_ref)
+        estimated_position, estimated_velocity, disturbance = self._estimate(measured)
+        e_p = measured - p_ref
+        e_v = estimated_velocity - v_ref
+        i_acc, i_fric, i_cog = self._feedforward(p_ref, v_ref, a_ref, j_ref)
+        i_ff = i_acc + i_fric + i_cog
+        # Supervision first, so that the period that detects a fault outputs nothing.  The
+        # output stays on without a fault and during an air-pressure fault's stop.
+        if driving and (abs(e_p) > self._following_error_limit
+                        or self._reference_travel > self._frozen_distance
+                        or self._pushing_steps >= self._frozen_steps):
+            self._supervision_fault(step, e_p)
+            driving = False
+        if driving:
+            i_fb, i_comp, command, saturated = self._feedback(e_p, e_v, i_ff, disturbance)
+        else:
+            i_fb, i_comp, command, saturated = 0.0, 0.0, 0.0, False
+        self._output(step, measured, command, driving, command - i_fric - i_cog)
+        target, in_position = self._in_position(measured)
+        return ServoCycle(step, self._move_id, self._state, p_ref, v_ref, a_ref, j_ref,
+                          measured, estimated_position, estimated_velocity, disturbance,
+                          -e_p, -e_v, self._integral, i_acc, i_fric, i_cog,
+                          i_comp, i_fb,
+                          command, saturated, driving, encoder_ticks, encoder_ok,
+                          amplifier_ready, math.nan if current_monitor is None
+                          else current_monitor, applied_step, in_position, self._fault,
+                          target)
+
+    def _advance_time_base(self, step: int, measured: float) -> None:
+        """The rare cases of the time base: the first step starts the estimator at the
+        measured position (m), a gap coasts over the missed periods, a fault-clear
+        request is served."""
         last_step = self._last_step
         if last_step is None:
             self._hold_position = measured
@@ -600,12 +646,16 @@ class ServoController:
             if step <= last_step:
                 raise ValueError(f'servo steps must increase: {last_step} -> {step}')
             self._coast(step, step - last_step - 1)
-        self._last_step = step
-
         if self._fault_clear_requested:
             if self._fault is not _NO_FAULT:
                 self._clear_fault(measured)
             self._fault_clear_requested = False
+
+    def _supervise_inputs(self, step: int, encoder_ok: bool, air_pressure: float | None,
+                          amplifier_ready: bool, current_monitor: float | None,
+                          applied_step: int) -> bool:
+        """Check the encoder signal, the amplifier against what was sent and the air
+        supply; latch what they show.  Returns whether the output drives this period."""
         driving = self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
         if not encoder_ok and driving:
             self._enter_fault(Fault.ENCODER, step, 'encoder signal lost: output off')
@@ -624,28 +674,32 @@ class ServoController:
         if air_pressure is not None and not air_pressure >= self._air_pressure_min \
                 and self._air_pressure_min > 0.0 and self._fault is _NO_FAULT:
             self._stop_for_air_pressure(step, air_pressure)
+        return driving
 
-        # Reference: a queued move takes over at its start step.
+    def _reference(self, step: int) -> tuple[float, float, float, float]:
+        """The reference position, velocity, acceleration and jerk at step (m, m/s, m/s^2,
+        m/s^3): a queued move takes over at its start step; a finished one holds."""
         queue = self._queue
         if queue and queue[0].start_step <= step and self._fault is _NO_FAULT:
             self._move = queue.pop(0)
             self._move_id = self._move.request.move_id
             self._state = MotionState.MOVING
         move = self._move
-        if move is not None:
-            profile = move.profile
-            t = (step - move.start_step) * self._h
-            p_ref, v_ref, a_ref, j_ref = profile.sample_values(t)
-            if t >= profile.duration:
-                self._hold_position = profile.final_position
-                self._move = None
-                if self._fault is _NO_FAULT:
-                    self._state = MotionState.SETTLING
-        else:
-            p_ref, v_ref, a_ref, j_ref = self._hold_position, 0.0, 0.0, 0.0
+        if move is None:
+            return self._hold_position, 0.0, 0.0, 0.0
+        profile = move.profile
+        t = (step - move.start_step) * self._h
+        reference = profile.sample_values(t)
+        if t >= profile.duration:
+            self._hold_position = profile.final_position
+            self._move = None
+            if self._fault is _NO_FAULT:
+                self._state = MotionState.SETTLING
+        return reference
 
-        # Frozen counter: how far the reference moved since the count last changed, and
-        # for how many samples since then the current pushed harder than the wagon holds.
+    def _watch_counter(self, encoder_ticks: int, p_ref: float) -> None:
+        """Frozen counter: how far the reference moved since the count last changed, and
+        for how many samples since then the current pushed harder than the wagon holds."""
         if encoder_ticks != self._last_ticks:
             self._last_ticks = encoder_ticks
             self._reference_travel = 0.0
@@ -658,21 +712,18 @@ class ServoController:
                 self._pushing_steps = 0
         self._last_reference = p_ref
 
-        estimated_position, estimated_velocity, disturbance = self._estimate(measured)
-        applied = self._last_model_current  # the model current of period k (delay 1)
-        e_p = measured - p_ref
-        e_v = estimated_velocity - v_ref
-        if self._delay:  # the feedforward of the period the current will drive, k+1
+    def _feedforward(self, p_ref: float, v_ref: float, a_ref: float,
+                     j_ref: float) -> tuple[float, float, float]:
+        """Acceleration, friction and cogging feedforward (A) for the period the current
+        will drive: with the output delay that is k+1, so the reference moves on one."""
+        if self._delay:
             h = self._h
             p_ff = p_ref + h * (v_ref + h * (0.5 * a_ref + h * j_ref / 6.0))
             v_ff = v_ref + h * (a_ref + 0.5 * h * j_ref)
             a_ff = a_ref + h * j_ref
         else:
             p_ff, v_ff, a_ff = p_ref, v_ref, a_ref
-
-        # Feedforward (A), for the period the current will drive.
         force_constant = self._force_constant
-        i_acc = self._acc_gain * a_ff
         i_fric = 0.0
         if v_ff != 0.0 and self._friction is not None:
             coulomb_positive, viscous_positive, coulomb_negative, viscous_negative = \
@@ -685,47 +736,43 @@ class ServoController:
         i_cog = 0.0
         if self._cogging_force is not None:
             i_cog = self._cogging_force(p_ff) / force_constant
-        i_ff = i_acc + i_fric + i_cog
+        return self._acc_gain * a_ff, i_fric, i_cog
 
-        # Supervision first, so that the period that detects a fault outputs nothing.  The
-        # output stays on without a fault and during an air-pressure fault's stop.
-        if driving and (abs(e_p) > self._following_error_limit
-                        or self._reference_travel > self._frozen_distance
-                        or self._pushing_steps >= self._frozen_steps):
-            self._supervision_fault(step, e_p)
-            driving = False
-
-        # Feedback, disturbance compensation and saturation (A).
+    def _feedback(self, e_p: float, e_v: float, i_ff: float,
+                  disturbance: float) -> tuple[float, float, float, bool]:
+        """State feedback with integral action, disturbance compensation and saturation:
+        (feedback A, compensation A, command A, saturated).  The integral winds only while
+        the command is not saturated."""
+        integral = self._integral
+        l1, l2, l3 = self._gains
+        i_fb = -(l1 * e_p + l2 * e_v + l3 * integral)
+        total = i_ff + i_fb
         i_comp = 0.0
-        if driving:
-            integral = self._integral
-            l1, l2, l3 = self._gains
-            i_fb = -(l1 * e_p + l2 * e_v + l3 * integral)
-            total = i_ff + i_fb
-            if self._compensate:
-                i_comp = disturbance / force_constant
-                total += i_comp
-                i_fb += i_comp
-            limit = self._current_limit
-            saturated = abs(total) > limit
-            if saturated:
-                command = math.copysign(limit, total)
-            else:
-                command = total
-                self._integral = integral - (self._h * e_p + self._half_h2 * e_v
-                                             + self._int_c * (command - i_ff - i_comp))
-        else:
-            i_fb = 0.0
-            command = 0.0
-            saturated = False
-        model_current = command - i_fric - i_cog
-        self._advance(measured, applied if self._delay else model_current)
+        if self._compensate:
+            i_comp = disturbance / self._force_constant
+            total += i_comp
+            i_fb += i_comp
+        limit = self._current_limit
+        if abs(total) > limit:
+            return i_fb, i_comp, math.copysign(limit, total), True
+        self._integral = integral - (self._h * e_p + self._half_h2 * e_v
+                                     + self._int_c * (total - i_ff - i_comp))
+        return i_fb, i_comp, total, False
+
+    def _output(self, step: int, measured: float, command: float, driving: bool,
+                model_current: float) -> None:
+        """Send the command: the estimator takes the measurement (m) and the model current
+        (A) of the period it now knows; the monitor keeps what was sent."""
+        self._advance(measured, self._last_model_current if self._delay else model_current)
         sent = self._sent
         sent[step] = (command, driving)
         sent.pop(step - _SENT_KEPT, None)
         self._last_command, self._last_enable = command, driving
         self._last_model_current = model_current
 
+    def _in_position(self, measured: float) -> tuple[float, bool]:
+        """The target (m) and whether the wagon has been within in_position_window of it
+        for in_position_time; a settling move ends there."""
         target = self._hold_position if self._move is None else self._move.profile.final_position
         if abs(target - measured) <= self._in_position_window:
             self._in_position_steps += 1
@@ -734,15 +781,7 @@ class ServoController:
         in_position = self._in_position_steps >= self._window_steps
         if in_position and self._state is _SETTLING:
             self._state = _STANDSTILL
-
-        return ServoCycle(step, self._move_id, self._state, p_ref, v_ref, a_ref, j_ref,
-                          measured, estimated_position, estimated_velocity, disturbance,
-                          -e_p, -e_v, self._integral, i_acc, i_fric, i_cog,
-                          i_comp, i_fb,
-                          command, saturated, driving, encoder_ticks, encoder_ok,
-                          amplifier_ready, math.nan if current_monitor is None
-                          else current_monitor, applied_step, in_position, self._fault,
-                          target)
+        return target, in_position
 
     def encoder_timeout(self, periods: int) -> bool:
         """No encoder sample for periods sample periods (the node's wall-clock watchdog):

@@ -74,7 +74,7 @@ from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, 
     time_to_ns
 from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
     run_node, scheduling
-from ywagon_common.timebase import TimeBase
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase, seconds_to_ns
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
 from ywagon_servo.sample_clock import Lockstep, Wait, WallSampleClock
 from ywagon_servo.sampled_input import SampledInput
@@ -124,7 +124,7 @@ class ServoNode(Node):
         if self._wait_for_host:
             self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
                                      STATUS_QOS)
-        self._air_pressure = SampledInput(round(self._servo_loop.air_pressure_timeout * 1e9))
+        self._air_pressure = SampledInput(seconds_to_ns(self._servo_loop.air_pressure_timeout))
         # Wall mode: best effort (the sensor-data profile), a lost reading is replaced by
         # the next one an air_pressure_period later, while a reliable one holds back the
         # readings behind it until it is repaired -- measured: ~340 ms, once in six
@@ -146,7 +146,7 @@ class ServoNode(Node):
         self._last_cycle: ServoCycle | None = None
         self._status_key: tuple | None = None
         self._response = CommandResponse(0, CommandResult.NONE, Reason.NONE, '')
-        self.create_timer((self._period_ns + 0.5) * 1e-9, self._on_tick)
+        self.create_timer((self._period_ns + 0.5) / NANOSECONDS_PER_SECOND, self._on_tick)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(STATUS_PERIOD, self._publish_status, clock=steady)
         self.create_timer(BATCH_FLUSH_PERIOD, self._state_batch.flush, clock=steady)
