@@ -55,6 +55,14 @@ def test_answer_returns_the_sample_and_marks_its_step_answered():
     assert lockstep.runnable(10**12) is Wait.NO_SAMPLE
 
 
+def test_answer_without_a_sample_is_an_error():
+    """answer() before any sample came raises and leaves nothing answered."""
+    lockstep = Lockstep(False)
+    with pytest.raises(RuntimeError, match='no sample'):
+        lockstep.answer()
+    assert lockstep.answered_step is None
+
+
 def test_a_resent_answered_sample_is_reported_for_a_reanswer():
     """The plant resends an answered sample: on_sample says so, and no new step runs."""
     lockstep = answered_lockstep(3)

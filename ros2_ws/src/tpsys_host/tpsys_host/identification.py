@@ -26,6 +26,7 @@ turn into a servo parameter file (`identified.yaml`) a run loads after the rig's
 from __future__ import annotations
 
 import math
+from typing import Any
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,7 +79,7 @@ def _cruise_runs(speeds: tuple[float, ...], cruise_time: float, rig: Rig) -> lis
     """Scenario moves: for each speed out from START and back, each with at least
     cruise_time (s) at constant speed after the transient, up to FAR_END (an infinite
     cruise_time: every run over the whole stretch)."""
-    moves = [{'target': START, 'hold': 0.2}]
+    moves: list[dict[str, Any]] = [{'target': START, 'hold': 0.2}]
     for speed in speeds:
         distance = min(_ramp_distance(speed, rig) + speed * (cruise_time + ex.CRUISE_TRANSIENT),
                        FAR_END - START)
@@ -249,14 +250,14 @@ def identify_friction_and_cogging(outcome: ex.Outcome, rig: Rig,
     velocity = outcome.servo['reference_velocity']
     runs = constant_speed_parts(outcome, speeds, friction_window(rig))
     cycle = rig.servo.electrical_cycle  # the servo's own belief, as on a real axis
-    cogging = None
+    residual = force
     for _ in range(2):  # the means again with the first pass's cogging removed
-        residual = force if cogging is None else force - cogging.force(position)
         friction = _friction_lines([(v, float(np.mean(residual[index]))) for v, index in runs])
         slow = np.concatenate([index for v, index in runs if abs(v) <= COGGING_MAX_SPEED])
         coefficients, covariance = _least_squares(
             cogging_basis(position[slow], cycle), force[slow] - friction.force(velocity[slow]))
         cogging = _cogging_from(coefficients, covariance, cycle)
+        residual = force - cogging.force(position)
     return friction, cogging
 
 

@@ -201,7 +201,7 @@ def check_scenario_on_rig(scenario: Scenario, rig: Rig) -> None:
     checker = MoveChecker.of(rig.servo)
     position = rig.plant.initial_position
     for index, move in enumerate(scenario.moves, 1):
-        target = move.target if move.target is not None else position + move.by
+        target = move.target_from(position)
         request = PlannedCommand(index, target, 0, move).request()
         try:
             profile = checker.check_fields(request)

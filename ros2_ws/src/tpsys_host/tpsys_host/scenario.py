@@ -102,6 +102,14 @@ class ScenarioMove:
     window_end: float = 0.0
     expect: tuple[tuple[str, float], ...] = ()
 
+    def target_from(self, start: float) -> float:
+        """The absolute target (m) of this move when it starts at start (m)."""
+        if self.target is not None:
+            return self.target
+        if self.by is None:
+            raise ScenarioError('a move needs a target or a by')
+        return start + self.by
+
 
 @dataclass(frozen=True)
 class ScenarioFault:
@@ -285,6 +293,7 @@ class TruthRecord(Protocol):
     step: int
     velocity: float
     acceleration: float
+    reference_late: bool
 
 
 def _layout(name: str, doc: str,
@@ -517,7 +526,7 @@ class ScenarioRunner:
 
     def _plan(self, index: int, start_step: int, start_position: float) -> PlannedCommand:
         move = self.scenario.moves[index]
-        target = move.target if move.target is not None else start_position + move.by
+        target = move.target_from(start_position)
         planned = PlannedCommand(index + 1, target, start_step, move)
         self._moves.append(_MoveProgress(planned, start_position))
         return planned
@@ -606,7 +615,8 @@ class ScenarioRunner:
 
     def _covered(self, step: int) -> bool:
         """True when the servo records (and the truth, if used) have reached step."""
-        return self._servo.last_step >= step and (
+        servo_last = self._servo.last_step
+        return servo_last is not None and servo_last >= step and (
             not self._use_truth or (self._truth.last_step is not None
                                     and self._truth.last_step >= step))
 
@@ -637,6 +647,10 @@ class ScenarioRunner:
 
     def _evaluate(self, progress: _MoveProgress) -> MoveMetrics:
         first, last = progress.planned.start_step, progress.window_end_step
+        reference_end = progress.reference_end_step
+        if last is None or reference_end is None:
+            raise RuntimeError(f'move {progress.planned.move_id} evaluated before its window '
+                               'is known')
         servo = self._servo.window(_WINDOW_SERVO_COLUMNS, first, last)
         if self._use_truth:
             truth = self._truth.window(('velocity', 'acceleration'), first, last)
@@ -653,7 +667,7 @@ class ScenarioRunner:
             velocity=velocity, acceleration=acceleration,
             current=servo['current_command'],
             saturated=servo['saturated'] > 0.5,
-            reference_end=progress.reference_end_step - first)
+            reference_end=reference_end - first)
         return move_metrics(progress.planned.move_id, progress.start_position,
                             progress.planned.target_position, signals, self._settle_window)
 
@@ -685,7 +699,7 @@ class ScenarioRunner:
             errors.append(f'the current stayed saturated for {saturation * 1e3:.1f} ms (more '
                           f'than {MAXIMUM_SATURATION * 1e3:g} ms): the rig cannot follow')
         first, last = self._servo.first_step, self._servo.last_step
-        periods = 0 if first is None else last - first + 1
+        periods = 0 if first is None or last is None else last - first + 1
         late = (missed + self._late_periods) / periods if periods else 0.0
         if late > MAXIMUM_LATE_FRACTION:
             errors.append(f'{missed} periods missed by the servo and {self._late_periods} run '
@@ -695,7 +709,7 @@ class ScenarioRunner:
         for metrics, progress in zip(moves, [m for m in self._moves if m.metrics is not None]):
             for key, bound in progress.planned.move.expect:
                 name, scale = EXPECTATIONS[key]
-                value = metrics
+                value: Any = metrics
                 for part in name.split('.'):
                     value = getattr(value, part)
                 metric, unit = key.rsplit('_', 1)

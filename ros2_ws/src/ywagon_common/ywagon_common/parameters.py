@@ -86,7 +86,7 @@ def parameter_config(cls: type[ConfigT]) -> type[ConfigT]:
         if own_check is not None:
             own_check(self)
 
-    cls.__post_init__ = __post_init__
+    setattr(cls, '__post_init__', __post_init__)
     return dataclass(frozen=True)(cls)
 
 

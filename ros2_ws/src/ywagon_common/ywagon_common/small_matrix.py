@@ -15,13 +15,13 @@ Matrices are sequences of rows (lists or tuples of floats); results are lists of
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 Matrix = list[list[float]]
 Vector = list[float]
 
 
-def as_matrix(rows: Sequence[Sequence[float]]) -> Matrix:
+def as_matrix(rows: Iterable[Iterable[float]]) -> Matrix:
     """A copy as a list of float rows (accepts numpy arrays); raises ValueError if ragged."""
     matrix = [[float(value) for value in row] for row in rows]
     if any(len(row) != len(matrix[0]) for row in matrix):

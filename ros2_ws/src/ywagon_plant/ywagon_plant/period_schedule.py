@@ -90,7 +90,9 @@ class PeriodSchedule:
         """The answer that drives period if it has come (None: not yet).  Taking it ends
         a run of late periods and a tripped watchdog."""
         source = period - self._delay
-        reference = POWER_UP if source < 0 else self._answers.pop(source, None)
+        reference: Reference | None = POWER_UP
+        if source >= 0:
+            reference = self._answers.pop(source, None)
         if reference is not None:
             for step in [s for s in self._answers if s < source]:  # late ones, not needed
                 del self._answers[step]

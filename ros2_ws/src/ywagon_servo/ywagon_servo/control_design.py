@@ -62,7 +62,8 @@ def discrete_poles(poles_hz: Sequence[float], period: float) -> np.ndarray:
     return np.array([math.exp(2.0 * math.pi * pole * period) for pole in poles.tolist()])
 
 
-def ackermann(phi: np.ndarray, gamma: np.ndarray, z_poles: Sequence[float]) -> np.ndarray:
+def ackermann(phi: np.ndarray, gamma: np.ndarray,
+              z_poles: Sequence[float] | np.ndarray) -> np.ndarray:
     """State-feedback gain L placing eig(Phi - Gamma L) at z_poles (single input).
 
     Computed in plain Python floats (ywagon_common.small_matrix), so the gains have the

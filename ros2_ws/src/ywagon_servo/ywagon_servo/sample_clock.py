@@ -95,9 +95,12 @@ class Lockstep:
         return None
 
     def answer(self) -> tuple:
-        """Mark the runnable sample answered; returns it."""
-        self.answered_step = self.sample[1]
-        return self.sample
+        """Mark the runnable sample answered; returns it.  Raises RuntimeError without one."""
+        sample = self.sample
+        if sample is None:
+            raise RuntimeError('no sample to answer: runnable() said NO_SAMPLE')
+        self.answered_step = sample[1]
+        return sample
 
 
 class WallSampleClock:

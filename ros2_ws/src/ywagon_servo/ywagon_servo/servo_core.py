@@ -370,7 +370,8 @@ class ServoController:
         with naming_parameter('controller_poles_hz', list(config.controller_poles_hz)):
             gains = state_feedback_gains(config.controller_poles_hz, self._h,
                                          config.force_constant, config.mass)
-        self._gains: tuple[float, float, float] = tuple(float(g) for g in gains)
+        l1, l2, l3 = (float(g) for g in gains)
+        self._gains = (l1, l2, l3)
         self._estimator = make_estimator(config)
         self._estimate = self._estimator.estimate_values
         self._advance = self._estimator.advance
