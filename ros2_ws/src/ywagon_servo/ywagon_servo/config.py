@@ -21,7 +21,7 @@ DEFAULT_Y_JERK = 10.0 / 0.015
 
 #: The velocity_estimator choices.
 ESTIMATORS = ('luenberger', 'dual_observer', 'integral_observer', 'raw_difference',
-              'filtered_difference')
+              'filtered_difference', 'kalman')
 
 
 
@@ -89,6 +89,28 @@ class ServoConfig:
         'sample period (the thesis prints a garbled value); empty: the default design, '
         'c [h/2, 1] with c = 3 (h / 420 us)^2, error modes near -131, -58 and -12 Hz',
         unit='1, 1/s', minimum=-1e6, maximum=1e6, max_length=2)
+    kalman_input_delay: float = parameter(
+        0.0, "kalman: delay from the sample instant to when the current computed from it "
+        "drives the motor (the CMOT's whole periods plus the amplifier's delay and current "
+        "loop), which the filter's model holds; 0: the servo's belief, output_delay_periods "
+        "sample periods", unit='s', minimum=0.0, maximum=10e-3)
+    kalman_force_noise: float = parameter(
+        2.0, 'kalman: RMS of the force noise per sample period the model allows (the '
+        "amplifier's current noise times Kf, and what the model lacks)", unit='N',
+        minimum=1e-6, maximum=1e4)
+    kalman_disturbance_noise: float = parameter(
+        1.0, "kalman: RMS per sample period of the disturbance's random walk: of d (N) "
+        "with kalman_disturbance_order 1, of d' (N/s) with order 2", unit='N or N/s',
+        minimum=1e-9, maximum=1e9)
+    kalman_measurement_noise: float = parameter(
+        0.5e-6 / math.sqrt(12.0), "kalman: RMS of the encoder's error (default: the 0.5 um "
+        'count over sqrt 12)', unit='m', minimum=1e-12, maximum=1e-3)
+    kalman_disturbance_order: int = parameter(
+        1, 'kalman: disturbance model, 1: d a random walk; 2: its rate a random walk '
+        '(ramps followed without lag)', minimum=1, maximum=2)
+    kalman_predict: bool = parameter(
+        False, 'kalman: report the state carried on by the currents already sent to the '
+        'instant kalman_input_delay after the sample, when the current now computed acts')
     velocity_window_min: int = parameter(
         1, 'filtered_difference: fewest sample periods of the difference window (at speed)',
         minimum=1, maximum=1000)

@@ -439,6 +439,14 @@ def make_estimator(config: ServoConfig) -> Estimator:
         gains = config.integral_observer_gains or default_integral_gains(config.sample_period)
         with naming_parameter('integral_observer_gains', list(gains)):
             return IntegralObserver(*design, config.observer_poles_hz, gains)
+    if kind == 'kalman':
+        from ywagon_servo.kalman import KalmanObserver
+        delay = config.kalman_input_delay or config.output_delay_periods * config.sample_period
+        with naming_parameter('kalman_input_delay', delay):
+            return KalmanObserver(*design, delay, config.output_delay_periods,
+                                  config.kalman_force_noise, config.kalman_disturbance_noise,
+                                  config.kalman_measurement_noise,
+                                  config.kalman_disturbance_order, config.kalman_predict)
     if kind == 'raw_difference':
         return DifferencedVelocity(config.sample_period)
     if kind == 'filtered_difference':
