@@ -313,7 +313,7 @@ def test_make_estimator_builds_the_configured_kind(kind, cls):
     assert estimator.describe()['kind'] == kind
 
 
-@pytest.mark.parametrize('kind', ['kalman', 'Luenberger', ''])
+@pytest.mark.parametrize('kind', ['kalman_filter', 'Luenberger', ''])
 def test_unknown_estimator_is_refused_by_the_parameter(kind):
     """An unknown velocity_estimator is a ParameterError listing the choices."""
     with pytest.raises(ParameterError, match="velocity_estimator.*'luenberger', 'dual_observer'"):

@@ -111,6 +111,16 @@ class ServoConfig:
     kalman_predict: bool = parameter(
         False, 'kalman: report the state carried on by the currents already sent to the '
         'instant kalman_input_delay after the sample, when the current now computed acts')
+    kalman_gain_uncertainty: float = parameter(
+        0.0, 'kalman: relative uncertainty of the believed Kf / m; above 0 the filter is '
+        'time-varying, its disturbance allowed to change by this share of Kf times the '
+        "current's change per period (0: the steady-state filter)", minimum=0.0,
+        maximum=10.0)
+    position_feedback: str = parameter(
+        'measured', "position the state feedback acts on: 'measured', the encoder's "
+        "(the thesis's law); 'estimated', the estimator's (with 'kalman' its filtered or "
+        "predicted position, which smooths the 0.5 um counts and, predicted, the delay)",
+        choices=('measured', 'estimated'))
     velocity_window_min: int = parameter(
         1, 'filtered_difference: fewest sample periods of the difference window (at speed)',
         minimum=1, maximum=1000)

@@ -446,7 +446,8 @@ def make_estimator(config: ServoConfig) -> Estimator:
             return KalmanObserver(*design, delay, config.output_delay_periods,
                                   config.kalman_force_noise, config.kalman_disturbance_noise,
                                   config.kalman_measurement_noise,
-                                  config.kalman_disturbance_order, config.kalman_predict)
+                                  config.kalman_disturbance_order, config.kalman_predict,
+                                  config.kalman_gain_uncertainty)
     if kind == 'raw_difference':
         return DifferencedVelocity(config.sample_period)
     if kind == 'filtered_difference':

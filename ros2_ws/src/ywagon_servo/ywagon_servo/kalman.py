@@ -107,12 +107,18 @@ class KalmanObserver(Estimator):
         1: d a random walk; 2: d' a random walk (ramps of d followed without lag).
     predict
         Report the state predicted to tau after the sample (see the module docstring).
+    gain_uncertainty
+        Relative uncertainty delta of the believed Kf / m.  0: the steady-state filter.
+        Above 0 the filter is time-varying: a force error delta Kf u changes by
+        delta Kf (u(k) - u(k-1)) per period, which is added to the variance of the
+        disturbance's increment in the period those currents drive, and the Riccati
+        recursion runs every period (quiet at standstill, fast while the current moves).
     """
 
     def __init__(self, period: float, force_constant: float, mass: float, input_delay: float,
                  received_delay_periods: int, force_noise: float, disturbance_noise: float,
                  measurement_noise: float, disturbance_order: int = 1,
-                 predict: bool = False) -> None:
+                 predict: bool = False, gain_uncertainty: float = 0.0) -> None:
         h = period
         if disturbance_order not in (1, 2):
             raise ValueError(f'disturbance order must be 1 or 2, got {disturbance_order}')
@@ -157,6 +163,14 @@ class KalmanObserver(Estimator):
         radius = small_matrix.spectral_radius(self.error_matrix())
         if radius >= 1.0:
             raise ValueError(f'the Kalman filter is unstable (spectral radius {radius:.4f})')
+        self._q = q
+        self._r = r
+        self._disturbance_path = disturbance_path if disturbance_order == 1 else [
+            -h ** 3 / (6.0 * mass), -h * h / (2.0 * mass), h, 0.0]
+        self._gain_uncertainty = gain_uncertainty
+        #: the time-varying filter's a-priori covariance (starts at the steady state)
+        self._p = [list(row) for row in p]
+        self._steady_gain = list(self._gain)
         self._state = [0.0] * n                     # x^(k|k-1)
         self._inputs = [0.0] * (whole + 2)          # u(k-received), u(k-received-1), ...
 
@@ -202,6 +216,8 @@ class KalmanObserver(Estimator):
         """Start from a known state (m, m/s), no disturbance, no current sent."""
         self._state = [position, velocity] + [0.0] * (len(self._a) - 2)
         self._inputs = [0.0] * len(self._inputs)
+        self._p = [list(row) for row in self._covariance]
+        self._gain = list(self._steady_gain)
 
     def _filtered(self, measured_position: float) -> list[float]:
         innovation = measured_position - self._state[0]
@@ -249,7 +265,27 @@ class KalmanObserver(Estimator):
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k), then predict step k+1 with the currents that drive period k."""
-        self._state = self._carry(self._filtered(measured_position), *self._take(model_current))
+        u_new, u_old = self._take(model_current)
+        self._state = self._carry(self._filtered(measured_position), u_new, u_old)
+        if self._gain_uncertainty > 0.0:
+            self._update_covariance(self._gain_uncertainty * self._kf * (u_new - u_old))
+
+    def _update_covariance(self, force_change: float) -> None:
+        """One Riccati step: P = (I - K C) P-, P-(k+1) = A P A^T + Q(k), the gain of k+1;
+        Q(k) has force_change (N) more on the disturbance's increment."""
+        p, gain, a = self._p, self._gain, self._a
+        n = len(p)
+        top = p[0]
+        posterior = [[p[i][j] - gain[i] * top[j] for j in range(n)] for i in range(n)]
+        ap = [[sum(a[i][m] * posterior[m][j] for m in range(n)) for j in range(n)]
+              for i in range(n)]
+        path, extra = self._disturbance_path, force_change * force_change
+        q = self._q
+        p = [[sum(ap[i][m] * a[j][m] for m in range(n)) + q[i][j]
+              + extra * path[i] * path[j] for j in range(n)] for i in range(n)]
+        self._p = p
+        variance = p[0][0] + self._r
+        self._gain = [p[i][0] / variance for i in range(n)]
 
     def _take(self, model_current: float) -> tuple[float, float]:
         """Enter the current the servo passes (u(k - received)); return the two that
@@ -278,4 +314,5 @@ class KalmanObserver(Estimator):
                 'kalman_disturbance_noise': disturbance_noise,
                 'kalman_measurement_noise': measurement_noise,
                 'kalman_disturbance_order': self._order, 'kalman_predict': self._predict,
+                'kalman_gain_uncertainty': self._gain_uncertainty,
                 'kalman_gain': list(self._gain)}

@@ -376,6 +376,7 @@ class ServoController:
         self._int_c = self._h ** 3 / 6.0 * config.force_constant / config.mass
         self._half_h2 = 0.5 * self._h * self._h
         self._delay = config.output_delay_periods
+        self._position_feedback_estimated = config.position_feedback == 'estimated'
         self._apply_writable(config)
         self._queue: list[_PlannedMove] = []
         self._move: _PlannedMove | None = None
@@ -660,7 +661,7 @@ class ServoController:
 
         estimated_position, estimated_velocity, disturbance = self._estimate(measured)
         applied = self._last_model_current  # the model current of period k (delay 1)
-        e_p = measured - p_ref
+        e_p = (estimated_position if self._position_feedback_estimated else measured) - p_ref
         e_v = estimated_velocity - v_ref
         if self._delay:  # the feedforward of the period the current will drive, k+1
             h = self._h

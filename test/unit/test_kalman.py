@@ -1,0 +1,241 @@
+"""Tests of the Kalman filter estimator (ywagon_servo.kalman).
+
+Oracles computed independently here: the Riccati solution by scipy (LAPACK's
+generalized Schur method, not the doubling of the module); the true plant as the
+continuous double integrator m x'' = Kf u(t - tau) - d integrated in closed form over
+each piece where the delayed current is constant; the estimation error's dynamics
+e(k+1) = A (I - K C) e(k) by numpy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from ywagon_common.parameters import ParameterError
+from ywagon_servo.config import ServoConfig
+from ywagon_servo.estimators import make_estimator
+from ywagon_servo.kalman import KalmanObserver, solve_dare_filter
+
+H = 420e-6
+KF, MASS = 38.3, 30.0
+TAU = 2 * H + 215e-6
+NOISE = dict(force_noise=1.0, disturbance_noise=2.0, measurement_noise=1.44e-7)
+
+
+def observer(order: int = 1, tau: float = TAU, received: int = 1, **kwargs) -> KalmanObserver:
+    return KalmanObserver(H, KF, MASS, tau, received, disturbance_order=order,
+                          **{**NOISE, **kwargs})
+
+
+def currents(n: int) -> np.ndarray:
+    k = np.arange(n)
+    return 3.0 * np.sin(2 * np.pi * 23.0 * k * H) + np.where((k // 300) % 2 == 0, 1.0, -0.5)
+
+
+def plant(u: np.ndarray, tau: float, force, x0: float = 0.1, v0: float = 0.0):
+    """Positions at the samples k h of m x'' = Kf u(t - tau) - force(t), u held over each
+    period from k h on; force piecewise constant per period (the value at its start).
+    Each period splits where the delayed current changes; each piece is exact."""
+    whole, fraction = math.floor(tau / H + 1e-9), tau - math.floor(tau / H + 1e-9) * H
+    x, v = x0, v0
+    out = []
+    for k in range(len(u)):
+        out.append(x)
+        pieces = ((fraction, k - whole - 1), (H - fraction, k - whole))
+        for length, index in pieces:
+            if length <= 0.0:
+                continue
+            current = u[index] if index >= 0 else 0.0
+            a = (KF * current - force(k * H)) / MASS
+            x += v * length + 0.5 * a * length * length
+            v += a * length
+    return np.array(out), v
+
+
+@pytest.mark.parametrize('order', [1, 2])
+def test_riccati_solution_equals_scipy(order):
+    obs = observer(order)
+    a = np.array(obs.transition)
+    n = a.shape[0]
+    c = np.zeros((n, 1))
+    c[0, 0] = 1.0
+    # the module's process noise, rebuilt here
+    force_path = np.array([H * H / (2 * MASS), H / MASS] + [0.0] * (n - 2))
+    if order == 1:
+        dist_path = np.array([-H ** 3 / (6 * MASS), -H * H / (2 * MASS), H])
+    else:
+        dist_path = np.array([-H ** 4 / (24 * MASS), -H ** 3 / (6 * MASS), H * H / 2, H])
+    q = (NOISE['force_noise'] ** 2 * np.outer(force_path, force_path)
+         + (NOISE['disturbance_noise'] / H) ** 2 * np.outer(dist_path, dist_path))
+    r = np.array([[NOISE['measurement_noise'] ** 2]])
+    expected = scipy.linalg.solve_discrete_are(a.T, c, q, r)
+    got = np.array(obs.covariance)
+    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-30)
+    gain = expected[:, 0] / (expected[0, 0] + r[0, 0])
+    np.testing.assert_allclose(obs.gain, gain, rtol=1e-6)
+
+
+def test_riccati_fixed_point_in_plain_python():
+    a = [[1.0, H, -H * H / 60.0], [0.0, 1.0, -H / 30.0], [0.0, 0.0, 1.0]]
+    q = [[1e-16, 0.0, 0.0], [0.0, 1e-12, 0.0], [0.0, 0.0, 1e-2]]
+    p = np.array(solve_dare_filter(a, [1.0, 0.0, 0.0], q, 1e-14))
+    an, c = np.array(a), np.array([[1.0, 0.0, 0.0]])
+    s = c @ p @ c.T + 1e-14
+    rhs = an @ p @ an.T + np.array(q) - an @ p @ c.T @ np.linalg.inv(s) @ c @ p @ an.T
+    np.testing.assert_allclose(p, rhs, rtol=1e-8, atol=1e-24)
+
+
+@pytest.mark.parametrize('order', [1, 2])
+def test_error_follows_the_error_matrix(order):
+    """On the exact (delayed) model with a constant force, e(k+1) = A (I - K C) e(k)."""
+    n = 2000
+    u = currents(n)
+    force = 7.0
+    # the error of the prediction at k=1 onwards against the independent plant:
+    obs2 = observer(order)
+    obs2.reset(0.1, 0.0)
+    m = np.array(obs2.error_matrix())
+    e = np.zeros(m.shape[0])
+    e[2] = force  # the unknown force is the initial disturbance error
+    state_errors = []
+    xs, vs = simulate_states(u, TAU, force)
+    for k in range(n):
+        est = obs2._state  # x^(k|k-1)
+        state_errors.append([xs[k] - est[0], vs[k] - est[1], force - est[2]])
+        obs2.advance(xs[k], u[k - 1] if k >= 1 else 0.0)
+    state_errors = np.array(state_errors)
+    predicted = [e[:3].copy()]
+    for _ in range(n - 1):
+        e = m @ e
+        predicted.append(e[:3].copy())
+    np.testing.assert_allclose(state_errors[:, 0], np.array(predicted)[:, 0], atol=1e-12)
+    np.testing.assert_allclose(state_errors[:, 2], np.array(predicted)[:, 2],
+                               atol=1e-6 * force)
+    assert abs(state_errors[-1, 2]) < 1e-6 * force
+    assert abs(state_errors[-1, 1]) < 1e-9
+
+
+def simulate_states(u: np.ndarray, tau: float, force: float):
+    """Positions and velocities at the samples of the independent delayed plant."""
+    xs, vs = [], []
+    positions, _ = plant(u, tau, lambda t: force)
+    # velocities: the same integration, read off per sample
+    whole, fraction = math.floor(tau / H + 1e-9), tau - math.floor(tau / H + 1e-9) * H
+    x, v = 0.1, 0.0
+    for k in range(len(u)):
+        xs.append(x)
+        vs.append(v)
+        for length, index in ((fraction, k - whole - 1), (H - fraction, k - whole)):
+            if length <= 0.0:
+                continue
+            a = (KF * (u[index] if index >= 0 else 0.0) - force) / MASS
+            x += v * length + 0.5 * a * length * length
+            v += a * length
+    np.testing.assert_allclose(xs, positions, atol=1e-15)
+    return np.array(xs), np.array(vs)
+
+
+def test_converges_on_the_delayed_plant_and_estimates_the_force():
+    obs = observer()
+    n = 4000
+    u = currents(n)
+    force = -5.0
+    xs, vs = simulate_states(u, TAU, force)
+    obs.reset(xs[0])
+    for k in range(n - 1):
+        obs.advance(xs[k], u[k - 1] if k >= 1 else 0.0)
+    x, v, d = obs.estimate_values(xs[n - 1])
+    assert x == pytest.approx(xs[n - 1], abs=1e-12)
+    assert v == pytest.approx(vs[n - 1], abs=1e-8)
+    assert d == pytest.approx(force, rel=1e-6)
+
+
+def test_a_model_without_the_delay_is_biased_on_the_delayed_plant():
+    """The same filter believing one period: its force estimate is off while the current
+    varies (what the as-built rig does to the seed's observers)."""
+    n = 4000
+    u = currents(n)
+    xs, vs = simulate_states(u, TAU, 0.0)
+    good, wrong = observer(), observer(tau=H)
+    worst = {id(good): 0.0, id(wrong): 0.0}
+    for k in range(n - 1):
+        for obs in (good, wrong):
+            if k == 0:
+                obs.reset(xs[0])
+            if k > 2000:
+                worst[id(obs)] = max(worst[id(obs)], abs(obs.estimate_values(xs[k])[1] - vs[k]))
+            obs.advance(xs[k], u[k - 1] if k >= 1 else 0.0)
+    assert worst[id(good)] < 1e-9
+    assert worst[id(wrong)] > 1e-4
+
+
+def test_prediction_carries_the_state_to_the_delay():
+    """With predict, the estimate is the true state tau after the sample (the currents
+    then acting are all known when received is 0)."""
+    n = 3000
+    u = currents(n)
+    pred = observer(tau=TAU, received=0, predict=True)
+    xs, vs = simulate_states(u, TAU, 3.0)
+    pred.reset(xs[0])
+    for k in range(n - 3):
+        pred.advance(xs[k], u[k])
+    k = n - 3
+    x, v, _ = pred.estimate_values(xs[k])
+    # the truth at k h + tau: integrate on from sample k
+    whole = math.floor(TAU / H + 1e-9)
+    fraction = TAU - whole * H
+    xt, vt = xs[k + whole], vs[k + whole]
+    a = (KF * u[k - 1] - 3.0) / MASS  # the current that drives the first fraction
+    xt += vt * fraction + 0.5 * a * fraction ** 2
+    vt += a * fraction
+    assert x == pytest.approx(xt, abs=1e-11)
+    assert v == pytest.approx(vt, abs=1e-7)
+
+
+def test_coast_is_the_model_without_a_measurement():
+    obs = observer()
+    obs.reset(0.2, 0.01)
+    other = observer()
+    other.reset(0.2, 0.01)
+    obs.coast(1.0, 5)
+    for _ in range(5):
+        other._state = other._carry(other._state, *other._take(1.0))
+    assert obs._state == other._state
+
+
+def test_config_selects_and_checks_the_kalman_filter():
+    config = dataclasses.replace(ServoConfig(), velocity_estimator='kalman',
+                                 output_delay_periods=1, kalman_input_delay=TAU)
+    estimator = make_estimator(config)
+    assert isinstance(estimator, KalmanObserver)
+    assert estimator.describe()['kind'] == 'kalman'
+    with pytest.raises(ParameterError, match='kalman_input_delay'):
+        make_estimator(dataclasses.replace(config, kalman_input_delay=1e-5))
+    with pytest.raises(ParameterError, match='kalman_disturbance_order'):
+        _build({'kalman_disturbance_order': 3})
+    with pytest.raises(ParameterError, match='position_feedback'):
+        _build({'position_feedback': 'predicted'})
+
+
+def _build(values: dict):
+    from ywagon_common.parameters import build_config
+    return build_config(ServoConfig, values)
+
+
+def test_time_varying_filter_stays_at_the_steady_state_without_current_changes():
+    """gain_uncertainty > 0: the Riccati step from the steady state is its fixed point
+    while the current holds, and a current change opens the disturbance gain."""
+    obs = observer(gain_uncertainty=0.3)
+    steady = obs.gain
+    obs.reset(0.1)
+    for _ in range(5):
+        obs.advance(0.1, 0.0)
+    np.testing.assert_allclose(obs.gain, steady, rtol=1e-9)
+    for current in (0.0, 5.0, 10.0, 10.0):
+        obs.advance(0.1, current)
+    assert abs(obs.gain[2]) > abs(steady[2])
