@@ -382,6 +382,7 @@ class ServoController:
         self._int_c = self._h ** 3 / 6.0 * config.force_constant / config.mass
         self._half_h2 = 0.5 * self._h * self._h
         self._delay = config.output_delay_periods
+        self._position_feedback_estimated = config.position_feedback == 'estimated'
         self._apply_writable(config)
         self._queue: list[_PlannedMove] = []
         self._move: _PlannedMove | None = None
@@ -609,7 +610,7 @@ class ServoController:
         p_ref, v_ref, a_ref, j_ref = self._reference(step)
         self._watch_counter(encoder_ticks, p_ref)
         estimated_position, estimated_velocity, disturbance = self._estimate(measured)
-        e_p = measured - p_ref
+        e_p = (estimated_position if self._position_feedback_estimated else measured) - p_ref
         e_v = estimated_velocity - v_ref
         i_acc, i_fric, i_cog = self._feedforward(p_ref, v_ref, a_ref, j_ref)
         i_ff = i_acc + i_fric + i_cog
