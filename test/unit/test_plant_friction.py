@@ -14,7 +14,7 @@ import pytest
 
 from plant_support import KF, PERIOD
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import BREAKAWAY, CableChain, chain_level, friction_coefficients, \
+from ywagon_plant.forces import CableChain, chain_level, friction_coefficients, \
     sliding_friction, sliding_law
 from ywagon_plant.plant_model import WagonPlant
 
@@ -139,7 +139,7 @@ def test_cable_chain_levels_are_gaussian_bumps_per_direction():
 def test_cable_chain_adds_to_eq_4_13_and_vanishes_at_standstill():
     """The smooth law with chain levels: (C + C_chain) tanh(v / v_s) + D v, zero at v = 0."""
     law = sliding_law(friction_coefficients(PlantConfig()), 1.5, 2.5, 0.0)
-    assert law[BREAKAWAY] == 0.0
+    assert law.breakaway == 0.0
     assert sliding_friction(0.0, 1.0, law) == 0.0 and sliding_friction(0.0, -1.0, law) == 0.0
     for v in (0.001, 0.01, 0.5, 2.0):
         assert sliding_friction(v, 1.0, law) == pytest.approx(

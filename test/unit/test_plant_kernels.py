@@ -1,6 +1,6 @@
 """The plant's numba kernels give the results of their Python source (``.py_func``), bit for bit.
 
-The compiled kernels (ywagon_plant.plant_model, ywagon_plant.forces) are run next to
+The compiled kernels (ywagon_plant.kernels, ywagon_plant.forces) are run next to
 their pure-Python source, with every compiled function they call swapped for its source
 too, on the inputs of closed- and open-loop runs of each rig and sub-model and on
 hypothesis-generated arguments of the force laws.
@@ -17,7 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tpsys_host.rigs import RIGS, load_rig, rig_file
-from ywagon_plant import forces, plant_model
+from ywagon_plant import forces, kernels, plant_model
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.forces import HarmonicSeries, chain_level, friction_coefficients, \
     harmonic_series, sliding_friction, sliding_law
@@ -26,7 +26,7 @@ from ywagon_plant.plant_model import FaultKind, WagonPlant
 #: The compiled functions of each module, by name.
 COMPILED = {module: [name for name, value in vars(module).items()
                      if hasattr(value, 'py_func') and value.__module__ == module.__name__]
-            for module in (forces, plant_model)}
+            for module in (forces, kernels)}
 
 SUB_MODELS = {
     'payload': {'payload_mass': 10.0},
@@ -50,15 +50,15 @@ def bits(value) -> bytes:
 
 
 def recorded_kernel_calls(config: PlantConfig, monkeypatch, steps: int = 1500) -> list[tuple]:
-    """The arguments of every _advance_period call of an open-loop run with stops and faults."""
-    calls, kernel = [], plant_model._advance_period
+    """The arguments of every advance_period call of an open-loop run with stops and faults."""
+    calls, kernel = [], kernels.advance_period
 
     def recording(state, drive, model, contact, force):
         calls.append((state.copy(), drive.copy(), model.copy(), contact, force))
-        kernel(state, drive, model, contact, force)
+        return kernel(state, drive, model, contact, force)
 
     with monkeypatch.context() as patch:
-        patch.setattr(plant_model, '_advance_period', recording)
+        patch.setattr(plant_model, 'advance_period', recording)
         plant = WagonPlant(config)
         if config.air_bearings:
             plant.schedule_fault(300, FaultKind.AIR_PRESSURE_LOSS)
@@ -73,7 +73,7 @@ def recorded_kernel_calls(config: PlantConfig, monkeypatch, steps: int = 1500) -
 @pytest.mark.parametrize('rig', RIGS)
 @pytest.mark.parametrize('sub_model', [None, *SUB_MODELS])
 def test_period_kernel_equals_its_python_source(rig, sub_model, monkeypatch):
-    """_advance_period: compiled and Python give the same state bytes on a run's inputs."""
+    """advance_period: compiled and Python give the same state bytes on a run's inputs."""
     config = load_rig(rig_file(rig)).plant
     if sub_model is not None:
         config = replace(config, **SUB_MODELS[sub_model])
@@ -81,15 +81,15 @@ def test_period_kernel_equals_its_python_source(rig, sub_model, monkeypatch):
     compiled = []
     for state, drive, model, contact, force in calls:
         state = state.copy()
-        plant_model._advance_period(state, drive, model, contact, force)
+        kernels.advance_period(state, drive, model, contact, force)
         compiled.append(state)
     for name in COMPILED[forces]:
-        monkeypatch.setattr(plant_model, name, getattr(forces, name).py_func)
-    for name in COMPILED[plant_model]:
-        monkeypatch.setattr(plant_model, name, getattr(plant_model, name).py_func)
+        monkeypatch.setattr(kernels, name, getattr(forces, name).py_func)
+    for name in COMPILED[kernels]:
+        monkeypatch.setattr(kernels, name, getattr(kernels, name).py_func)
     for index in range(0, len(calls), 3):  # every third period: the source is slow
         state, drive, model, contact, force = calls[index]
-        plant_model._advance_period(state, drive, model, contact, force)
+        kernels.advance_period(state, drive, model, contact, force)
         assert state.tobytes() == compiled[index].tobytes(), index
 
 

@@ -19,7 +19,7 @@ from scipy.optimize import brentq
 
 from tpsys_host.rigs import load_rig, rig_file
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import BREAKAWAY, HarmonicSeries, MotorForce, cogging, \
+from ywagon_plant.forces import HarmonicSeries, MotorForce, cogging, \
     friction_coefficients, sliding_friction, sliding_law
 from ywagon_plant.plant_model import LatchedInputs, WagonPlant
 
@@ -322,7 +322,7 @@ def test_smooth_friction_never_sticks():
 def test_smooth_friction_is_zero_at_standstill():
     """The smooth law gives no friction at v = 0 in either direction and never sticks."""
     law = sliding_law(friction_coefficients(AIR_NO_COGGING), 0.0, 0.0, 0.0)
-    assert law[BREAKAWAY] == 0.0
+    assert law.breakaway == 0.0
     assert sliding_friction(0.0, 1.0, law) == 0.0
     assert sliding_friction(0.0, -1.0, law) == 0.0
     assert WagonPlant(AIR_NO_COGGING).update(0.0).friction_force == 0.0

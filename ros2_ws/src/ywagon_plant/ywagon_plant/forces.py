@@ -6,8 +6,8 @@ m x'' = Kf i - F_fric(x') - F_cog(x) - F_dis, so friction is positive for v > 0.
 
 A friction law is prepared once per sample period (``sliding_law``): the slowly varying
 parts, the cable chain's position dependence and the contact friction of touched-down
-air pads, are folded into a tuple of coefficients that ``sliding_friction(v, direction,
-law)`` evaluates at every sub-step.  The laws the integrator calls per sub-step are
+air pads, are folded into a ``FrictionLaw`` that ``sliding_friction(v, direction, law)``
+evaluates at every sub-step.  The laws the integrator calls per sub-step are
 numba-compiled (``njit``, no fastmath: the same IEEE results as the Python source, which
 stays available as ``.py_func``).
 """
@@ -15,6 +15,8 @@ stays available as ``.py_func``).
 from __future__ import annotations
 
 import math
+from enum import IntEnum, auto
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -121,41 +123,74 @@ def chain_level(position: float, bumps: np.ndarray, inverse_width: float) -> flo
     return total
 
 
+class Layout(IntEnum):
+    """Base of a packed float array's layout: the members index it from 0, as listed."""
+
+    @staticmethod
+    def _generate_next_value_(name, start, count, last_values):
+        return count
+
+
 # Friction laws.  A rig's law is a row of coefficients (``friction_coefficients``); the
 # period's law (``sliding_law``) folds in the cable chain and the pad contact, and
 # ``sliding_friction`` evaluates it at every sub-step.
 
-#: friction_coefficients: index of each coefficient.
-MODEL, BREAKAWAY, COULOMB_POSITIVE, COULOMB_NEGATIVE, VISCOUS_POSITIVE, VISCOUS_NEGATIVE, \
-    INVERSE_SMOOTHING_VELOCITY, INVERSE_STRIBECK_VELOCITY = range(8)
-#: The coefficients' MODEL.
-SMOOTH_MODEL, STICK_SLIP_MODEL = 0.0, 1.0
 
-#: The law's kinds (its first element).
-SMOOTH, SMOOTH_ON_PADS, STICK_SLIP, STICK_SLIP_WITH_CHAIN = 0.0, 1.0, 2.0, 3.0
+class Coefficient(Layout):
+    """The row of ``friction_coefficients``."""
 
-#: (kind, breakaway N, C+ N, C- N, D+ N s/m, D- N s/m, contact N, chain+ N, chain- N,
-#: 1 / v_s s/m, 1 / v_str s/m): one period's friction law; breakaway 0: never sticks.
-FrictionLaw = tuple[float, float, float, float, float, float, float, float, float, float, float]
+    STICK_SLIP = auto()                  # 1 for the 'stick_slip' model, 0 for 'smooth'
+    BREAKAWAY = auto()                   # F_s, N (0: never sticks)
+    COULOMB_POSITIVE = auto()            # C+, N
+    COULOMB_NEGATIVE = auto()            # C-, N
+    VISCOUS_POSITIVE = auto()            # D+, N s/m
+    VISCOUS_NEGATIVE = auto()            # D-, N s/m
+    INVERSE_SMOOTHING_VELOCITY = auto()  # 1 / v_s, s/m
+    INVERSE_STRIBECK_VELOCITY = auto()   # 1 / v_str, s/m
+
+
+class FrictionKind(IntEnum):
+    """The form of a period's friction law (see sliding_friction)."""
+
+    SMOOTH = 0
+    SMOOTH_ON_PADS = 1
+    STICK_SLIP = 2
+    STICK_SLIP_WITH_CHAIN = 3
+
+
+class FrictionLaw(NamedTuple):
+    """One period's friction law (N, s/m); breakaway 0: the wagon never sticks."""
+
+    kind: FrictionKind
+    breakaway: float
+    coulomb_positive: float
+    coulomb_negative: float
+    viscous_positive: float
+    viscous_negative: float
+    contact: float
+    chain_positive: float
+    chain_negative: float
+    inverse_smoothing_velocity: float
+    inverse_stribeck_velocity: float
 
 
 def friction_coefficients(config: PlantConfig) -> np.ndarray:
-    """The rig's friction law (config.friction_model) as coefficients, indexed as above.
+    """The rig's friction law (config.friction_model) as a Coefficient row.
 
     'smooth': air bearings with cable chain (Eq. 4.13), no stiction, a smooth fall to
     zero.  'stick_slip': ball bearings (Sec. 4.3.1), breakaway, Stribeck fall to
     Coulomb, viscous part.
     """
     stick_slip = config.friction_model == 'stick_slip'
-    coefficients = np.empty(8)
-    coefficients[MODEL] = STICK_SLIP_MODEL if stick_slip else SMOOTH_MODEL
-    coefficients[BREAKAWAY] = config.friction_breakaway if stick_slip else 0.0
-    coefficients[COULOMB_POSITIVE] = config.friction_coulomb_positive
-    coefficients[COULOMB_NEGATIVE] = config.friction_coulomb_negative
-    coefficients[VISCOUS_POSITIVE] = config.friction_viscous_positive
-    coefficients[VISCOUS_NEGATIVE] = config.friction_viscous_negative
-    coefficients[INVERSE_SMOOTHING_VELOCITY] = 1.0 / config.friction_smoothing_velocity
-    coefficients[INVERSE_STRIBECK_VELOCITY] = 1.0 / config.friction_stribeck_velocity
+    coefficients = np.empty(len(Coefficient))
+    coefficients[Coefficient.STICK_SLIP] = 1.0 if stick_slip else 0.0
+    coefficients[Coefficient.BREAKAWAY] = config.friction_breakaway if stick_slip else 0.0
+    coefficients[Coefficient.COULOMB_POSITIVE] = config.friction_coulomb_positive
+    coefficients[Coefficient.COULOMB_NEGATIVE] = config.friction_coulomb_negative
+    coefficients[Coefficient.VISCOUS_POSITIVE] = config.friction_viscous_positive
+    coefficients[Coefficient.VISCOUS_NEGATIVE] = config.friction_viscous_negative
+    coefficients[Coefficient.INVERSE_SMOOTHING_VELOCITY] = 1.0 / config.friction_smoothing_velocity
+    coefficients[Coefficient.INVERSE_STRIBECK_VELOCITY] = 1.0 / config.friction_stribeck_velocity
     return coefficients
 
 
@@ -168,18 +203,20 @@ def sliding_law(coefficients: np.ndarray, chain_positive: float, chain_negative:
     friction of touched-down air pads (N), with Karnopp sticking at breakaway F_c;
     ignored by ball bearings, which are always in contact and stick at F_s.
     """
-    c_pos, c_neg = coefficients[COULOMB_POSITIVE], coefficients[COULOMB_NEGATIVE]
-    d_pos, d_neg = coefficients[VISCOUS_POSITIVE], coefficients[VISCOUS_NEGATIVE]
-    inverse_v_s = coefficients[INVERSE_SMOOTHING_VELOCITY]
-    inverse_v_str = coefficients[INVERSE_STRIBECK_VELOCITY]
-    if coefficients[MODEL] == SMOOTH_MODEL:
-        kind = SMOOTH if contact == 0.0 else SMOOTH_ON_PADS
-        return (kind, contact, c_pos + chain_positive, c_neg + chain_negative, d_pos, d_neg,
-                contact, 0.0, 0.0, inverse_v_s, inverse_v_str)
-    kind = STICK_SLIP if chain_positive == 0.0 and chain_negative == 0.0 \
-        else STICK_SLIP_WITH_CHAIN
-    return (kind, coefficients[BREAKAWAY], c_pos, c_neg, d_pos, d_neg, 0.0, chain_positive,
-            chain_negative, inverse_v_s, inverse_v_str)
+    c_pos = coefficients[Coefficient.COULOMB_POSITIVE]
+    c_neg = coefficients[Coefficient.COULOMB_NEGATIVE]
+    d_pos = coefficients[Coefficient.VISCOUS_POSITIVE]
+    d_neg = coefficients[Coefficient.VISCOUS_NEGATIVE]
+    inverse_v_s = coefficients[Coefficient.INVERSE_SMOOTHING_VELOCITY]
+    inverse_v_str = coefficients[Coefficient.INVERSE_STRIBECK_VELOCITY]
+    if coefficients[Coefficient.STICK_SLIP] == 0.0:
+        kind = FrictionKind.SMOOTH if contact == 0.0 else FrictionKind.SMOOTH_ON_PADS
+        return FrictionLaw(kind, contact, c_pos + chain_positive, c_neg + chain_negative,
+                           d_pos, d_neg, contact, 0.0, 0.0, inverse_v_s, inverse_v_str)
+    kind = FrictionKind.STICK_SLIP if chain_positive == 0.0 and chain_negative == 0.0 \
+        else FrictionKind.STICK_SLIP_WITH_CHAIN
+    return FrictionLaw(kind, coefficients[Coefficient.BREAKAWAY], c_pos, c_neg, d_pos, d_neg,
+                       0.0, chain_positive, chain_negative, inverse_v_s, inverse_v_str)
 
 
 @njit(cache=True)
@@ -193,12 +230,12 @@ def sliding_friction(velocity: float, direction: float, law: FrictionLaw) -> flo
     """
     kind, breakaway, c_pos, c_neg, d_pos, d_neg, contact, chain_positive, chain_negative, \
         inverse_v_s, inverse_v_str = law
-    if kind == SMOOTH:
+    if kind == FrictionKind.SMOOTH:
         if velocity >= 0.0:
             return c_pos * math.tanh(velocity * inverse_v_s) + d_pos * velocity
         return c_neg * math.tanh(velocity * inverse_v_s) + d_neg * velocity
     positive = velocity > 0.0 or (velocity == 0.0 and direction > 0.0)
-    if kind == SMOOTH_ON_PADS:
+    if kind == FrictionKind.SMOOTH_ON_PADS:
         if positive:
             return contact + c_pos * math.tanh(velocity * inverse_v_s) + d_pos * velocity
         return -contact + c_neg * math.tanh(velocity * inverse_v_s) + d_neg * velocity
@@ -208,7 +245,7 @@ def sliding_friction(velocity: float, direction: float, law: FrictionLaw) -> flo
         force = c_pos + (breakaway - c_pos) * stribeck + d_pos * velocity
     else:
         force = -(c_neg + (breakaway - c_neg) * stribeck) + d_neg * velocity
-    if kind == STICK_SLIP:
+    if kind == FrictionKind.STICK_SLIP:
         return force
     chain = chain_positive if velocity >= 0.0 else chain_negative
     return force + chain * math.tanh(velocity * inverse_v_s)

@@ -21,8 +21,8 @@ sub-step, so it cannot chatter: a stuck wagon needs more than the breakaway forc
 move, a sliding one must come to rest to stick.  Within a sliding sub-step no stage
 velocity may pass zero against the motion (Coulomb friction cannot push back).
 
-Two kernels integrate the sub-steps.  The rigid one (the wagon alone) runs whenever no
-coupled body is modelled; the coupled one adds a flexible payload on the wagon and a
+The sub-steps run in numba kernels (ywagon_plant.kernels).  They step the wagon alone
+whenever no coupled body is modelled, else with a flexible payload on the wagon and a
 moving frame (mass on a spring-damper, or a prescribed motion).  Coordinates: x is the
 wagon against the frame (what the scale measures, and what the friction and cogging
 see), q the payload against the wagon, s the frame against the floor.  With F the
@@ -55,17 +55,14 @@ from functools import cached_property
 from enum import IntEnum
 from typing import NamedTuple
 
-import numpy as np
-from numba import njit, typeof
-from numba.core.dispatcher import Dispatcher
-
 from ywagon_plant.air_supply import AirSupply
 from ywagon_plant.amplifier import Amplifier
 from ywagon_plant.bearings import WagonYaw
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.disturbances import Disturbances
-from ywagon_plant.forces import BREAKAWAY, CableChain, MotorForce, chain_level, cogging, \
-    force_ripple, friction_coefficients, harmonic_series, sliding_friction, sliding_law
+from ywagon_plant.forces import MotorForce, cogging, force_ripple
+from ywagon_plant.kernels import FORCE_COLUMNS, FRAME_COLUMNS, State, advance_period, \
+    drive_array, entry_point, initial_state, model_array
 from ywagon_plant.noise import GaussianNoise
 
 
@@ -160,26 +157,6 @@ def _sub_step_triples(samples: list[float]) -> list[tuple[float, float, float]]:
     return list(zip(samples[0:-1:2], samples[1::2], samples[2::2]))
 
 
-@njit(cache=True)
-def _settle(x: float, v: float, x_new: float, v_new: float, direction: float,
-            applied: float, breakaway: float, half_dt: float) -> tuple[float, float, float, bool]:
-    """Karnopp at the end of a sliding sub-step (of 2 half_dt) in the stick band or past v = 0.
-
-    Returns (x, v, direction, stuck): stuck when the force needed to hold the wagon is
-    within breakaway, at rest where a constant deceleration over the sub-step brings v
-    to zero (inside the step if v crossed zero, a little beyond it if v only entered
-    the band), so the rest position does not depend on the sub-step; else the direction
-    turns if the velocity changed sign.
-    """
-    if -breakaway <= applied <= breakaway:
-        if (v - v_new) * direction > 0.0:
-            x_new = x + half_dt * v * v / (v - v_new)
-        return x_new, 0.0, direction, True
-    if v_new * direction < 0.0:
-        direction = -direction
-    return x_new, v_new, direction, False
-
-
 class WagonPlant:
     """Fixed-step emulation of one axis; deterministic for a given command sequence."""
 
@@ -205,18 +182,13 @@ class WagonPlant:
         self._resolution = config.encoder_resolution
         self._current_noise = GaussianNoise(config.current_noise, config.noise_seed, 'current')
         self._encoder_noise = GaussianNoise(config.encoder_noise, config.noise_seed, 'encoder')
-        # kernel arrays (see "kernels" below)
-        self._model = self._kernel_model(config)
-        self._drive = np.zeros((sum(s.substeps for s in self._segments), FRAME_END + 1))
-        self._drive[:, DT] = [s.dt for s in self._segments for _ in range(s.substeps)]
-        self._state = np.zeros(ANCHOR + 1)
-        self._state[X] = self._state[ANCHOR] = config.initial_position
-        self._state[DIRECTION] = 1.0
-        self._state[STUCK] = sliding_law(self._model[FRICTION_COEFFICIENTS:TABLES],
-                                         0.0, 0.0, 0.0)[BREAKAWAY] > 0.0
-        self._state[COGGING] = self._cogging.value(config.initial_position)
-        self._advance_period = _entry_point(_advance_period, self._state, self._drive,
-                                            self._model, 0.0, 0.0)
+        # the kernel's arrays (ywagon_plant.kernels)
+        self._model = model_array(config, self._cogging, self._constant_drive,
+                                  self._disturbances.has_frame_motion)
+        self._drive = drive_array([s.dt for s in self._segments for _ in range(s.substeps)])
+        self._state = initial_state(config.initial_position, self._model)
+        self._advance_period = entry_point(advance_period, self._state, self._drive,
+                                           self._model, 0.0, 0.0)
         self._step = 0
         # the references of the last periods, newest last: the period's new one is
         # whole delay periods old, the one before it holds until the rest has passed
@@ -234,46 +206,9 @@ class WagonPlant:
         self._held_ticks: int | None = None
         self._lost_ticks = 0
         self._encoder_offset = 0.0 if self._yaw is None else self._yaw.encoder_offset  # m
-        self._enter_instant(config.initial_position, 0.0, 0.0, 0.0, float(self._state[COGGING]),
-                            0.0, 0.0, bool(self._state[STUCK]))
-
-    def _kernel_model(self, config: PlantConfig) -> np.ndarray:
-        """The kernels' constants; coupling: payload spring (k_p, c_p), frame mount (k_f, c_f)."""
-        chain = CableChain(config)
-        if not chain:
-            chain.positive, chain.negative = chain.positive[:0], chain.negative[:0]
-        has_payload = config.payload_mass > 0.0
-        payload, wagon = config.payload_mass, config.mass - config.payload_mass
-        reduced = wagon * payload / config.mass
-        omega = 2.0 * math.pi * config.payload_frequency
-        frame = config.frame_mass
-        model = np.zeros(TABLES)
-        model[INVERSE_MASS] = 1.0 / config.mass
-        model[STICK_VELOCITY] = config.friction_stick_velocity
-        model[END_STOP_MIN], model[END_STOP_MAX] = config.end_stop_min, config.end_stop_max
-        model[CONSTANT_DRIVE] = self._constant_drive
-        model[COUPLED] = (has_payload or frame > 0.0 or self._disturbances.has_frame_motion)
-        model[HAS_PAYLOAD] = has_payload
-        model[INVERSE_WAGON_MASS] = 1.0 / wagon
-        model[INVERSE_PAYLOAD_MASS] = 1.0 / payload if payload > 0.0 else 0.0
-        model[PAYLOAD_STIFFNESS] = reduced * omega * omega
-        model[PAYLOAD_DAMPING] = 2.0 * config.payload_damping_ratio * reduced * omega
-        model[INVERSE_FRAME_MASS] = 1.0 / frame if frame > 0.0 else 0.0
-        model[FRAME_STIFFNESS] = config.frame_stiffness if frame > 0.0 else 0.0
-        model[FRAME_DAMPING] = (2.0 * config.frame_damping_ratio
-                                * math.sqrt(config.frame_stiffness * frame))
-        model[CHAIN_INVERSE_WIDTH] = chain.inverse_width
-        model[COGGING_TERMS] = len(self._cogging.terms)
-        model[CHAIN_POSITIVE_BUMPS] = len(chain.positive)
-        model[CHAIN_NEGATIVE_BUMPS] = len(chain.negative)
-        if config.friction_model == 'stick_slip' and config.friction_presliding_distance > 0.0:
-            stiffness = config.friction_breakaway / config.friction_presliding_distance
-            model[PRESLIDING_STIFFNESS] = stiffness
-            model[PRESLIDING_DAMPING] = (2.0 * config.friction_presliding_damping_ratio
-                                         * math.sqrt(stiffness * config.mass))
-        model[FRICTION_COEFFICIENTS:TABLES] = friction_coefficients(config)
-        return np.concatenate((model, self._cogging.terms.ravel(), chain.positive.ravel(),
-                               chain.negative.ravel()))
+        self._enter_instant(config.initial_position, 0.0, 0.0, 0.0,
+                            float(self._state[State.COGGING]), 0.0, 0.0,
+                            bool(self._state[State.STUCK]))
 
     # --------------------------------------------------------------- read-out
     @property
@@ -363,14 +298,15 @@ class WagonPlant:
                 self._active.add(kind)
             else:
                 self._active.discard(kind)
-            if kind is FaultKind.AIR_PRESSURE_LOSS:
-                self._air.supply_on = not inject
+            if kind is FaultKind.AIR_PRESSURE_LOSS and self._air is not None:
+                self._air.supply_on = not inject  # (schedule_fault refuses it without air)
             self._output_disabled = (FaultKind.AMPLIFIER_DISABLED in self._active
                                      or self._watchdog_tripped)
             self._signal_lost = FaultKind.ENCODER_SIGNAL_LOST in self._active
             if not holding and self._active & _ENCODER_FAULTS:
                 self._held_ticks = self._scale_count + self._lost_ticks
-            elif holding and not self._active & _ENCODER_FAULTS:
+            elif holding and not self._active & _ENCODER_FAULTS \
+                    and self._held_ticks is not None:
                 self._lost_ticks = self._held_ticks - self._scale_count
                 self._held_ticks = None
 
@@ -416,15 +352,15 @@ class WagonPlant:
             self._fill_drive(reference, held, output_on)
         if self._yaw is not None:
             self._encoder_offset = self._yaw.encoder_offset
-        self._advance_period(self._state, self._drive, self._model,
-                             0.0 if self._air is None else self._air.advance(), force)
+        position, velocity, friction_force, cogging_force, payload_displacement, \
+            frame_displacement, stuck = self._advance_period(
+                self._state, self._drive, self._model,
+                0.0 if self._air is None else self._air.advance(), force)
         self._step += 1
-        position, velocity, _, stuck, friction_force, payload_displacement, _, \
-            frame_displacement, _, cogging_force, _ = self._state.tolist()
         return self._enter_instant(position, velocity,
                                    (velocity - self._truth.velocity) / self._period,
                                    friction_force, cogging_force, payload_displacement,
-                                   frame_displacement, stuck != 0.0)
+                                   frame_displacement, stuck)
 
     def _fill_drive(self, reference: float, held: float, output_on: bool) -> None:
         """The drive rows of the period's sub-steps, segment by segment (held: the
@@ -438,10 +374,9 @@ class WagonPlant:
                                                           output_on, period_start,
                                                           x_start, v_start)
             rows = slice(row, row + segment.substeps)
-            self._drive[rows, DRIVE_START:DRIVE_END + 1] = drive
+            self._drive[rows, FORCE_COLUMNS] = drive
             if self._disturbances.has_frame_motion:
-                self._drive[rows, FRAME_START:FRAME_END + 1] = \
-                    self._frame_drive(segment, period_start)
+                self._drive[rows, FRAME_COLUMNS] = self._frame_drive(segment, period_start)
             if self._yaw is not None:
                 self._yaw.advance(mean_motor_force, segment.substeps * segment.dt)
             row += segment.substeps
@@ -481,289 +416,3 @@ class WagonPlant:
         """(start, midpoint, end) prescribed frame acceleration of each sub-step (m/s^2)."""
         acceleration = self._disturbances.frame_acceleration
         return _sub_step_triples([acceleration(period_start + t) for t in segment.offsets])
-
-
-
-# --------------------------------------------------------------------------- kernels
-# The sub-steps of a period run in numba-compiled kernels (``njit``, no fastmath: the
-# results are the Python source's, bit for bit; ``.py_func`` is that source).  They work
-# on three float arrays, so that a call costs little: the state (in and out), the drive
-# of the period's sub-steps and the rig's constants, indexed by the names below.
-
-#: Kernel state: wagon position, velocity, direction (+1/-1), stuck (1/0), friction
-#: force; payload q, q'; frame s, s'; out: the cogging force at the new position; the
-#: presliding anchor (where a stuck wagon's friction spring is relaxed, m).
-X, V, DIRECTION, STUCK, FRICTION, Q, W, S, U, COGGING, ANCHOR = range(11)
-#: Drive rows, one per sub-step: (start, midpoint, end) drive force (N), the sub-step
-#: (s) and the (start, midpoint, end) prescribed frame acceleration (m/s^2).
-DRIVE_START, DRIVE_MID, DRIVE_END, DT, FRAME_START, FRAME_MID, FRAME_END = range(7)
-#: Model constants; the friction coefficients (forces.friction_coefficients) from
-#: FRICTION on, then the cogging terms, the v > 0 and the v < 0 cable-chain bumps from
-#: TABLES on, as many rows of each as given.
-INVERSE_MASS, STICK_VELOCITY, END_STOP_MIN, END_STOP_MAX, CONSTANT_DRIVE, COUPLED, \
-    HAS_PAYLOAD, INVERSE_WAGON_MASS, INVERSE_PAYLOAD_MASS, PAYLOAD_STIFFNESS, \
-    PAYLOAD_DAMPING, INVERSE_FRAME_MASS, FRAME_STIFFNESS, FRAME_DAMPING, \
-    CHAIN_INVERSE_WIDTH, COGGING_TERMS, CHAIN_POSITIVE_BUMPS, CHAIN_NEGATIVE_BUMPS, \
-    PRESLIDING_STIFFNESS, PRESLIDING_DAMPING, FRICTION_COEFFICIENTS = range(21)
-TABLES = FRICTION_COEFFICIENTS + 8
-
-
-def _entry_point(kernel, *args):
-    """The kernel's machine code for the types of args, to be called past its dispatcher.
-
-    The dispatcher resolves the argument types anew at every call (0.3 us of the
-    period's ~8); a plain function (NUMBA_DISABLE_JIT, a test's stand-in) is returned
-    as it is.
-    """
-    if not isinstance(kernel, Dispatcher):
-        return kernel
-    return kernel.compile(tuple(typeof(arg) for arg in args))
-
-
-@njit(cache=True)
-def _advance_period(state, drive, model, contact, constant_force):
-    """Integrate one sample period in place: friction law, sub-steps, end stops, cogging.
-
-    contact: the pads' contact friction (N); constant_force: the drive of every
-    sub-step when model[CONSTANT_DRIVE] is set (the drive columns are then not read).
-    """
-    terms = int(model[COGGING_TERMS])
-    positive = int(model[CHAIN_POSITIVE_BUMPS])
-    negative = int(model[CHAIN_NEGATIVE_BUMPS])
-    start = TABLES
-    cogging = model[start:start + 3 * terms].reshape((terms, 3))
-    start += 3 * terms
-    positive_bumps = model[start:start + 2 * positive].reshape((positive, 2))
-    start += 2 * positive
-    negative_bumps = model[start:start + 2 * negative].reshape((negative, 2))
-    inverse_width = model[CHAIN_INVERSE_WIDTH]
-    x = state[X]
-    law = sliding_law(model[FRICTION_COEFFICIENTS:TABLES],
-                      chain_level(x, positive_bumps, inverse_width),
-                      chain_level(x, negative_bumps, inverse_width), contact)
-    if model[COUPLED] != 0.0:
-        _integrate_coupled(state, drive, model, constant_force, law, cogging)
-    else:
-        _integrate_rigid(state, drive, model, constant_force, law, cogging)
-    x, v = state[X], state[V]
-    if x < model[END_STOP_MIN]:
-        state[X], state[V] = model[END_STOP_MIN], v if v > 0.0 else 0.0
-    elif x > model[END_STOP_MAX]:
-        state[X], state[V] = model[END_STOP_MAX], v if v < 0.0 else 0.0
-    state[COGGING] = harmonic_series(state[X], cogging)
-
-
-@njit(cache=True)
-def _no_reversal(velocity, direction, sticky):
-    """An RK4 stage velocity (m/s), zero where a sticky law's motion would reverse in it."""
-    return 0.0 if sticky and velocity * direction < 0.0 else velocity
-
-
-@njit(cache=True)
-def _presliding_hold(x, v, anchor, stiffness, damping, breakaway, stuck, direction):
-    """(stuck, direction) after a substep of a presliding contact: the guides let go
-    when their spring force (N) leaves +-breakaway, in its direction."""
-    friction_force = stiffness * (x - anchor) + damping * v
-    if not -breakaway <= friction_force <= breakaway:
-        return False, 1.0 if friction_force > 0.0 else -1.0
-    return stuck, direction
-
-
-@njit(cache=True)
-def _stage_friction(x, v, direction, law, presliding, anchor, stiffness, damping):
-    """Friction at an RK4 stage (N): the sliding law, or while a stuck wagon presslides
-    the spring and damper to its anchor."""
-    if presliding:
-        return stiffness * (x - anchor) + damping * v
-    return sliding_friction(v, direction, law)
-
-
-@njit(cache=True)
-def _integrate_rigid(state, drive, model, constant_force, law, cogging):
-    """RK4 sub-steps of the wagon alone: m x'' = drive - F_fric(x') - F_cog(x)."""
-    inverse_mass = model[INVERSE_MASS]
-    stick_velocity = model[STICK_VELOCITY]
-    constant = model[CONSTANT_DRIVE] != 0.0
-    breakaway = law[BREAKAWAY]
-    sticky = breakaway > 0.0
-    stiffness, damping = model[PRESLIDING_STIFFNESS], model[PRESLIDING_DAMPING]
-    x, v, anchor = state[X], state[V], state[ANCHOR]
-    direction, stuck, friction_force = state[DIRECTION], state[STUCK] != 0.0, state[FRICTION]
-    drive_start = drive_mid = drive_end = constant_force
-    for row in range(drive.shape[0]):
-        dt = drive[row, DT]
-        half_dt, sixth_dt = 0.5 * dt, dt / 6.0
-        if not constant:
-            drive_start, drive_mid, drive_end = \
-                drive[row, DRIVE_START], drive[row, DRIVE_MID], drive[row, DRIVE_END]
-        presliding = stuck and stiffness > 0.0
-        if stuck and not presliding:
-            applied = drive_start - harmonic_series(x, cogging)
-            if -breakaway <= applied <= breakaway:
-                friction_force = applied
-                continue
-            stuck = False
-            direction = 1.0 if applied > 0.0 else -1.0
-        reversal = sticky and not presliding
-        friction_force = _stage_friction(x, v, direction, law, presliding, anchor,
-                                         stiffness, damping)
-        a1 = (drive_start - friction_force - harmonic_series(x, cogging)) * inverse_mass
-        v2 = _no_reversal(v + a1 * half_dt, direction, reversal)
-        x2 = x + v * half_dt
-        a2 = (drive_mid - _stage_friction(x2, v2, direction, law, presliding, anchor,
-                                          stiffness, damping)
-              - harmonic_series(x2, cogging)) * inverse_mass
-        v3 = _no_reversal(v + a2 * half_dt, direction, reversal)
-        x3 = x + v2 * half_dt
-        a3 = (drive_mid - _stage_friction(x3, v3, direction, law, presliding, anchor,
-                                          stiffness, damping)
-              - harmonic_series(x3, cogging)) * inverse_mass
-        v4 = _no_reversal(v + a3 * dt, direction, reversal)
-        x4 = x + v3 * dt
-        a4 = (drive_end - _stage_friction(x4, v4, direction, law, presliding, anchor,
-                                          stiffness, damping)
-              - harmonic_series(x4, cogging)) * inverse_mass
-        x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
-        v_new = v + (a1 + 2.0 * (a2 + a3) + a4) * sixth_dt
-        if presliding:
-            stuck, direction = _presliding_hold(x_new, v_new, anchor, stiffness, damping,
-                                                breakaway, stuck, direction)
-        elif sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
-            applied = drive_end - harmonic_series(x_new, cogging)
-            x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
-                                                     applied, breakaway, half_dt)
-            if stuck:
-                friction_force = applied
-                if stiffness > 0.0:
-                    anchor = x_new - applied / stiffness
-        elif v_new != 0.0:
-            direction = 1.0 if v_new > 0.0 else -1.0
-        x, v = x_new, v_new
-    state[X], state[V], state[ANCHOR] = x, v, anchor
-    state[DIRECTION], state[STUCK], state[FRICTION] = direction, 1.0 if stuck else 0.0, \
-        friction_force
-
-
-@njit(cache=True)
-def _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, cogging):
-    """Friction that keeps the wagon at rest on the frame (N)."""
-    inverse_wagon, inverse_frame = model[INVERSE_WAGON_MASS], model[INVERSE_FRAME_MASS]
-    free = drive_force - harmonic_series(x, cogging)
-    return ((free + model[PAYLOAD_STIFFNESS] * q + model[PAYLOAD_DAMPING] * w) * inverse_wagon
-            + (free + model[FRAME_STIFFNESS] * s + model[FRAME_DAMPING] * u) * inverse_frame
-            - frame_acceleration) * (1.0 / (inverse_wagon + inverse_frame))
-
-
-@njit(cache=True)
-def _rates(drive_force, frame_acceleration, friction, x, q, w, s, u, model, cogging):
-    """(x'', q'', s'') of the coupled bodies for the given friction force."""
-    internal = drive_force - friction - harmonic_series(x, cogging)
-    spring = model[PAYLOAD_STIFFNESS] * q + model[PAYLOAD_DAMPING] * w
-    wagon = (internal + spring) * model[INVERSE_WAGON_MASS]
-    frame = -(internal + model[FRAME_STIFFNESS] * s + model[FRAME_DAMPING] * u) \
-        * model[INVERSE_FRAME_MASS]
-    payload = -spring * model[INVERSE_PAYLOAD_MASS] - wagon if model[HAS_PAYLOAD] != 0.0 \
-        else 0.0
-    return wagon - frame - frame_acceleration, payload, frame
-
-
-@njit(cache=True)
-def _locked(drive_force, frame_acceleration, x, q, w, s, u, model, cogging):
-    """(q'', s'') while the wagon is held at rest on the frame."""
-    held = _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, cogging)
-    _, payload, frame = _rates(drive_force, frame_acceleration, held, x, q, w, s, u, model,
-                               cogging)
-    return payload, frame
-
-
-@njit(cache=True)
-def _integrate_coupled(state, drive, model, constant_force, law, cogging):
-    """RK4 sub-steps of wagon, payload and frame (see the module docstring)."""
-    stick_velocity = model[STICK_VELOCITY]
-    constant = model[CONSTANT_DRIVE] != 0.0
-    breakaway = law[BREAKAWAY]
-    sticky = breakaway > 0.0
-    stiffness, damping = model[PRESLIDING_STIFFNESS], model[PRESLIDING_DAMPING]
-    x, v, anchor = state[X], state[V], state[ANCHOR]
-    q, w, s, u = state[Q], state[W], state[S], state[U]
-    direction, stuck, friction_force = state[DIRECTION], state[STUCK] != 0.0, state[FRICTION]
-    drive_start = drive_mid = drive_end = constant_force
-    for row in range(drive.shape[0]):
-        dt = drive[row, DT]
-        half_dt, sixth_dt = 0.5 * dt, dt / 6.0
-        if not constant:
-            drive_start, drive_mid, drive_end = \
-                drive[row, DRIVE_START], drive[row, DRIVE_MID], drive[row, DRIVE_END]
-        frame_start, frame_mid, frame_end = \
-            drive[row, FRAME_START], drive[row, FRAME_MID], drive[row, FRAME_END]
-        presliding = stuck and stiffness > 0.0
-        if stuck and not presliding:
-            applied = _holding_force(drive_start, frame_start, x, q, w, s, u, model, cogging)
-            if -breakaway <= applied <= breakaway:
-                aq1, as1 = _locked(drive_start, frame_start, x, q, w, s, u, model, cogging)
-                q2, w2, s2, u2 = (q + w * half_dt, w + aq1 * half_dt,
-                                  s + u * half_dt, u + as1 * half_dt)
-                aq2, as2 = _locked(drive_mid, frame_mid, x, q2, w2, s2, u2, model, cogging)
-                q3, w3, s3, u3 = (q + w2 * half_dt, w + aq2 * half_dt,
-                                  s + u2 * half_dt, u + as2 * half_dt)
-                aq3, as3 = _locked(drive_mid, frame_mid, x, q3, w3, s3, u3, model, cogging)
-                q4, w4, s4, u4 = q + w3 * dt, w + aq3 * dt, s + u3 * dt, u + as3 * dt
-                aq4, as4 = _locked(drive_end, frame_end, x, q4, w4, s4, u4, model, cogging)
-                q, w = (q + (w + 2.0 * (w2 + w3) + w4) * sixth_dt,
-                        w + (aq1 + 2.0 * (aq2 + aq3) + aq4) * sixth_dt)
-                s, u = (s + (u + 2.0 * (u2 + u3) + u4) * sixth_dt,
-                        u + (as1 + 2.0 * (as2 + as3) + as4) * sixth_dt)
-                friction_force = applied
-                continue
-            stuck = False
-            direction = 1.0 if applied > 0.0 else -1.0
-        reversal = sticky and not presliding
-        friction_force = _stage_friction(x, v, direction, law, presliding, anchor,
-                                         stiffness, damping)
-        ax1, aq1, as1 = _rates(drive_start, frame_start, friction_force, x, q, w, s, u,
-                               model, cogging)
-        v2 = _no_reversal(v + ax1 * half_dt, direction, reversal)
-        x2, q2, w2, s2, u2 = (x + v * half_dt, q + w * half_dt, w + aq1 * half_dt,
-                              s + u * half_dt, u + as1 * half_dt)
-        ax2, aq2, as2 = _rates(drive_mid, frame_mid,
-                               _stage_friction(x2, v2, direction, law, presliding, anchor,
-                                               stiffness, damping),
-                               x2, q2, w2, s2, u2, model, cogging)
-        v3 = _no_reversal(v + ax2 * half_dt, direction, reversal)
-        x3, q3, w3, s3, u3 = (x + v2 * half_dt, q + w2 * half_dt, w + aq2 * half_dt,
-                              s + u2 * half_dt, u + as2 * half_dt)
-        ax3, aq3, as3 = _rates(drive_mid, frame_mid,
-                               _stage_friction(x3, v3, direction, law, presliding, anchor,
-                                               stiffness, damping),
-                               x3, q3, w3, s3, u3, model, cogging)
-        v4 = _no_reversal(v + ax3 * dt, direction, reversal)
-        x4, q4, w4, s4, u4 = x + v3 * dt, q + w3 * dt, w + aq3 * dt, s + u3 * dt, \
-            u + as3 * dt
-        ax4, aq4, as4 = _rates(drive_end, frame_end,
-                               _stage_friction(x4, v4, direction, law, presliding, anchor,
-                                               stiffness, damping),
-                               x4, q4, w4, s4, u4, model, cogging)
-        x_new = x + (v + 2.0 * (v2 + v3) + v4) * sixth_dt
-        v_new = v + (ax1 + 2.0 * (ax2 + ax3) + ax4) * sixth_dt
-        q, w = (q + (w + 2.0 * (w2 + w3) + w4) * sixth_dt,
-                w + (aq1 + 2.0 * (aq2 + aq3) + aq4) * sixth_dt)
-        s, u = (s + (u + 2.0 * (u2 + u3) + u4) * sixth_dt,
-                u + (as1 + 2.0 * (as2 + as3) + as4) * sixth_dt)
-        if presliding:
-            stuck, direction = _presliding_hold(x_new, v_new, anchor, stiffness, damping,
-                                                breakaway, stuck, direction)
-        elif sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
-            applied = _holding_force(drive_end, frame_end, x_new, q, w, s, u, model, cogging)
-            x_new, v_new, direction, stuck = _settle(x, v, x_new, v_new, direction,
-                                                     applied, breakaway, half_dt)
-            if stuck:
-                friction_force = applied
-                if stiffness > 0.0:
-                    anchor = x_new - applied / stiffness
-        elif v_new != 0.0:
-            direction = 1.0 if v_new > 0.0 else -1.0
-        x, v = x_new, v_new
-    state[X], state[V], state[ANCHOR] = x, v, anchor
-    state[Q], state[W], state[S], state[U] = q, w, s, u
-    state[DIRECTION], state[STUCK], state[FRICTION] = direction, 1.0 if stuck else 0.0, \
-        friction_force
