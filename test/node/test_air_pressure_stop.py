@@ -11,7 +11,8 @@ from ywagon_msgs.msg import CurrentReference, FaultCommand, MoveCommand, ServoSt
 
 from ros_support import private_context, spin_until
 from tpsys_host.rigs import rig_file
-from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos, time_to_ns
+from ywagon_common.ros_io import COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos
+from ywagon_common.timebase import time_to_ns
 from ywagon_plant.plant_node import PlantNode
 from ywagon_servo.servo_node import ServoNode
 

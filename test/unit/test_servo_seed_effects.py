@@ -27,7 +27,9 @@ from ywagon_servo.servo_core import MotionState, MoveRequest, Profile, ServoCont
 
 H = 420e-6
 START = 0.2                                     # m, where the wagon rests at step 0
-#: The air-bearing rig (PlantConfig's defaults) and the servo's belief (ServoConfig's).
+#: The air-bearing physics and the seed's first controller: the configs' defaults (air_y.yaml
+#: adds a one-period output delay, the dual observer and cogging feedforward; the tests
+#: choose the estimator, the feedforward and the delay themselves).
 AIR_PLANT = PlantConfig(initial_position=START)
 AIR_SERVO = ServoConfig()
 #: The ball-bearing rig, thesis Sec. 4.3.1 and 6, as the rig file ball_y gives it.

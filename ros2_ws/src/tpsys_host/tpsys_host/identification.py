@@ -26,8 +26,8 @@ turn into a servo parameter file (`identified.yaml`) a run loads after the rig's
 from __future__ import annotations
 
 import math
-from typing import Any
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -250,15 +250,19 @@ def identify_friction_and_cogging(outcome: ex.Outcome, rig: Rig,
     velocity = outcome.servo['reference_velocity']
     runs = constant_speed_parts(outcome, speeds, friction_window(rig))
     cycle = rig.servo.electrical_cycle  # the servo's own belief, as on a real axis
-    residual = force
-    for _ in range(2):  # the means again with the first pass's cogging removed
+    slow = np.concatenate([index for v, index in runs if abs(v) <= COGGING_MAX_SPEED])
+
+    def friction_then_cogging(residual: np.ndarray) -> tuple[Friction, Cogging]:
+        """Friction lines from the runs' mean residual force (N), then the cogging left
+        in the slow runs' force once that friction is taken off."""
         friction = _friction_lines([(v, float(np.mean(residual[index]))) for v, index in runs])
-        slow = np.concatenate([index for v, index in runs if abs(v) <= COGGING_MAX_SPEED])
         coefficients, covariance = _least_squares(
             cogging_basis(position[slow], cycle), force[slow] - friction.force(velocity[slow]))
-        cogging = _cogging_from(coefficients, covariance, cycle)
-        residual = force - cogging.force(position)
-    return friction, cogging
+        return friction, _cogging_from(coefficients, covariance, cycle)
+
+    _, cogging = friction_then_cogging(force)
+    # the means again with the first pass's cogging removed
+    return friction_then_cogging(force - cogging.force(position))
 
 
 @dataclass

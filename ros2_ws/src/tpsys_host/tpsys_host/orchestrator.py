@@ -339,18 +339,18 @@ class RunPlan:
     the logs, the results and the recorded rig go."""
 
     rig_path: Path
-    rig_paths: list[Path]         # the rig file, its base files and the --params-file overlays
     scenario_path: Path
     rig: Rig                      # the scenario's parameters applied
     scenario: Scenario
     log_dir: Path
     results_path: Path            # the host writes it when the scenario ends
     recorded_rig: Path            # the rig the recording keeps
+    node_arguments: list[str]     # every node's: namespace, the rig's files, clock mode
 
 
 def plan_run(args: argparse.Namespace) -> RunPlan:
-    """Load and check the rig and the scenario (fails early, naming the parameter) and
-    prepare the log directory."""
+    """Load and check the rig and the scenario (fails early, naming the parameter),
+    prepare the log directory and the nodes' arguments."""
     rig_path = rig_file(args.rig)
     extra = tuple(rig_file(path) for path in args.params_file)
     scenario_path = scenario_file(args.scenario)
@@ -368,8 +368,12 @@ def plan_run(args: argparse.Namespace) -> RunPlan:
         recorded_rig = log_dir / 'rig.yaml'
         recorded_rig.write_text(yaml.safe_dump(rig_document(rig_path, extra)),
                                 encoding='utf-8')
-    return RunPlan(rig_path, rig_paths, scenario_path, rig, scenario, log_dir, results_path,
-                   recorded_rig)
+    node_arguments = ['--ros-args', '-r', f'__ns:={NAMESPACE}',
+                      *(item for path in rig_paths for item in ('--params-file', str(path))),
+                      *_scenario_parameters(rig, scenario, log_dir),
+                      '-p', f'clock_mode:={args.clock}']
+    return RunPlan(rig_path, scenario_path, rig, scenario, log_dir, results_path, recorded_rig,
+                   node_arguments)
 
 
 def node_environment(domain: int, multi_host: bool) -> dict[str, str]:
@@ -392,11 +396,7 @@ def start_nodes(graph: Graph, plan: RunPlan, args: argparse.Namespace,
                 nodes: dict[str, NodeProcess]) -> None:
     """Start host, recorder (with --record), servo and, once they are connected, the
     plant, which starts the clock; each goes into nodes as soon as it runs."""
-    rig, scenario = plan.rig, plan.scenario
-    common = ['--ros-args', '-r', f'__ns:={NAMESPACE}',
-              *(item for path in plan.rig_paths for item in ('--params-file', str(path))),
-              *_scenario_parameters(rig, scenario, plan.log_dir),
-              '-p', f'clock_mode:={args.clock}']
+    rig, common = plan.rig, plan.node_arguments
     recorded = tuple(args.record_topics.split(',')) if args.record else ()
     subscribers = subscriber_counts(args.clock, recorded)
     nodes['host'] = graph.start('host', 'tpsys_host', 'host', common + [
@@ -473,7 +473,7 @@ def report(summary: dict, plan: RunPlan, graph: Graph) -> bool:
     whether the run is ok."""
     crashed = [n for n in graph.nodes if n.exit_code not in (0, None)]
     results = summary.get('results', {})
-    if results:
+    if 'results' in summary:
         print(format_table_from_dict(results))
         fault_line = servo_fault_line(results.get('servo_fault_step'),
                                       plan.rig.servo.sample_period)

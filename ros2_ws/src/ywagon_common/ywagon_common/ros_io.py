@@ -14,7 +14,6 @@ from rclpy.type_support import check_is_valid_msg_type
 
 from ywagon_common.cdr import CdrColumns
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND
-from ywagon_common.timebase import time_to_ns as time_to_ns  # re-exported for the nodes
 
 #: Depth of the per-cycle log topics: 0.42 s of samples at 420 us.
 LOG_DEPTH = 1000

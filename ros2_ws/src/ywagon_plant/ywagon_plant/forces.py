@@ -139,7 +139,7 @@ class Layout(IntEnum):
 class Coefficient(Layout):
     """The row of ``friction_coefficients``."""
 
-    STICK_SLIP = auto()                  # 1 for the 'stick_slip' model, 0 for 'smooth'
+    IS_STICK_SLIP = auto()               # 1 for the 'stick_slip' model, 0 for 'smooth'
     BREAKAWAY = auto()                   # F_s, N (0: never sticks)
     COULOMB_POSITIVE = auto()            # C+, N
     COULOMB_NEGATIVE = auto()            # C-, N
@@ -183,7 +183,7 @@ def friction_coefficients(config: PlantConfig) -> np.ndarray:
     """
     stick_slip = config.friction_model == 'stick_slip'
     coefficients = np.empty(len(Coefficient))
-    coefficients[Coefficient.STICK_SLIP] = 1.0 if stick_slip else 0.0
+    coefficients[Coefficient.IS_STICK_SLIP] = 1.0 if stick_slip else 0.0
     coefficients[Coefficient.BREAKAWAY] = config.friction_breakaway if stick_slip else 0.0
     coefficients[Coefficient.COULOMB_POSITIVE] = config.friction_coulomb_positive
     coefficients[Coefficient.COULOMB_NEGATIVE] = config.friction_coulomb_negative
@@ -209,7 +209,7 @@ def sliding_law(coefficients: np.ndarray, chain_positive: float, chain_negative:
     d_neg = coefficients[Coefficient.VISCOUS_NEGATIVE]
     inverse_v_s = coefficients[Coefficient.INVERSE_SMOOTHING_VELOCITY]
     inverse_v_str = coefficients[Coefficient.INVERSE_STRIBECK_VELOCITY]
-    if coefficients[Coefficient.STICK_SLIP] == 0.0:
+    if coefficients[Coefficient.IS_STICK_SLIP] == 0.0:
         kind = FrictionKind.SMOOTH if contact == 0.0 else FrictionKind.SMOOTH_ON_PADS
         return FrictionLaw(kind, contact, c_pos + chain_positive, c_neg + chain_negative,
                            d_pos, d_neg, contact, 0.0, 0.0, inverse_v_s, inverse_v_str)

@@ -298,15 +298,16 @@ class WagonPlant:
                 self._active.add(kind)
             else:
                 self._active.discard(kind)
-            if kind is FaultKind.AIR_PRESSURE_LOSS and self._air is not None:
-                self._air.supply_on = not inject  # (schedule_fault refuses it without air)
+            if kind is FaultKind.AIR_PRESSURE_LOSS:
+                assert self._air is not None  # (schedule_fault refuses it without air)
+                self._air.supply_on = not inject
             self._output_disabled = (FaultKind.AMPLIFIER_DISABLED in self._active
                                      or self._watchdog_tripped)
             self._signal_lost = FaultKind.ENCODER_SIGNAL_LOST in self._active
             if not holding and self._active & _ENCODER_FAULTS:
                 self._held_ticks = self._scale_count + self._lost_ticks
-            elif holding and not self._active & _ENCODER_FAULTS \
-                    and self._held_ticks is not None:
+            elif holding and not self._active & _ENCODER_FAULTS:
+                assert self._held_ticks is not None  # (set when the holding began)
                 self._lost_ticks = self._held_ticks - self._scale_count
                 self._held_ticks = None
 

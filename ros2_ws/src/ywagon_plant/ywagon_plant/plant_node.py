@@ -66,10 +66,10 @@ from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
 from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
     STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status, \
-    time_from_ns, time_to_ns
+    time_from_ns
 from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
     run_node, scheduling
-from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase, time_to_ns
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 from ywagon_plant.period_schedule import PeriodSchedule, Reference

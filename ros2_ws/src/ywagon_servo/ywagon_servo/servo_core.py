@@ -341,10 +341,10 @@ class MoveChecker:
         return plan
 
 
-
 def _periods(duration: float, period: float) -> int:
     """Whole sample periods (at least one) that a duration (s) takes, to rounding."""
     return max(1, math.ceil(duration / period - 1e-9))
+
 
 @dataclass(frozen=True)
 class _PlannedMove:
@@ -396,8 +396,6 @@ class ServoController:
         self._integral = 0.0
         self._in_position_steps = 0
         self._last_step: int | None = None
-        #: The step that follows the last without a gap (None: none has run yet).
-        self._next_step: int | None = None
         self._fault_clear_requested = False
         # supervision of the inputs
         self._last_ticks: int | None = None
@@ -601,10 +599,10 @@ class ServoController:
         docstring).
         """
         measured = encoder_ticks * self._resolution
-        if step != self._next_step or self._fault_clear_requested:
+        last_step = self._last_step
+        if last_step is None or step != last_step + 1 or self._fault_clear_requested:
             self._advance_time_base(step, measured)
         self._last_step = step
-        self._next_step = step + 1
         driving = self._supervise_inputs(step, encoder_ok, air_pressure, amplifier_ready,
                                          current_monitor, applied_step)
         p_ref, v_ref, a_ref, j_ref = self._reference(step)

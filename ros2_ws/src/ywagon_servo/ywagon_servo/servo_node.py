@@ -70,11 +70,11 @@ from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
 from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
-    STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status, \
-    time_to_ns
+    STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status
 from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
     run_node, scheduling
-from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase, seconds_to_ns
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase, seconds_to_ns, \
+    time_to_ns
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
 from ywagon_servo.sample_clock import Lockstep, Wait, WallSampleClock
 from ywagon_servo.sampled_input import SampledInput
