@@ -45,6 +45,6 @@ def test_hand_disturbance_rms_within_0_2_um():
 
 
 def test_constant_speed_tracking_no_worse_than_the_seed():
-    ours, seed = beyond.tracking(beyond.chosen()), beyond.tracking({})
+    ours, seed = beyond.tracking('air', beyond.chosen()), beyond.tracking('air', {})
     for case in seed:
         assert ours[case][0] <= seed[case][0], case

@@ -239,3 +239,78 @@ def test_time_varying_filter_stays_at_the_steady_state_without_current_changes()
     for current in (0.0, 5.0, 10.0, 10.0):
         obs.advance(0.1, current)
     assert abs(obs.gain[2]) > abs(steady[2])
+
+
+# ------------------------------------------------------------------ the standstill family
+STILL = (0.2, 0.05, 5e-7)
+
+
+def _scipy_gain(noise: tuple[float, float, float]) -> np.ndarray:
+    """The steady-state filter gain of the order-1 model for (force, disturbance,
+    measurement) noise, by scipy."""
+    obs = observer()
+    a = np.array(obs.transition)
+    force_path = np.array([H * H / (2 * MASS), H / MASS, 0.0])
+    dist_path = np.array([-H ** 3 / (6 * MASS), -H * H / (2 * MASS), H])
+    q = (noise[0] ** 2 * np.outer(force_path, force_path)
+         + (noise[1] / H) ** 2 * np.outer(dist_path, dist_path))
+    p = scipy.linalg.solve_discrete_are(a.T, np.array([[1.0], [0.0], [0.0]]), q,
+                                        np.array([[noise[2] ** 2]]))
+    return p[:, 0] / (p[0, 0] + noise[2] ** 2)
+
+
+def test_standstill_family_is_the_riccati_gain_of_geometric_noise():
+    """Each point of the family is the steady-state gain of the noise values geometric
+    between the moving and the standstill set (scipy's DARE as the oracle)."""
+    points = 5
+    obs = observer(standstill_noise=STILL, blend_points=points)
+    moving = (NOISE['force_noise'], NOISE['disturbance_noise'], NOISE['measurement_noise'])
+    for point in range(points):
+        a = point / (points - 1)
+        obs.schedule(a)
+        noise = tuple(m ** (1 - a) * s ** a for m, s in zip(moving, STILL))
+        np.testing.assert_allclose(obs.gain, _scipy_gain(noise), rtol=1e-6)
+    assert obs.standstill_gain == obs.gain
+    obs.schedule(0.0)
+    np.testing.assert_allclose(obs.gain, _scipy_gain(moving), rtol=1e-6)
+
+
+def test_schedule_keeps_the_state_and_the_error_follows_the_new_gain():
+    """Switched to the standstill gain mid-run on the exact delayed model, the estimate
+    is continuous and the error then follows A (I - K_s C) from where it was."""
+    n, switch = 2500, 1200
+    u = currents(n)
+    force = 4.0
+    xs, vs = simulate_states(u, TAU, force)
+    obs = observer(standstill_noise=STILL, blend_points=2)
+    obs.reset(0.1, 0.0)
+    errors = []
+    for k in range(n):
+        if k == switch:
+            before = list(obs._state)
+            obs.schedule(1.0)
+            assert obs._state == before
+            m = np.array(obs.error_matrix())
+            e = np.array([xs[k] - before[0], vs[k] - before[1], force - before[2]])
+        if k >= switch:
+            est = obs._state
+            errors.append([xs[k] - est[0], vs[k] - est[1], force - est[2]])
+        obs.advance(xs[k], u[k - 1] if k >= 1 else 0.0)
+    predicted = [e]
+    for _ in range(n - switch - 1):
+        predicted.append(m @ predicted[-1])
+    np.testing.assert_allclose(np.array(errors)[:, 0], np.array(predicted)[:, 0], atol=1e-12)
+    np.testing.assert_allclose(np.array(errors)[:, 2], np.array(predicted)[:, 2], atol=1e-6)
+    assert max(abs(np.linalg.eigvals(m))) < 1.0
+
+
+def test_standstill_settings_are_checked_at_declaration():
+    with pytest.raises(ParameterError, match='standstill_poles_hz'):
+        _build({'standstill_poles_hz': [-10.0, -20.0]})
+    with pytest.raises(ParameterError, match='standstill_poles_hz'):
+        _build({'velocity_estimator': 'kalman', 'standstill_kalman_force_noise': 0.5})
+    with pytest.raises(ParameterError, match='standstill_kalman_force_noise'):
+        _build({'standstill_poles_hz': [-10.0, -20.0, -15.0],
+                'standstill_kalman_force_noise': 0.5})
+    with pytest.raises(ParameterError, match='standstill_delay'):
+        _build({'standstill_delay': -1.0})

@@ -13,6 +13,7 @@ change.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -39,10 +40,24 @@ BEYOND_PERIOD = 210e-6
 CMOT_PERIODS, AMPLIFIER_DELAY = 2, 215e-6
 #: Start points of tpsys_host.tuning per sample period (its SPACE); none recorded yet.
 SETTINGS_SEARCHED: dict = {}
+#: How long the servo stands in position before it blends to its standstill settings, s
+#: (with the blend time at most 0.126 s the blend ends before the standstill figures'
+#: window, experiments.STANDSTILL_SETTLE after the reference ends).
+STANDSTILL_DELAY = 0.05
+#: Start point of `tpsys_host.tuning --standstill` (log10 values of its SPACE_STANDSTILL):
+#: the best of a first random search of the standstill settings alone (no schedule).
+STANDSTILL_SEARCHED = {'pole_1': 1.2857, 'pole_2': 1.1972, 'pole_3': 1.1183,
+                       'standstill_kalman_force_noise': 0.2135,
+                       'standstill_kalman_disturbance_noise': 0.3275,
+                       'standstill_kalman_measurement_noise': -6.2725,
+                       'standstill_blend_time': -1.097}
 #: The settings chosen (2026-12-18, by hand around the tuner's space, judged with this
 #: module's figures: docs/beyond.md): Kalman noise and poles on top of settings().
 CHOSEN = {'kalman_force_noise': 0.5, 'kalman_disturbance_noise': 5.0,
           'controller_poles_hz': [-80.0, -60.0, -45.0]}
+
+#: Per-rig tuning values on top of CHOSEN (the option set is the same on both rigs).
+OURS_PER_RIG: dict[str, dict] = {'air': {}, 'ball': {}}
 
 _RIGS: dict[str, Rig] = {}
 
@@ -121,13 +136,13 @@ def hand_disturbance(name: str, servo: dict | None = None) -> tuple[float, float
     return rms * 1e6, peak * 1e6
 
 
-def tracking(servo: dict | None = None) -> dict[str, tuple[float, float]]:
-    """Tables 5.1-5.3 on the as-built air rig: (RMS, peak) um per constant speed."""
+def tracking(name: str, servo: dict | None = None) -> dict[str, tuple[float, float]]:
+    """Tables 5.1-5.3's constant speeds on a rig: (RMS, peak) um per speed."""
     experiment = next(e for e in ex.experiments({'air': 'air', 'ball': 'ball'})
                       if e.name == 'tables5_benchmark')
     document = _document(dict(experiment.document, servo={}), servo)
-    outcome = ex.run_in_process(ex.Experiment('beyond_tracking', 'air', document),
-                                rig('air', servo))
+    outcome = ex.run_in_process(ex.Experiment('beyond_tracking', name, document),
+                                rig(name, servo))
     found = {}
     for case, speed in SPEEDS:
         if speed > 0.0:
@@ -140,3 +155,189 @@ def tracking(servo: dict | None = None) -> dict[str, tuple[float, float]]:
 def move_labels() -> list[str]:
     """Table D.1's move labels, in order."""
     return [label for label, _ in D1_MOVES]
+
+
+# ------------------------------------------------------------------ the report's figures
+@dataclass
+class Figures:
+    """Every figure of the specification for one controller on one rig."""
+
+    steps: dict[str, Steps]                      # per robustness point (CASES)
+    hand_um: tuple[float, float]                 # Table 6.2: RMS, peak
+    tracking_um: dict[str, tuple[float, float]]  # Tables 5.1-5.3: RMS, peak per speed
+
+    @property
+    def ripple_a(self) -> float:
+        """The standstill current ripple at the nominal point."""
+        return self.steps['nominal'].ripple_a
+
+
+def ours(name: str) -> dict:
+    """Our servo settings on a rig ('air' or 'ball'): the same options, the rig's tuning."""
+    return {**chosen(), **OURS_PER_RIG.get(name, {})}
+
+
+def figures(name: str, servo: dict, cases: tuple[str, ...] = tuple(CASES)) -> Figures:
+    """The six steps at the points, Table 6.2 and the constant-speed tracking on a rig."""
+    return Figures({case: steps(name, servo, case) for case in cases},
+                   hand_disturbance(name, servo), tracking(name, servo))
+
+
+def meets(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
+    """Which targets of the specification a controller meets (the step spec at every point
+    run, the ripple and the tracking no worse than the seed's, Table 6.2 within 0.2 um)."""
+    return {'steps': all(found.meets() for found in ours_figures.steps.values()),
+            'ripple': ours_figures.ripple_a <= seed_figures.ripple_a,
+            'hand_rms': ours_figures.hand_um[0] <= SPEC_6_2_UM,
+            'tracking': all(ours_figures.tracking_um[case][0] <= rms
+                            for case, (rms, _) in seed_figures.tracking_um.items())}
+
+
+def no_worse(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
+    """At least as good as the seed on every figure at the nominal point: each step's
+    under-, overshoot and settling, the ripple, Table 6.2's RMS and the tracking RMS."""
+    mine, theirs = ours_figures.steps['nominal'].rows, seed_figures.steps['nominal'].rows
+    return {'undershoot': all(a[0] <= b[0] for a, b in zip(mine, theirs)),
+            'overshoot': all(a[1] <= b[1] for a, b in zip(mine, theirs)),
+            'settling': all(a[2] <= b[2] for a, b in zip(mine, theirs)),
+            'ripple': ours_figures.ripple_a <= seed_figures.ripple_a,
+            'hand_rms': ours_figures.hand_um[0] <= seed_figures.hand_um[0],
+            'tracking': all(ours_figures.tracking_um[case][0] <= rms
+                            for case, (rms, _) in seed_figures.tracking_um.items())}
+
+
+#: The improvements in the order the ablation adds them: label -> servo settings added
+#: to the previous step's (from the seed controller, the rig's own settings).
+def improvements(name: str) -> list[tuple[str, dict]]:
+    """The ablation's steps on a rig, each adding one improvement to the one before."""
+    mine = ours(name)
+    moving = {key: value for key, value in mine.items() if not key.startswith('standstill')}
+    delay_model = {key: mine[key] for key in ('velocity_estimator', 'kalman_input_delay')}
+    return [
+        ('seed controller', {}),
+        ('+ 210 us sample period', {'sample_period': mine['sample_period']}),
+        ('+ Kalman filter with the delay in its model (default noise, seed poles)',
+         {'sample_period': mine['sample_period'], **delay_model}),
+        ('+ its noise tuned, faster poles, feedback on its estimate', moving),
+        ('+ standstill settings (blended to once in position)', mine),
+    ]
+
+
+def ablation(name: str) -> list[dict]:
+    """Each improvement added one at a time (improvements()): the worst step figures at
+    the nominal point, the ripple, Table 6.2's RMS and the worst tracking RMS."""
+    rows = []
+    for label, servo in improvements(name):
+        try:
+            found = Figures({'nominal': steps(name, servo)}, hand_disturbance(name, servo),
+                            tracking(name, servo))
+        except Exception as err:  # noqa: BLE001 -- a design that fails is a finding
+            rows.append({'step': label, 'error': str(err)})
+            continue
+        rows.append({'step': label, **_worst(found.steps['nominal']),
+                     'ripple_a': found.ripple_a, 'hand_rms_um': found.hand_um[0],
+                     'tracking_rms_um': max(rms for rms, _ in found.tracking_um.values())})
+    return rows
+
+
+def _worst(found: Steps) -> dict:
+    """The largest undershoot, overshoot and settling time over the six steps."""
+    def largest(column: int) -> float:
+        values = [row[column] for row in found.rows]
+        return math.nan if any(math.isnan(v) for v in values) else max(values)
+    return {'undershoot_um': largest(0), 'overshoot_um': largest(1),
+            'settling_ms': largest(2)}
+
+
+def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT)) -> dict:
+    """Everything report.json's "beyond" entries and the report's section hold."""
+    started = time.monotonic()
+    entries, standstill, speeds, verdicts = [], [], [], {}
+    for name in rigs:
+        found = {'seed': figures(name, {}), 'ours': figures(name, ours(name))}
+        for controller, figs in found.items():
+            for case, result in figs.steps.items():
+                for label, (under, over, settle) in zip(move_labels(), result.rows):
+                    entries.append({'rig': name, 'controller': controller, 'case': case,
+                                    'move': label, 'undershoot_um': under,
+                                    'overshoot_um': over, 'settling_ms': settle})
+            standstill.append({'rig': name, 'controller': controller,
+                               'ripple_a': figs.ripple_a,
+                               'hand_rms_um': figs.hand_um[0], 'hand_peak_um': figs.hand_um[1],
+                               'ripple_a_per_case': {case: result.ripple_a for case, result
+                                                     in figs.steps.items()}})
+            speeds += [{'rig': name, 'controller': controller, 'case': case,
+                        'rms_um': rms, 'peak_um': peak}
+                       for case, (rms, peak) in figs.tracking_um.items()]
+        verdicts[name] = {'meets': meets(found['ours'], found['seed']),
+                          'no_worse_than_seed': no_worse(found['ours'], found['seed'])}
+    ablations = {name: ablation(name) for name in rigs}
+    return {'beyond': entries, 'beyond_standstill': standstill, 'beyond_tracking': speeds,
+            'beyond_verdicts': verdicts, 'beyond_ablation': ablations,
+            'beyond_settings': {name: ours(name) for name in rigs},
+            'beyond_wall_time_s': round(time.monotonic() - started, 1)}
+
+
+def _cell(value: float, digits: int = 1) -> str:
+    return '-' if value is None or math.isnan(value) else f'{value:.{digits}f}'
+
+
+def markdown(section: dict) -> list[str]:
+    """The report's "Beyond the seed" section from report_section()."""
+    lines = ['## Beyond the seed (issue 15): seed controller vs ours, as-built rigs', '',
+             f"In-process (not through the ROS graph), {section['beyond_wall_time_s']:.0f} s.  "
+             'Ours: `tpsys_host.beyond.ours()` (docs/beyond.md); seed: each rig file\'s '
+             'servo settings.  Steps: undershoot / overshoot um, settling to +-1 um ms '
+             f'(spec: <= {SPEC_UM:g} um, <= {SPEC_MS:g} ms); points: the plant\'s mass and '
+             "force constant away from the servo's belief.", '']
+    by_key = {(e['rig'], e['controller'], e['case'], e['move']): e for e in section['beyond']}
+    rigs = list(section['beyond_verdicts'])
+    labels = move_labels()
+    for name in rigs:
+        lines += [f'### {AS_BUILT[name]}', '', '| point | controller | ' + ' | '.join(labels)
+                  + ' |', '| --- | --- |' + ' ---: |' * len(labels)]
+        for case in CASES:
+            for controller in ('seed', 'ours'):
+                cells = [by_key.get((name, controller, case, label)) for label in labels]
+                if not all(cells):
+                    continue
+                lines.append(f'| {case} | {controller} | ' + ' | '.join(
+                    f"{_cell(c['undershoot_um'])}/{_cell(c['overshoot_um'])}/"
+                    f"{_cell(c['settling_ms'])}" for c in cells if c) + ' |')
+        lines += ['', '| figure | seed | ours |', '| --- | ---: | ---: |']
+        still = {s['controller']: s for s in section['beyond_standstill'] if s['rig'] == name}
+        lines += [f"| standstill current ripple, RMS [A] | {_cell(still['seed']['ripple_a'], 3)} "
+                  f"| {_cell(still['ours']['ripple_a'], 3)} |",
+                  f"| Table 6.2 hand disturbance, RMS / peak [um] | "
+                  f"{_cell(still['seed']['hand_rms_um'], 3)} / "
+                  f"{_cell(still['seed']['hand_peak_um'], 2)} | "
+                  f"{_cell(still['ours']['hand_rms_um'], 3)} / "
+                  f"{_cell(still['ours']['hand_peak_um'], 2)} |"]
+        speeds = {(t['controller'], t['case']): t for t in section['beyond_tracking']
+                  if t['rig'] == name}
+        for case in dict.fromkeys(case for _, case in speeds):
+            seed, mine = speeds[('seed', case)], speeds[('ours', case)]
+            lines.append(f"| tracking {case}, RMS / peak [um] | {_cell(seed['rms_um'], 2)} / "
+                         f"{_cell(seed['peak_um'], 2)} | {_cell(mine['rms_um'], 2)} / "
+                         f"{_cell(mine['peak_um'], 2)} |")
+        verdict = section['beyond_verdicts'][name]
+        lines += ['', 'Targets met: ' + ', '.join(
+            f"{key} {'yes' if value else '**no**'}" for key, value in verdict['meets'].items())
+            + '.  No worse than the seed at the nominal point: ' + ', '.join(
+            f"{key} {'yes' if value else '**no**'}"
+            for key, value in verdict['no_worse_than_seed'].items()) + '.', '',
+            f'Ablation ({AS_BUILT[name]}, nominal point; each row adds one improvement to '
+            'the row above; worst of the six steps):', '',
+            '| step | undershoot [um] | overshoot [um] | settling [ms] | ripple [A] | '
+            '6.2 RMS [um] | tracking RMS, worst [um] |',
+            '| --- | ---: | ---: | ---: | ---: | ---: | ---: |']
+        for row in section['beyond_ablation'][name]:
+            if 'error' in row:
+                lines.append(f"| {row['step']} | refused: {row['error']} | | | | | |")
+                continue
+            lines.append(f"| {row['step']} | {_cell(row['undershoot_um'])} | "
+                         f"{_cell(row['overshoot_um'])} | {_cell(row['settling_ms'])} | "
+                         f"{_cell(row['ripple_a'], 3)} | {_cell(row['hand_rms_um'], 3)} | "
+                         f"{_cell(row['tracking_rms_um'], 2)} |")
+        lines.append('')
+    return lines

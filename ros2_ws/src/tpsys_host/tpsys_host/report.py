@@ -9,7 +9,8 @@ with --in-process through the same cores in this process; the two give the same 
 (test/graph/test_report.py).  The ideal rigs' column, the ablation (as-built minus one
 error source at a time) and the robustness draws (the fitted unknowns perturbed jointly
 by +-5 %) run in-process: they are many runs of the same cores, and the whole report
-stays within 5 minutes.
+stays within 5 minutes.  So does the section "Beyond the seed" (issue 15,
+tpsys_host.beyond.report_section: the seed controller and ours on both as-built rigs).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tpsys_host import beyond
 from tpsys_host import calibration as cal
 from tpsys_host import experiments as ex
 from tpsys_host.comparison import Comparison, compare, table_d1, tables_5
@@ -264,7 +266,7 @@ def _held_out_md(comparison: Comparison) -> list[str]:
 
 def markdown(comparisons: dict[str, Comparison], values: dict[str, float],
              ablation_rows: list[dict], robust: dict, plots: list[str], mode: str,
-             wall_time: float) -> str:
+             wall_time: float, beyond_section: dict | None = None) -> str:
     """The report as Markdown."""
     built = comparisons['as_built']
     lines = ['# The emulator beside the thesis', '',
@@ -323,8 +325,10 @@ def markdown(comparisons: dict[str, Comparison], values: dict[str, float],
     lines += [f'| {name} | {values[name]:.4g} | {pair[0]} | {pair[1]} |'
               for name, pair in robust['per_unknown_minus_plus'].items()]
     lines += ['', f"Joint draws (seed {robust['seed']}): "
-                  f"{', '.join(str(n) for n in robust['joint_draws_d1_in_band'])}.", '',
-              '## Plots', '']
+                  f"{', '.join(str(n) for n in robust['joint_draws_d1_in_band'])}.", '']
+    if beyond_section is not None:
+        lines += beyond.markdown(beyond_section)
+    lines += ['## Plots', '']
     lines += [f'![{name}]({name})' for name in plots]
     return '\n'.join(lines) + '\n'
 
@@ -357,6 +361,8 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
                                 '(run scripts/fit.sh)')
     ablation_rows = ablation(values)
     robust = robustness(values, draws, seed)
+    _progress('beyond the seed (issue 15), in-process')
+    beyond_section = beyond.report_section()
     plots = _plots(built_outcomes, out_dir)
     mode = ('through the ROS graph (sim clock; ideal rigs, ablation and robustness '
             'in-process)' if graph else 'in-process')
@@ -365,11 +371,12 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
     document = {**built.as_dict(), 'held_out': list(HELD_OUT), 'mode': mode,
                 'ideal': comparisons['ideal'].as_dict(), 'unknowns': values,
                 'ablation': ablation_rows, 'robustness': robust, 'plots': plots,
-                'wall_time_s': round(wall_time, 1)}
+                'wall_time_s': round(wall_time, 1), **beyond_section}
     (out_dir / 'report.json').write_text(json.dumps(plain(document), indent=2) + '\n',
                                          encoding='utf-8')
     (out_dir / 'report.md').write_text(markdown(comparisons, values, ablation_rows, robust,
-                                                plots, mode, wall_time), encoding='utf-8')
+                                                plots, mode, wall_time, beyond_section),
+                                       encoding='utf-8')
     return Report(comparisons, document)
 
 

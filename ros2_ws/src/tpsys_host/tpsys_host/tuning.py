@@ -1,6 +1,7 @@
 """Tuning of the 'beyond' servo options on the as-built air rig, by the emulator (no rclpy).
 
     python -m tpsys_host.tuning [--evaluations 120] [--seed 1] [--period 210e-6]
+    python -m tpsys_host.tuning --standstill [--evaluations 60] [--seed 1]
 
 Searches the Kalman filter's noise settings and the state feedback's poles with a
 seeded (1+1) evolution strategy (step size adapted by the 1/5 rule) on log scales, and
@@ -19,6 +20,18 @@ plus a tenth of their mean, with ripple the RMS of the commanded current's devia
 from its mean at standstill and ripple_seed the seed controller's at the nominal
 point.  The settings are design inputs of real numerical designs (Kalman gain from the
 Riccati equation, gains by pole placement); only those inputs are searched.
+
+With --standstill it searches the standstill settings (standstill_poles_hz, the
+standstill Kalman noise, standstill_blend_time; standstill_delay fixed at
+tpsys_host.beyond.STANDSTILL_DELAY, so that the blend ends before the standstill
+figures' window opens, 0.2 s after the reference ends) on top of
+tpsys_host.beyond.CHOSEN's moving ones, SPACE_STANDSTILL.  Objective: the worst over
+the five points of the step term above, plus at the nominal point
+
+    4 relu(ripple / ripple_seed - 1) + 4 relu(rms_6.2 / 0.2 um - 1)
+  + 0.1 (ripple / ripple_seed + rms_6.2 / 0.2 um)      (margin: the lower the better)
+
+with rms_6.2 the standstill RMS error under Table 6.2's hand disturbance.
 """
 
 from __future__ import annotations
@@ -39,6 +52,50 @@ SPACE = {
     'pole_2': (1.4, 2.0),
     'pole_3': (1.0, 1.9),
 }
+
+#: The standstill search: log10 of -pole (Hz), of the noise values, of the blend time (s).
+SPACE_STANDSTILL = {
+    'pole_1': (1.0, 1.7),
+    'pole_2': (0.9, 1.6),
+    'pole_3': (0.8, 1.5),
+    'standstill_kalman_force_noise': (-0.7, 0.7),
+    'standstill_kalman_disturbance_noise': (-0.7, 0.7),
+    'standstill_kalman_measurement_noise': (-6.9, -6.2),
+    'standstill_blend_time': (-1.5, -0.9),
+}
+
+
+def standstill_settings_of(point: dict[str, float], base: dict) -> dict:
+    """The servo settings of a point in SPACE_STANDSTILL on top of base."""
+    found = dict(base, standstill_delay=beyond.STANDSTILL_DELAY)
+    found['standstill_poles_hz'] = [round(p, 3) for p in sorted(
+        (-(10.0 ** point[f'pole_{i}']) for i in (1, 2, 3)))]
+    for name in ('standstill_kalman_force_noise', 'standstill_kalman_disturbance_noise',
+                 'standstill_kalman_measurement_noise', 'standstill_blend_time'):
+        found[name] = float(f'{10.0 ** point[name]:.4g}')
+    return found
+
+
+def standstill_objective(settings: dict, ripple_seed: float) -> float:
+    """The --standstill objective (see the module docstring)."""
+    terms = []
+    ripple = math.nan
+    for case in beyond.CASES:
+        try:
+            steps = beyond.steps('air', settings, case)
+        except Exception:  # noqa: BLE001 -- a design the servo refuses scores worst
+            return 1e3
+        terms.append(penalty(steps.rows, 0.0, ripple_seed))
+        if case == 'nominal':
+            ripple = steps.ripple_a
+        if terms[-1] >= 100.0:
+            return max(terms)
+    rms = beyond.hand_disturbance('air', settings)[0]
+    if math.isnan(ripple) or math.isnan(rms):
+        return 100.0
+    ratio_ripple, ratio_rms = ripple / ripple_seed, rms / beyond.SPEC_6_2_UM
+    return (max(terms) + 4.0 * max(0.0, ratio_ripple - 1.0) + 4.0 * max(0.0, ratio_rms - 1.0)
+            + 0.1 * (ratio_ripple + ratio_rms))
 
 
 def settings_of(point: dict[str, float], base: dict) -> dict:
@@ -84,30 +141,37 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--evaluations', type=int, default=120)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--period', type=float, default=beyond.BEYOND_PERIOD)
+    parser.add_argument('--standstill', action='store_true',
+                        help='search the standstill settings on top of the chosen ones')
     args = parser.parse_args(argv)
-    base = beyond.settings(args.period)
     ripple_seed = beyond.steps('air', {}, 'nominal').ripple_a
     generator = random.Random(args.seed)
-    point = {name: 0.5 * (low + high) for name, (low, high) in SPACE.items()}
-    start = beyond.SETTINGS_SEARCHED.get(args.period)
-    if start:
-        point = dict(start)
-    best = objective(settings_of(point, base), ripple_seed)
-    print(f'start {best:.4f} {settings_of(point, base)}', flush=True)
+    if args.standstill:
+        base, space = beyond.chosen(args.period), SPACE_STANDSTILL
+        start, make, score_of = beyond.STANDSTILL_SEARCHED, standstill_settings_of, \
+            standstill_objective
+    else:
+        base, space = beyond.settings(args.period), SPACE
+        start, make, score_of = beyond.SETTINGS_SEARCHED.get(args.period), settings_of, \
+            objective
+    point = dict(start) if start else {name: 0.5 * (low + high)
+                                       for name, (low, high) in space.items()}
+    best = score_of(make(point, base), ripple_seed)
+    print(f'start {best:.4f} {make(point, base)}', flush=True)
     sigma = 0.15
     for evaluation in range(args.evaluations):
         candidate = {name: min(high, max(low, point[name] + sigma * (high - low)
                                          * generator.gauss(0.0, 1.0)))
-                     for name, (low, high) in SPACE.items()}
-        score = objective(settings_of(candidate, base), ripple_seed)
+                     for name, (low, high) in space.items()}
+        score = score_of(make(candidate, base), ripple_seed)
         if score < best:
             point, best = candidate, score
             sigma *= 1.5
-            print(f'[{evaluation + 1}] {best:.4f} {settings_of(point, base)}', flush=True)
+            print(f'[{evaluation + 1}] {best:.4f} {make(point, base)}', flush=True)
         else:
             sigma = max(0.01, sigma * 1.5 ** -0.25)
     print('best point:', {name: round(value, 4) for name, value in point.items()})
-    print('best settings:', settings_of(point, base))
+    print('best settings:', make(point, base))
     return 0
 
 

@@ -22,6 +22,9 @@ DEFAULT_Y_JERK = 10.0 / 0.015
 #: The velocity_estimator choices.
 ESTIMATORS = ('luenberger', 'dual_observer', 'integral_observer', 'raw_difference',
               'filtered_difference', 'kalman')
+#: Points of the designed family of gains from the moving to the standstill settings
+#: (standstill_poles_hz): the poles, and the Kalman noise, geometric in between.
+BLEND_POINTS = 16
 
 
 
@@ -116,6 +119,34 @@ class ServoConfig:
         'time-varying, its disturbance allowed to change by this share of Kf times the '
         "current's change per period (0: the steady-state filter)", minimum=0.0,
         maximum=10.0)
+    standstill_poles_hz: tuple = parameter(
+        (), 'continuous closed-loop poles of the state feedback once the servo has stood in '
+        'position (state STANDSTILL: in_position_window held for in_position_time after a '
+        'move) for standstill_delay and then standstill_blend_time; the integral state is '
+        'rescaled at each change (bumpless); a new move switches back to '
+        'controller_poles_hz at once.  Empty: one set of poles',
+        unit='Hz', minimum=-5000.0, maximum=-0.01, max_length=3)
+    standstill_delay: float = parameter(
+        0.1, 'standstill_poles_hz: how long the servo stands in position (state STANDSTILL) '
+        "before the standstill set takes over (the end of a move's transient: friction "
+        'coming to rest, the mounts ringing, is left to the moving set)', unit='s',
+        minimum=0.0, maximum=10.0)
+    standstill_blend_time: float = parameter(
+        0.05, 'standstill_poles_hz: time over which the servo walks from the moving to the '
+        'standstill settings through a family of designed ones (poles placed, Kalman gains '
+        'from the Riccati equation; each pole and noise value geometric in between), so '
+        'that the estimates settle to each step of it', unit='s', minimum=0.0,
+        maximum=10.0)
+    standstill_kalman_force_noise: float = parameter(
+        0.0, 'kalman: kalman_force_noise of the filter gain used with standstill_poles_hz '
+        '(standing in position); 0: kalman_force_noise', unit='N',
+        minimum=0.0, maximum=1e4)
+    standstill_kalman_disturbance_noise: float = parameter(
+        0.0, 'kalman: kalman_disturbance_noise while the servo stands in position; 0: '
+        'kalman_disturbance_noise', unit='N or N/s', minimum=0.0, maximum=1e9)
+    standstill_kalman_measurement_noise: float = parameter(
+        0.0, 'kalman: kalman_measurement_noise while the servo stands in position; 0: '
+        'kalman_measurement_noise', unit='m', minimum=0.0, maximum=1e-3)
     position_feedback: str = parameter(
         'measured', "position the state feedback acts on: 'measured', the encoder's "
         "(the thesis's law); 'estimated', the estimator's (with 'kalman' its filtered or "
@@ -236,6 +267,18 @@ class ServoConfig:
         if len(self.integral_observer_gains) == 1:
             raise ParameterError('integral_observer_gains', list(self.integral_observer_gains),
                                  'needs two gains [K_i1, K_i2], or none for the default')
+        if len(self.standstill_poles_hz) not in (0, 3):
+            raise ParameterError('standstill_poles_hz', list(self.standstill_poles_hz),
+                                 'needs three poles, or none for one set')
+        standstill_noise = (self.standstill_kalman_force_noise,
+                            self.standstill_kalman_disturbance_noise,
+                            self.standstill_kalman_measurement_noise)
+        if any(standstill_noise) and not self.standstill_poles_hz:
+            raise ParameterError('standstill_poles_hz', [], 'the standstill Kalman noise '
+                                 'settings act with the standstill poles: set them too')
+        if any(standstill_noise) and self.velocity_estimator != 'kalman':
+            raise ParameterError('standstill_kalman_force_noise', list(standstill_noise),
+                                 "set only with velocity_estimator 'kalman'")
         if self.velocity_window_min > self.velocity_window_max:
             raise ParameterError('velocity_window_max', self.velocity_window_max,
                                  'must be at least velocity_window_min = '

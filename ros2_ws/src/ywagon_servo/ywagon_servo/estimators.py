@@ -27,7 +27,8 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ywagon_common import small_matrix
-from ywagon_servo.config import ServoConfig, default_integral_gains, naming_parameter
+from ywagon_servo.config import BLEND_POINTS, ServoConfig, default_integral_gains, \
+    naming_parameter
 from ywagon_servo.control_design import discrete_double_integrator, observer_gains
 
 
@@ -60,6 +61,12 @@ class Estimator(Protocol):
 
     def describe(self) -> dict:
         """Kind and design values, for diagnostics."""
+
+    def schedule(self, blend: float) -> None:
+        """Where the servo is between its moving (0) and standstill (1) settings: an
+        estimator with a standstill gain takes that point of its family; the others
+        ignore it."""
+        return None
 
     @property
     def estimates_disturbance(self) -> bool:
@@ -442,12 +449,17 @@ def make_estimator(config: ServoConfig) -> Estimator:
     if kind == 'kalman':
         from ywagon_servo.kalman import KalmanObserver
         delay = config.kalman_input_delay or config.output_delay_periods * config.sample_period
+        moving = (config.kalman_force_noise, config.kalman_disturbance_noise,
+                  config.kalman_measurement_noise)
+        standstill = None
+        if config.standstill_poles_hz:
+            standstill = (config.standstill_kalman_force_noise or moving[0],
+                          config.standstill_kalman_disturbance_noise or moving[1],
+                          config.standstill_kalman_measurement_noise or moving[2])
         with naming_parameter('kalman_input_delay', delay):
-            return KalmanObserver(*design, delay, config.output_delay_periods,
-                                  config.kalman_force_noise, config.kalman_disturbance_noise,
-                                  config.kalman_measurement_noise,
+            return KalmanObserver(*design, delay, config.output_delay_periods, *moving,
                                   config.kalman_disturbance_order, config.kalman_predict,
-                                  config.kalman_gain_uncertainty)
+                                  config.kalman_gain_uncertainty, standstill, BLEND_POINTS)
     if kind == 'raw_difference':
         return DifferencedVelocity(config.sample_period)
     if kind == 'filtered_difference':

@@ -82,6 +82,14 @@ def solve_dare_filter(a: Sequence[Sequence[float]], c: Sequence[float], q: Seque
                      'model detectable and the noise positive?)')
 
 
+def _error_matrix(a: list[list[float]], gain: Sequence[float]) -> list[list[float]]:
+    """A (I - K C) for a position measurement C = [1, 0, ...]."""
+    n = len(a)
+    i_kc = [[(1.0 if i == j else 0.0) - (gain[i] if j == 0 else 0.0) for j in range(n)]
+            for i in range(n)]
+    return small_matrix.matmul(a, i_kc)
+
+
 class KalmanObserver(Estimator):
     """Kalman filter of [x, v, d] (order 1) or [x, v, d, d'] (order 2), delayed input.
 
@@ -118,15 +126,15 @@ class KalmanObserver(Estimator):
     def __init__(self, period: float, force_constant: float, mass: float, input_delay: float,
                  received_delay_periods: int, force_noise: float, disturbance_noise: float,
                  measurement_noise: float, disturbance_order: int = 1,
-                 predict: bool = False, gain_uncertainty: float = 0.0) -> None:
+                 predict: bool = False, gain_uncertainty: float = 0.0,
+                 standstill_noise: tuple[float, float, float] | None = None,
+                 blend_points: int = 2) -> None:
         h = period
         if disturbance_order not in (1, 2):
             raise ValueError(f'disturbance order must be 1 or 2, got {disturbance_order}')
         if input_delay < received_delay_periods * h - 1e-12 * h:
             raise ValueError(f'input delay {input_delay:g} s is shorter than the '
                              f'{received_delay_periods} period(s) the servo feeds back')
-        if min(force_noise, disturbance_noise, measurement_noise) <= 0.0:
-            raise ValueError('the noise RMS values must be positive')
         whole = math.floor(input_delay / h + 1e-9)
         fraction = max(0.0, input_delay - whole * h)
         self._h, self._mass, self._kf = h, mass, force_constant
@@ -142,35 +150,30 @@ class KalmanObserver(Estimator):
         self._gamma_old = (b * (fraction * h - fraction * fraction / 2.0), b * fraction)
         self._a = self._transition(h)
         n = len(self._a)
-        force_path = [h * h / (2.0 * mass), h / mass] + [0.0] * (n - 2)
+        #: the process-noise directions: the force noise and the disturbance's increment
+        self._force_path = [h * h / (2.0 * mass), h / mass] + [0.0] * (n - 2)
         if disturbance_order == 1:
-            disturbance_path = [-h ** 3 / (6.0 * mass), -h * h / (2.0 * mass), h]
+            self._increment_path = [-h ** 3 / (6.0 * mass), -h * h / (2.0 * mass), h]
         else:
-            disturbance_path = [-h ** 4 / (24.0 * mass), -h ** 3 / (6.0 * mass),
-                                h * h / 2.0, h]
-        # noise densities per period: force_noise N RMS held over the period, the
-        # random walk's increment disturbance_noise per period (entering over it)
-        q = [[force_noise ** 2 * force_path[i] * force_path[j]
-              + (disturbance_noise / h) ** 2 * disturbance_path[i] * disturbance_path[j]
-              for j in range(n)] for i in range(n)]
-        c = [1.0] + [0.0] * (n - 1)
-        r = measurement_noise ** 2
-        p = solve_dare_filter(self._a, c, q, r)
-        innovation_variance = p[0][0] + r
-        #: Filter gain: x^(k|k) = x^(k|k-1) + K_f (y(k) - x^1(k|k-1)).
-        self._gain = [p[i][0] / innovation_variance for i in range(n)]
-        self._covariance = p
-        radius = small_matrix.spectral_radius(self.error_matrix())
-        if radius >= 1.0:
-            raise ValueError(f'the Kalman filter is unstable (spectral radius {radius:.4f})')
-        self._q = q
-        self._r = r
-        self._disturbance_path = disturbance_path if disturbance_order == 1 else [
+            self._increment_path = [-h ** 4 / (24.0 * mass), -h ** 3 / (6.0 * mass),
+                                    h * h / 2.0, h]
+        #: (Q, r, P, K) of the moving noise set and, if given, of the family from it to
+        #: the standstill set (blend_points of them, each noise value geometric)
+        self._sets = [self._design(*self._noise)]
+        if standstill_noise is not None:
+            for point in range(1, blend_points):
+                a = point / (blend_points - 1)
+                self._sets.append(self._design(*(
+                    moving ** (1.0 - a) * still ** a
+                    for moving, still in zip(self._noise, standstill_noise))))
+        self._q, self._r, self._covariance, self._steady_gain = self._sets[0]
+        self._gain = list(self._steady_gain)
+        self._set_index = 0
+        self._disturbance_path = self._increment_path if disturbance_order == 1 else [
             -h ** 3 / (6.0 * mass), -h * h / (2.0 * mass), h, 0.0]
         self._gain_uncertainty = gain_uncertainty
         #: the time-varying filter's a-priori covariance (starts at the steady state)
-        self._p = [list(row) for row in p]
-        self._steady_gain = list(self._gain)
+        self._p = [list(row) for row in self._covariance]
         self._state = [0.0] * n                     # x^(k|k-1)
         self._inputs = [0.0] * (whole + 2)          # u(k-received), u(k-received-1), ...
 
@@ -182,6 +185,29 @@ class KalmanObserver(Estimator):
         return [[1.0, t, -t * t / (2.0 * m), -t ** 3 / (6.0 * m)],
                 [0.0, 1.0, -t / m, -t * t / (2.0 * m)],
                 [0.0, 0.0, 1.0, t], [0.0, 0.0, 0.0, 1.0]]
+
+    def _design(self, force_noise: float, disturbance_noise: float,
+                measurement_noise: float) -> tuple[list[list[float]], float,
+                                                   list[list[float]], list[float]]:
+        """(Q, r, P, K_f) of one noise set: the process noise per period (force_noise N
+        RMS held over the period, the random walk's increment disturbance_noise per
+        period, entering over it), the a-priori covariance from the Riccati equation and
+        the filter gain.  Raises ValueError for an unstable filter."""
+        if min(force_noise, disturbance_noise, measurement_noise) <= 0.0:
+            raise ValueError('the noise RMS values must be positive')
+        h, n = self._h, len(self._a)
+        force_path, increment_path = self._force_path, self._increment_path
+        q = [[force_noise ** 2 * force_path[i] * force_path[j]
+              + (disturbance_noise / h) ** 2 * increment_path[i] * increment_path[j]
+              for j in range(n)] for i in range(n)]
+        r = measurement_noise ** 2
+        p = solve_dare_filter(self._a, [1.0] + [0.0] * (n - 1), q, r)
+        innovation_variance = p[0][0] + r
+        gain = [p[i][0] / innovation_variance for i in range(n)]
+        radius = small_matrix.spectral_radius(_error_matrix(self._a, gain))
+        if radius >= 1.0:
+            raise ValueError(f'the Kalman filter is unstable (spectral radius {radius:.4f})')
+        return q, r, p, gain
 
     # ------------------------------------------------------------------ design values
     @property
@@ -205,11 +231,26 @@ class KalmanObserver(Estimator):
         return [list(row) for row in self._covariance]
 
     def error_matrix(self) -> list[list[float]]:
-        """A (I - K_f C): the a-priori estimation error's dynamics e(k+1) = .. e(k)."""
-        n = len(self._a)
-        i_kc = [[(1.0 if i == j else 0.0) - (self._gain[i] if j == 0 else 0.0)
-                 for j in range(n)] for i in range(n)]
-        return small_matrix.matmul(self._a, i_kc)
+        """A (I - K_f C): the a-priori estimation error's dynamics e(k+1) = .. e(k), with
+        the gain in use."""
+        return _error_matrix(self._a, self._gain)
+
+    @property
+    def standstill_gain(self) -> tuple[float, ...] | None:
+        """The steady-state gain of the standstill noise set (None without one)."""
+        return tuple(self._sets[-1][3]) if len(self._sets) > 1 else None
+
+    def schedule(self, blend: float) -> None:
+        """Use the gain of the family's point nearest blend (0: the moving noise set, 1:
+        the standstill set); the state is kept.  Without a standstill set nothing
+        changes."""
+        index = round(blend * (len(self._sets) - 1))
+        if index == self._set_index:
+            return
+        self._set_index = index
+        self._q, self._r, self._covariance, self._steady_gain = self._sets[index]
+        self._gain = list(self._steady_gain)
+        self._p = [list(row) for row in self._covariance]
 
     # ------------------------------------------------------------------ the protocol
     def reset(self, position: float, velocity: float = 0.0) -> None:
@@ -315,4 +356,6 @@ class KalmanObserver(Estimator):
                 'kalman_measurement_noise': measurement_noise,
                 'kalman_disturbance_order': self._order, 'kalman_predict': self._predict,
                 'kalman_gain_uncertainty': self._gain_uncertainty,
-                'kalman_gain': list(self._gain)}
+                'kalman_gain': list(self._sets[0][3]),
+                **({'kalman_standstill_gain': list(self._sets[-1][3])}
+                   if len(self._sets) > 1 else {})}

@@ -64,7 +64,7 @@ from dataclasses import dataclass, fields
 from enum import IntEnum
 
 from ywagon_common.parameters import parameter_fields
-from ywagon_servo.config import ServoConfig, naming_parameter
+from ywagon_servo.config import BLEND_POINTS, ServoConfig, naming_parameter
 from ywagon_servo.control_design import state_feedback_gains
 from ywagon_servo.estimators import make_estimator
 from ywagon_servo.feedforward import CoggingTable
@@ -342,6 +342,24 @@ class MoveChecker:
 
 
 
+def blend_poles(moving: tuple, standstill: tuple) -> list[tuple[float, float, float]]:
+    """BLEND_POINTS pole sets (Hz) from moving to standstill, each pole (sorted by speed)
+    geometric in between: p_i(a) = p_i(0)^(1-a) p_i(1)^a, a = 0 .. 1."""
+    fast, slow = sorted(moving), sorted(standstill)
+    found = []
+    for point in range(BLEND_POINTS):
+        a = point / (BLEND_POINTS - 1)
+        p1, p2, p3 = (-((-f) ** (1.0 - a)) * ((-s) ** a) for f, s in zip(fast, slow))
+        found.append((p1, p2, p3))
+    return found
+
+
+def _gains_of(poles: tuple, period: float, config: ServoConfig) -> tuple[float, float, float]:
+    l1, l2, l3 = (float(g) for g in state_feedback_gains(poles, period, config.force_constant,
+                                                         config.mass))
+    return l1, l2, l3
+
+
 def _periods(duration: float, period: float) -> int:
     """Whole sample periods (at least one) that a duration (s) takes, to rounding."""
     return max(1, math.ceil(duration / period - 1e-9))
@@ -372,6 +390,21 @@ class ServoController:
                                          config.force_constant, config.mass)
         l1, l2, l3 = (float(g) for g in gains)
         self._gains = (l1, l2, l3)
+        #: standstill_poles_hz: the gains of the designed family from the moving poles
+        #: (index 0) to the standstill poles (last), each pole geometric in between.
+        self._gain_table: list[tuple[float, float, float]] | None = None
+        if config.standstill_poles_hz:
+            with naming_parameter('standstill_poles_hz', list(config.standstill_poles_hz)):
+                self._gain_table = [self._gains] + [
+                    _gains_of(poles, self._h, config) for poles in blend_poles(
+                        config.controller_poles_hz, config.standstill_poles_hz)[1:]]
+        #: where in the family the servo is; periods it has stood in position; the
+        #: periods before the blend starts and per point of the family during it
+        self._schedule_index = 0
+        self._standstill_steps = 0
+        self._standstill_delay_steps = _periods(config.standstill_delay, self._h)
+        self._blend_steps = max(1, _periods(config.standstill_blend_time, self._h)
+                                // (BLEND_POINTS - 1))
         self._estimator = make_estimator(config)
         self._estimate = self._estimator.estimate_values
         self._advance = self._estimator.advance
@@ -444,6 +477,10 @@ class ServoController:
         values: dict = {'sample_period_us': round(self._h * 1e6, 3),
                         'controller_poles_hz': list(config.controller_poles_hz),
                         'gains': list(self._gains)}
+        if self._gain_table is not None:
+            values.update({'standstill_poles_hz': list(config.standstill_poles_hz),
+                           'gains': list(self._gain_table[0]),
+                           'standstill_gains': list(self._gain_table[-1])})
         for key, value in self._estimator.describe().items():
             values['estimator' if key == 'kind' else f'estimator.{key}'] = value
         if self._estimator.estimates_disturbance:
@@ -609,6 +646,8 @@ class ServoController:
                                          current_monitor, applied_step)
         p_ref, v_ref, a_ref, j_ref = self._reference(step)
         self._watch_counter(encoder_ticks, p_ref)
+        if self._gain_table is not None:
+            self._schedule(driving)
         estimated_position, estimated_velocity, disturbance = self._estimate(measured)
         e_p = (estimated_position if self._position_feedback_estimated else measured) - p_ref
         e_v = estimated_velocity - v_ref
@@ -713,6 +752,28 @@ class ServoController:
             else:
                 self._pushing_steps = 0
         self._last_reference = p_ref
+
+    def _schedule(self, driving: bool) -> None:
+        """standstill_poles_hz: once the servo has stood in position for
+        standstill_delay, walk through the family to the standstill set over
+        standstill_blend_time; a move (or a fault) goes back to the moving set at once.
+        The integral state is rescaled at each change so that its current is unchanged
+        (bumpless); the estimator takes the same point of its own family."""
+        if self._state is _STANDSTILL:
+            self._standstill_steps += 1
+            blended = self._standstill_steps - self._standstill_delay_steps
+            index = 0 if blended <= 0 else min(BLEND_POINTS - 1,
+                                               1 + (blended - 1) // self._blend_steps)
+        else:
+            self._standstill_steps = index = 0
+        if index == self._schedule_index or self._gain_table is None:
+            return
+        new = self._gain_table[index]
+        if driving:
+            self._integral *= self._gains[2] / new[2]
+        self._gains = new
+        self._estimator.schedule(index / (BLEND_POINTS - 1))
+        self._schedule_index = index
 
     def _feedforward(self, p_ref: float, v_ref: float, a_ref: float,
                      j_ref: float) -> tuple[float, float, float]:
