@@ -1,9 +1,11 @@
-"""Issue 15's specification on the as-built air rig, in-process (tpsys_host.beyond).
+"""Issue 15's specification on the as-built rigs, in-process (tpsys_host.beyond).
 
-The chosen settings (Kalman filter with the rig's delay in its model, feedback on its
-estimate, 210 us, poles [-80, -60, -45] Hz) against the six steps of Table D.1 at the
-nominal plant and the four robustness points; the standstill figures the settings do
-not reach are held as measured, marked xfail with the reason.
+Our settings (tpsys_host.beyond.ours: the Kalman filter with the rig's delay in its
+model at 210 us, poles [-80, -60, -45] Hz, and the standstill settings it blends to once
+in position) against the six steps of Table D.1 at the nominal plant and the four
+robustness points, the standstill current ripple and Table 6.2's hand disturbance
+against the seed's, and the constant-speed tracking.  What is not met is stated in
+docs/beyond.md, not held here.
 """
 
 from __future__ import annotations
@@ -13,38 +15,82 @@ import pytest
 from tpsys_host import beyond
 
 
+@pytest.fixture(scope='module')
+def seed_air():
+    return beyond.steps('air', {}, 'nominal')
+
+
 @pytest.mark.parametrize('case', list(beyond.CASES))
 def test_steps_meet_the_specification(case):
-    steps = beyond.steps('air', beyond.chosen(), case)
+    steps = beyond.steps('air', beyond.ours('air'), case)
     for label, (undershoot, overshoot, settling) in zip(beyond.move_labels(), steps.rows):
         assert undershoot <= beyond.SPEC_UM, (case, label, undershoot)
         assert overshoot <= beyond.SPEC_UM, (case, label, overshoot)
         assert settling <= beyond.SPEC_MS, (case, label, settling)
 
 
-def test_seed_controller_still_reproduces_its_steps():
+def test_seed_controller_still_reproduces_its_steps(seed_air):
     """The seed's settings on the rig are untouched (their Table D.1 figures)."""
-    rows = beyond.steps('air', {}, 'nominal').rows
-    assert rows[0][0] == pytest.approx(24.5, abs=1e-6)
-    assert rows[0][2] == pytest.approx(75.6, abs=1e-6)
+    assert seed_air.rows[0][0] == pytest.approx(24.5, abs=1e-6)
+    assert seed_air.rows[0][2] == pytest.approx(75.6, abs=1e-6)
 
 
-@pytest.mark.xfail(strict=True, reason='not met: the faster loop and the Kalman gain pass '
-                   'the encoder counts and the current noise into the command (about 11x '
-                   "the seed's RMS ripple), docs/beyond.md")
-def test_standstill_ripple_no_worse_than_the_seed():
-    ours = beyond.steps('air', beyond.chosen(), 'nominal').ripple_a
-    seed = beyond.steps('air', {}, 'nominal').ripple_a
-    assert ours <= seed
+def test_standstill_ripple_no_worse_than_the_seed(seed_air):
+    assert beyond.steps('air', beyond.ours('air'), 'nominal').ripple_a <= seed_air.ripple_a
 
 
-@pytest.mark.xfail(strict=True, reason='not met: 0.26 um RMS against 0.2 (seed 0.30), '
-                   'docs/beyond.md')
 def test_hand_disturbance_rms_within_0_2_um():
-    assert beyond.hand_disturbance('air', beyond.chosen())[0] <= beyond.SPEC_6_2_UM
+    assert beyond.hand_disturbance('air', beyond.ours('air'))[0] <= beyond.SPEC_6_2_UM
 
 
 def test_constant_speed_tracking_no_worse_than_the_seed():
-    ours, seed = beyond.tracking('air', beyond.chosen()), beyond.tracking('air', {})
+    ours, seed = beyond.tracking('air', beyond.ours('air')), beyond.tracking('air', {})
     for case in seed:
         assert ours[case][0] <= seed[case][0], case
+
+
+def test_without_the_standstill_settings_the_ripple_is_the_moving_sets(seed_air):
+    """The ablation's point: the moving set alone holds the wagon with several times the
+    seed's ripple; the standstill settings are what brings it below."""
+    moving = {key: value for key, value in beyond.ours('air').items()
+              if not key.startswith('standstill')}
+    assert beyond.steps('air', moving, 'nominal').ripple_a > 3.0 * seed_air.ripple_a
+
+
+def test_ball_rig_no_worse_than_its_seed_but_for_the_overshoot():
+    """The ball rig with the same options and values: undershoot, settling, ripple,
+    Table 6.2 and tracking no worse than its seed's at the nominal point.  The overshoot
+    is 1-2.5 um where the seed's is 0-0.5 um (docs/beyond.md says why)."""
+    ours = beyond.figures('ball', beyond.ours('ball'), ('nominal',))
+    seed = beyond.figures('ball', {}, ('nominal',))
+    verdict = beyond.no_worse(ours, seed)
+    assert {key for key, good in verdict.items() if not good} == {'overshoot'}
+
+
+def test_report_section_markdown_and_entries():
+    """The report's section from report_section()'s document: one table row per point
+    and controller, the standstill and tracking rows, the ablation."""
+    rows = [(1.0, 2.0, 3.0)] * 6
+    entries = [{'rig': 'air', 'controller': controller, 'case': case, 'move': label,
+                'undershoot_um': u, 'overshoot_um': o, 'settling_ms': s}
+               for controller in ('seed', 'ours') for case in beyond.CASES
+               for label, (u, o, s) in zip(beyond.move_labels(), rows)]
+    section = {
+        'beyond': entries, 'beyond_wall_time_s': 1.0,
+        'beyond_standstill': [{'rig': 'air', 'controller': c, 'ripple_a': 0.05,
+                               'hand_rms_um': 0.2, 'hand_peak_um': 0.5}
+                              for c in ('seed', 'ours')],
+        'beyond_tracking': [{'rig': 'air', 'controller': c, 'case': '2 m/s', 'rms_um': 1.0,
+                             'peak_um': 2.0} for c in ('seed', 'ours')],
+        'beyond_verdicts': {'air': {'meets': {'steps': True},
+                                    'no_worse_than_seed': {'ripple': False}}},
+        'beyond_ablation': {'air': [{'step': 'seed controller', 'undershoot_um': 1.0,
+                                     'overshoot_um': 2.0, 'settling_ms': 3.0,
+                                     'ripple_a': 0.05, 'hand_rms_um': 0.2,
+                                     'tracking_rms_um': 1.0},
+                                    {'step': 'broken', 'error': 'unstable'}]}}
+    text = '\n'.join(beyond.markdown(section))
+    assert text.count('1.0/2.0/3.0') == 60  # ten rows (five points, two controllers)
+    assert '| mass+20 | seed |' in text and 'ripple **no**' in text
+    assert '| broken | refused: unstable |' in text
+    assert {e['case'] for e in entries} == set(beyond.CASES)

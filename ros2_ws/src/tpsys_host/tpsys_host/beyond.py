@@ -45,17 +45,29 @@ SETTINGS_SEARCHED: dict = {}
 #: window, experiments.STANDSTILL_SETTLE after the reference ends).
 STANDSTILL_DELAY = 0.05
 #: Start point of `tpsys_host.tuning --standstill` (log10 values of its SPACE_STANDSTILL):
-#: the best of a first random search of the standstill settings alone (no schedule).
-STANDSTILL_SEARCHED = {'pole_1': 1.2857, 'pole_2': 1.1972, 'pole_3': 1.1183,
-                       'standstill_kalman_force_noise': 0.2135,
-                       'standstill_kalman_disturbance_noise': 0.3275,
-                       'standstill_kalman_measurement_noise': -6.2725,
-                       'standstill_blend_time': -1.097}
-#: The settings chosen (2026-12-18, by hand around the tuner's space, judged with this
-#: module's figures: docs/beyond.md): Kalman noise and poles on top of settings().
+#: its best point (2026-12-18, seed 1, 60 evaluations, objective 0.171; started from the
+#: best of a random search of the standstill settings alone, without the schedule).
+STANDSTILL_SEARCHED = {'pole_1': 1.0822, 'pole_2': 1.3707, 'pole_3': 1.2047,
+                       'standstill_kalman_force_noise': 0.6947,
+                       'standstill_kalman_disturbance_noise': 0.3427,
+                       'standstill_kalman_measurement_noise': -6.2062,
+                       'standstill_blend_time': -0.9366}
+#: The settings chosen (2026-12-18, judged with this module's figures: docs/beyond.md) on
+#: top of settings(): the moving set's Kalman noise and poles (by hand around the tuner's
+#: space), and the standstill set (`tpsys_host.tuning --standstill`, STANDSTILL_SEARCHED).
 CHOSEN = {'kalman_force_noise': 0.5, 'kalman_disturbance_noise': 5.0,
-          'controller_poles_hz': [-80.0, -60.0, -45.0]}
+          'controller_poles_hz': [-80.0, -60.0, -45.0],
+          'standstill_delay': STANDSTILL_DELAY,
+          'standstill_poles_hz': [-23.479, -16.02, -12.083],
+          'standstill_kalman_force_noise': 4.951, 'standstill_kalman_disturbance_noise': 2.201,
+          'standstill_kalman_measurement_noise': 6.22e-07, 'standstill_blend_time': 0.1157}
 
+#: Start point of `tpsys_host.tuning --rig ball` (log10 values of its SPACE): the air
+#: rig's moving set.
+BALL_SEARCHED = {'kalman_force_noise': math.log10(0.5), 'kalman_disturbance_noise':
+                 math.log10(5.0), 'kalman_measurement_noise': math.log10(0.5e-6 / 12 ** 0.5),
+                 'pole_1': math.log10(80.0), 'pole_2': math.log10(60.0),
+                 'pole_3': math.log10(45.0)}
 #: Per-rig tuning values on top of CHOSEN (the option set is the same on both rigs).
 OURS_PER_RIG: dict[str, dict] = {'air': {}, 'ball': {}}
 
@@ -206,20 +218,22 @@ def no_worse(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
                             for case, (rms, _) in seed_figures.tracking_um.items())}
 
 
-#: The improvements in the order the ablation adds them: label -> servo settings added
-#: to the previous step's (from the seed controller, the rig's own settings).
 def improvements(name: str) -> list[tuple[str, dict]]:
-    """The ablation's steps on a rig, each adding one improvement to the one before."""
+    """The ablation's steps on a rig, each adding one improvement to the one before (from
+    the seed controller, the rig's own settings, to ours())."""
     mine = ours(name)
-    moving = {key: value for key, value in mine.items() if not key.startswith('standstill')}
+    measured = dict(mine, position_feedback='measured')
+    moving = {key: value for key, value in measured.items()
+              if not key.startswith('standstill')}
     delay_model = {key: mine[key] for key in ('velocity_estimator', 'kalman_input_delay')}
     return [
         ('seed controller', {}),
         ('+ 210 us sample period', {'sample_period': mine['sample_period']}),
-        ('+ Kalman filter with the delay in its model (default noise, seed poles)',
+        ("+ Kalman filter with the delay in its model (default noise, the rig's poles)",
          {'sample_period': mine['sample_period'], **delay_model}),
-        ('+ its noise tuned, faster poles, feedback on its estimate', moving),
-        ('+ standstill settings (blended to once in position)', mine),
+        ('+ its noise tuned, poles [-80, -60, -45] Hz', moving),
+        ('+ standstill settings (blended to once in position)', measured),
+        ('+ position feedback on the estimate (= ours)', mine),
     ]
 
 

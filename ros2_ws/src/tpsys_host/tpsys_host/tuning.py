@@ -2,6 +2,7 @@
 
     python -m tpsys_host.tuning [--evaluations 120] [--seed 1] [--period 210e-6]
     python -m tpsys_host.tuning --standstill [--evaluations 60] [--seed 1]
+    python -m tpsys_host.tuning --rig ball [--evaluations 80] [--seed 1]
 
 Searches the Kalman filter's noise settings and the state feedback's poles with a
 seeded (1+1) evolution strategy (step size adapted by the 1/5 rule) on log scales, and
@@ -32,6 +33,14 @@ the five points of the step term above, plus at the nominal point
   + 0.1 (ripple / ripple_seed + rms_6.2 / 0.2 um)      (margin: the lower the better)
 
 with rms_6.2 the standstill RMS error under Table 6.2's hand disturbance.
+
+With --rig ball it searches the moving set (SPACE, the standstill set kept as chosen)
+on the as-built ball rig, where the target is to be no worse than its seed controller
+on any figure.  Objective, at the nominal point, against the seed's figures (primed):
+
+    sum over the six steps of  relu((u - u')/0.5 um) + relu((o - o')/0.5 um)
+                              + relu((s - s')/1 ms)   (a step that never settles: 20)
+  + 4 relu(ripple / ripple' - 1) + 4 relu(rms_6.2 / rms_6.2' - 1)
 """
 
 from __future__ import annotations
@@ -98,6 +107,24 @@ def standstill_objective(settings: dict, ripple_seed: float) -> float:
             + 0.1 * (ratio_ripple + ratio_rms))
 
 
+def ball_objective(settings: dict, seed: tuple[beyond.Steps, float]) -> float:
+    """The --rig ball objective (see the module docstring)."""
+    seed_steps, seed_rms = seed
+    try:
+        found = beyond.steps('ball', settings)
+    except Exception:  # noqa: BLE001 -- a design the servo refuses scores worst
+        return 1e3
+    total = 0.0
+    for (u, o, s), (u0, o0, s0) in zip(found.rows, seed_steps.rows):
+        if any(math.isnan(v) for v in (u, o, found.ripple_a)):
+            return 100.0
+        total += max(0.0, (u - u0) / 0.5) + max(0.0, (o - o0) / 0.5)
+        total += 20.0 if math.isnan(s) else max(0.0, s - s0)
+    rms = beyond.hand_disturbance('ball', settings)[0]
+    return (total + 4.0 * max(0.0, found.ripple_a / seed_steps.ripple_a - 1.0)
+            + 4.0 * max(0.0, rms / seed_rms - 1.0))
+
+
 def settings_of(point: dict[str, float], base: dict) -> dict:
     """The servo settings of a point in SPACE on top of base."""
     poles = sorted((-(10.0 ** point[f'pole_{i}']) for i in (1, 2, 3)))
@@ -143,10 +170,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--period', type=float, default=beyond.BEYOND_PERIOD)
     parser.add_argument('--standstill', action='store_true',
                         help='search the standstill settings on top of the chosen ones')
+    parser.add_argument('--rig', choices=('air', 'ball'), default='air',
+                        help='ball: the moving set against the ball seed (docstring)')
     args = parser.parse_args(argv)
-    ripple_seed = beyond.steps('air', {}, 'nominal').ripple_a
     generator = random.Random(args.seed)
-    if args.standstill:
+    ripple_seed: object = beyond.steps('air', {}, 'nominal').ripple_a
+    if args.rig == 'ball':
+        ripple_seed = (beyond.steps('ball', {}), beyond.hand_disturbance('ball', {})[0])
+        base, space = beyond.chosen(args.period), SPACE
+        start, make, score_of = beyond.BALL_SEARCHED, settings_of, ball_objective
+    elif args.standstill:
         base, space = beyond.chosen(args.period), SPACE_STANDSTILL
         start, make, score_of = beyond.STANDSTILL_SEARCHED, standstill_settings_of, \
             standstill_objective
