@@ -78,7 +78,9 @@ def test_report_section_markdown_and_entries():
     section = {
         'beyond': entries, 'beyond_wall_time_s': 1.0,
         'beyond_standstill': [{'rig': 'air', 'controller': c, 'ripple_a': 0.05,
-                               'hand_rms_um': 0.2, 'hand_peak_um': 0.5}
+                               'hand_rms_um': 0.2, 'hand_peak_um': 0.5, 'noise_seeds': [1, 2],
+                               'ripple_a_per_noise_seed': [0.05, 0.07],
+                               'hand_rms_um_per_noise_seed': [0.2, 0.3]}
                               for c in ('seed', 'ours')],
         'beyond_tracking': [{'rig': 'air', 'controller': c, 'case': '2 m/s', 'rms_um': 1.0,
                              'peak_um': 2.0} for c in ('seed', 'ours')],
@@ -93,4 +95,6 @@ def test_report_section_markdown_and_entries():
     assert text.count('1.0/2.0/3.0') == 60  # ten rows (five points, two controllers)
     assert '| mass+20 | seed |' in text and 'ripple **no**' in text
     assert '| broken | refused: unstable |' in text
+    assert '| Table 6.2 RMS [um], noise seeds 1, 2: mean (min-max) | 0.250 (0.200-0.300) |' \
+        in text
     assert {e['case'] for e in entries} == set(beyond.CASES)

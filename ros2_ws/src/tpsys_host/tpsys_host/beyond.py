@@ -40,21 +40,24 @@ BEYOND_PERIOD = 210e-6
 CMOT_PERIODS, AMPLIFIER_DELAY = 2, 215e-6
 #: Start points of tpsys_host.tuning per sample period (its SPACE); none recorded yet.
 SETTINGS_SEARCHED: dict = {}
+#: Noise realisations (the plant's noise_seed) the standstill figures are also judged on
+#: (the rig's own is 1): the ripple and Table 6.2's RMS depend on which counts flicker.
+NOISE_SEEDS = (1, 2, 3, 4, 5)
 #: How long the servo stands in position before it blends to its standstill settings, s
 #: (with the blend time at most 0.126 s the blend ends before the standstill figures'
 #: window, experiments.STANDSTILL_SETTLE after the reference ends).
 STANDSTILL_DELAY = 0.05
 #: Start point of `tpsys_host.tuning --standstill` (log10 values of its SPACE_STANDSTILL):
-#: its best point (2026-12-18, seed 1, 60 evaluations, objective 0.171; started from the
-#: best of a random search of the standstill settings alone, without the schedule).
-STANDSTILL_SEARCHED = {'pole_1': 1.0822, 'pole_2': 1.3707, 'pole_3': 1.2047,
-                       'standstill_kalman_force_noise': 0.6947,
-                       'standstill_kalman_disturbance_noise': 0.3427,
-                       'standstill_kalman_measurement_noise': -6.2062,
-                       'standstill_blend_time': -0.9366}
+#: the best of a random search of the standstill settings alone, without the schedule.
+STANDSTILL_START = {'pole_1': 1.2857, 'pole_2': 1.1972, 'pole_3': 1.1183,
+                    'standstill_kalman_force_noise': 0.2135,
+                    'standstill_kalman_disturbance_noise': 0.3275,
+                    'standstill_kalman_measurement_noise': -6.2725,
+                    'standstill_blend_time': -1.097}
 #: The settings chosen (2026-12-18, judged with this module's figures: docs/beyond.md) on
 #: top of settings(): the moving set's Kalman noise and poles (by hand around the tuner's
-#: space), and the standstill set (`tpsys_host.tuning --standstill`, STANDSTILL_SEARCHED).
+#: space), and the standstill set (`tpsys_host.tuning --standstill --noise-seeds 1`, 60
+#: evaluations, objective 0.171, from STANDSTILL_START).
 CHOSEN = {'kalman_force_noise': 0.5, 'kalman_disturbance_noise': 5.0,
           'controller_poles_hz': [-80.0, -60.0, -45.0],
           'standstill_delay': STANDSTILL_DELAY,
@@ -86,8 +89,10 @@ def chosen(period: float = BEYOND_PERIOD) -> dict:
     return {**settings(period), **CHOSEN}
 
 
-def rig(name: str, servo: dict | None = None, case: str = 'nominal') -> Rig:
-    """The as-built rig ('air' or 'ball') with servo settings and a robustness point."""
+def rig(name: str, servo: dict | None = None, case: str = 'nominal',
+        noise_seed: int | None = None) -> Rig:
+    """The as-built rig ('air' or 'ball') with servo settings and a robustness point
+    (noise_seed: another realisation of the current and encoder noise; None: the rig's)."""
     if name not in _RIGS:
         _RIGS[name] = load_rig(rig_file(AS_BUILT[name]))
     loaded = _RIGS[name]
@@ -95,6 +100,8 @@ def rig(name: str, servo: dict | None = None, case: str = 'nominal') -> Rig:
                      for key, factor in CASES[case].items()}
     if 'force_constant' in plant_changes:
         plant_changes['peak_force'] = loaded.plant.peak_force * CASES[case]['force_constant']
+    if noise_seed is not None:
+        plant_changes['noise_seed'] = noise_seed
     servo = {key: value for key, value in (servo or {}).items() if key != 'sample_period'}
     if plant_changes:
         loaded = replace(loaded, plant=build_config(type(loaded.plant), {
@@ -126,23 +133,26 @@ class Steps:
         return all(u <= SPEC_UM and o <= SPEC_UM and s <= SPEC_MS for u, o, s in self.rows)
 
 
-def steps(name: str, servo: dict | None = None, case: str = 'nominal') -> Steps:
+def steps(name: str, servo: dict | None = None, case: str = 'nominal',
+          noise_seed: int | None = None) -> Steps:
     """The six steps on a rig, and the current ripple in the hold after the last."""
     document = _document(dict(ex._steps_document(), name='beyond_steps'), servo)
     outcome = ex.run_in_process(ex.Experiment('beyond_steps', name, document),
-                                rig(name, servo, case))
+                                rig(name, servo, case, noise_seed))
     index = ex.standstill_indices(outcome, ex.last_move_id(outcome))
     current = outcome.servo['current_command'][index]
     ripple = float(np.std(current)) if current.size else math.nan
     return Steps(ex.step_metrics(outcome), ripple)
 
 
-def hand_disturbance(name: str, servo: dict | None = None) -> tuple[float, float]:
+def hand_disturbance(name: str, servo: dict | None = None,
+                     noise_seed: int | None = None) -> tuple[float, float]:
     """Table 6.2: (RMS, peak) standstill error (um) with the rig shaken by hand."""
     document = _document({'name': 'beyond_hand', 'start_time': 0.05,
                           'moves': [{'by': 0.0001, 'hold': ex.STANDSTILL_SETTLE + 0.8}],
                           'plant': ex.HAND_DISTURBANCE}, servo)
-    outcome = ex.run_in_process(ex.Experiment('beyond_hand', name, document), rig(name, servo))
+    outcome = ex.run_in_process(ex.Experiment('beyond_hand', name, document),
+                                rig(name, servo, noise_seed=noise_seed))
     index = ex.standstill_indices(outcome, ex.last_move_id(outcome))
     rms, peak = ex.rms_peak(ex.position_error(outcome, index))
     return rms * 1e6, peak * 1e6
@@ -275,16 +285,30 @@ def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT)) -> dict:
                     entries.append({'rig': name, 'controller': controller, 'case': case,
                                     'move': label, 'undershoot_um': under,
                                     'overshoot_um': over, 'settling_ms': settle})
-            standstill.append({'rig': name, 'controller': controller,
-                               'ripple_a': figs.ripple_a,
-                               'hand_rms_um': figs.hand_um[0], 'hand_peak_um': figs.hand_um[1],
-                               'ripple_a_per_case': {case: result.ripple_a for case, result
-                                                     in figs.steps.items()}})
+            servo = {} if controller == 'seed' else ours(name)
+            standstill.append({
+                'rig': name, 'controller': controller, 'ripple_a': figs.ripple_a,
+                'hand_rms_um': figs.hand_um[0], 'hand_peak_um': figs.hand_um[1],
+                'ripple_a_per_case': {case: result.ripple_a
+                                      for case, result in figs.steps.items()},
+                'noise_seeds': list(NOISE_SEEDS),
+                'ripple_a_per_noise_seed': [figs.ripple_a if seed == 1 else
+                                            steps(name, servo, 'nominal', seed).ripple_a
+                                            for seed in NOISE_SEEDS],
+                'hand_rms_um_per_noise_seed': [figs.hand_um[0] if seed == 1 else
+                                               hand_disturbance(name, servo, seed)[0]
+                                               for seed in NOISE_SEEDS]})
             speeds += [{'rig': name, 'controller': controller, 'case': case,
                         'rms_um': rms, 'peak_um': peak}
                        for case, (rms, peak) in figs.tracking_um.items()]
-        verdicts[name] = {'meets': meets(found['ours'], found['seed']),
-                          'no_worse_than_seed': no_worse(found['ours'], found['seed'])}
+        mine, theirs = standstill[-1], standstill[-2]
+        verdicts[name] = {'meets': {
+            **meets(found['ours'], found['seed']),
+            'ripple_every_noise_seed': all(
+                a <= b for a, b in zip(mine['ripple_a_per_noise_seed'],
+                                       theirs['ripple_a_per_noise_seed'])),
+            'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed'])
+            <= SPEC_6_2_UM}, 'no_worse_than_seed': no_worse(found['ours'], found['seed'])}
     ablations = {name: ablation(name) for name in rigs}
     return {'beyond': entries, 'beyond_standstill': standstill, 'beyond_tracking': speeds,
             'beyond_verdicts': verdicts, 'beyond_ablation': ablations,
@@ -327,6 +351,14 @@ def markdown(section: dict) -> list[str]:
                   f"{_cell(still['seed']['hand_peak_um'], 2)} | "
                   f"{_cell(still['ours']['hand_rms_um'], 3)} / "
                   f"{_cell(still['ours']['hand_peak_um'], 2)} |"]
+        if all('noise_seeds' in still[c] for c in ('seed', 'ours')):
+            seeds = ', '.join(str(seed) for seed in still['ours']['noise_seeds'])
+            for key, label, digits in (('ripple_a_per_noise_seed', 'ripple [A]', 3),
+                                       ('hand_rms_um_per_noise_seed', 'Table 6.2 RMS [um]', 3)):
+                lines.append(f'| {label}, noise seeds {seeds}: mean (min-max) | ' + ' | '.join(
+                    f"{_cell(float(np.mean(still[c][key])), digits)} "
+                    f"({_cell(min(still[c][key]), digits)}-{_cell(max(still[c][key]), digits)})"
+                    for c in ('seed', 'ours')) + ' |')
         speeds = {(t['controller'], t['case']): t for t in section['beyond_tracking']
                   if t['rig'] == name}
         for case in dict.fromkeys(case for _, case in speeds):

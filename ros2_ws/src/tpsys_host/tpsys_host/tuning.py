@@ -1,7 +1,7 @@
 """Tuning of the 'beyond' servo options on the as-built air rig, by the emulator (no rclpy).
 
     python -m tpsys_host.tuning [--evaluations 120] [--seed 1] [--period 210e-6]
-    python -m tpsys_host.tuning --standstill [--evaluations 60] [--seed 1]
+    python -m tpsys_host.tuning --standstill [--evaluations 60] [--seed 1] [--noise-seeds 1,2,3]
     python -m tpsys_host.tuning --rig ball [--evaluations 80] [--seed 1]
 
 Searches the Kalman filter's noise settings and the state feedback's poles with a
@@ -32,7 +32,13 @@ the five points of the step term above, plus at the nominal point
     4 relu(ripple / ripple_seed - 1) + 4 relu(rms_6.2 / 0.2 um - 1)
   + 0.1 (ripple / ripple_seed + rms_6.2 / 0.2 um)      (margin: the lower the better)
 
-with rms_6.2 the standstill RMS error under Table 6.2's hand disturbance.
+with rms_6.2 the standstill RMS error under Table 6.2's hand disturbance, each the mean
+over the plant's noise seeds --noise-seeds (ripple_seed too: the seed controller's mean),
+so that the settings do not fit one noise realisation.  The chosen standstill settings
+(tpsys_host.beyond.CHOSEN) are `--standstill --noise-seeds 1 --seed 1 --evaluations 60`
+from beyond.STANDSTILL_START; `--noise-seeds 1,2,3 --seed 3 --evaluations 50` finds
+others that are better on average over the noise and worse on the rig's own
+(docs/beyond.md).
 
 With --rig ball it searches the moving set (SPACE, the standstill set kept as chosen)
 on the as-built ball rig, where the target is to be no worse than its seed controller
@@ -49,6 +55,8 @@ import argparse
 import math
 import random
 import sys
+from collections.abc import Callable
+from typing import Any
 
 from tpsys_host import beyond
 
@@ -85,7 +93,8 @@ def standstill_settings_of(point: dict[str, float], base: dict) -> dict:
     return found
 
 
-def standstill_objective(settings: dict, ripple_seed: float) -> float:
+def standstill_objective(settings: dict, ripple_seed: float,
+                         noise_seeds: tuple[int, ...] = (1, 2, 3)) -> float:
     """The --standstill objective (see the module docstring)."""
     terms = []
     ripple = math.nan
@@ -96,10 +105,13 @@ def standstill_objective(settings: dict, ripple_seed: float) -> float:
             return 1e3
         terms.append(penalty(steps.rows, 0.0, ripple_seed))
         if case == 'nominal':
-            ripple = steps.ripple_a
+            ripple = sum([steps.ripple_a] + [
+                beyond.steps('air', settings, case, seed).ripple_a
+                for seed in noise_seeds if seed != 1]) / len(noise_seeds)
         if terms[-1] >= 100.0:
             return max(terms)
-    rms = beyond.hand_disturbance('air', settings)[0]
+    rms = sum(beyond.hand_disturbance('air', settings, seed)[0]
+              for seed in noise_seeds) / len(noise_seeds)
     if math.isnan(ripple) or math.isnan(rms):
         return 100.0
     ratio_ripple, ratio_rms = ripple / ripple_seed, rms / beyond.SPEC_6_2_UM
@@ -170,19 +182,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--period', type=float, default=beyond.BEYOND_PERIOD)
     parser.add_argument('--standstill', action='store_true',
                         help='search the standstill settings on top of the chosen ones')
+    parser.add_argument('--noise-seeds', default='1,2,3',
+                        help='--standstill: the plant noise seeds its figures average over')
     parser.add_argument('--rig', choices=('air', 'ball'), default='air',
                         help='ball: the moving set against the ball seed (docstring)')
     args = parser.parse_args(argv)
     generator = random.Random(args.seed)
-    ripple_seed: object = beyond.steps('air', {}, 'nominal').ripple_a
+    ripple_seed: Any = beyond.steps('air', {}, 'nominal').ripple_a
+    score_of: Callable[[dict, Any], float]
+    start: dict | None
     if args.rig == 'ball':
         ripple_seed = (beyond.steps('ball', {}), beyond.hand_disturbance('ball', {})[0])
         base, space = beyond.chosen(args.period), SPACE
         start, make, score_of = beyond.BALL_SEARCHED, settings_of, ball_objective
     elif args.standstill:
+        seeds = tuple(int(seed) for seed in args.noise_seeds.split(','))
+        if 1 not in seeds:
+            parser.error('--noise-seeds must hold 1, the rig\'s own noise')
+        ripple_seed = sum(beyond.steps('air', {}, 'nominal', seed).ripple_a
+                          for seed in seeds) / len(seeds)
         base, space = beyond.chosen(args.period), SPACE_STANDSTILL
-        start, make, score_of = beyond.STANDSTILL_SEARCHED, standstill_settings_of, \
-            standstill_objective
+        start, make = beyond.STANDSTILL_START, standstill_settings_of
+
+        def score_of(settings: dict, ripple: Any) -> float:
+            return standstill_objective(settings, ripple, seeds)
     else:
         base, space = beyond.settings(args.period), SPACE
         start, make, score_of = beyond.SETTINGS_SEARCHED.get(args.period), settings_of, \
