@@ -23,6 +23,7 @@ from tpsys_host.rigs import Rig, load_rig, rig_file
 from tpsys_host.thesis import CASES as SPEEDS
 from tpsys_host.thesis import D1_MOVES
 from ywagon_common.parameters import build_config
+from ywagon_servo.config import ServoConfig
 
 #: Specification: largest under- and overshoot (um) and settling to +-1 um (ms).
 SPEC_UM, SPEC_MS = 8.0, 25.0
@@ -38,6 +39,10 @@ BEYOND_PERIOD = 210e-6
 #: them: two periods (the CMOT's bus and interrupt, Sec. 5.6.4) plus 215 us (the
 #: amplifier's delay and current loop) -- a step response's dead time.
 CMOT_PERIODS, AMPLIFIER_DELAY = 2, 215e-6
+#: The seed's amplifier-fault detection time, s (its amplifier_fault_periods at its
+#: period), which the beyond settings keep at their period: after a saturating step the
+#: current loop's lag decays in time, not in periods.
+AMPLIFIER_FAULT_TIME = ServoConfig().amplifier_fault_periods * ServoConfig().sample_period
 #: Start points of tpsys_host.tuning per sample period (its SPACE); none recorded yet.
 SETTINGS_SEARCHED: dict = {}
 #: Noise realisations (the plant's noise_seed) the standstill figures are also judged on
@@ -81,6 +86,7 @@ def settings(period: float = BEYOND_PERIOD) -> dict:
     """The beyond servo settings at a sample period (before tuning)."""
     return {'velocity_estimator': 'kalman', 'sample_period': period,
             'kalman_input_delay': CMOT_PERIODS * period + AMPLIFIER_DELAY,
+            'amplifier_fault_periods': round(AMPLIFIER_FAULT_TIME / period),
             'position_feedback': 'estimated'}
 
 
