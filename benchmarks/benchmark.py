@@ -55,32 +55,56 @@ def machine() -> dict:
     """What the figures were measured on."""
     model = ''
     try:
-        model = next(line.split(':', 1)[1].strip() for line in
-                     Path('/proc/cpuinfo').read_text().splitlines()
-                     if line.startswith('model name'))
+        model = next(
+            line.split(':', 1)[1].strip()
+            for line in Path('/proc/cpuinfo').read_text().splitlines()
+            if line.startswith('model name')
+        )
     except (OSError, StopIteration):
         pass
-    return {'cpu': model, 'cores': os.cpu_count(), 'python': platform.python_version(),
-            'kernel': platform.release(), 'date': time.strftime('%Y-%m-%d %H:%M:%S')}
+    return {
+        'cpu': model,
+        'cores': os.cpu_count(),
+        'python': platform.python_version(),
+        'kernel': platform.release(),
+        'date': time.strftime('%Y-%m-%d %H:%M:%S'),
+    }
 
 
-def orchestrate(scenario: str, clock: str, executor: str, workdir: Path,
-                options: tuple[str, ...] = ()) -> dict:
+def orchestrate(
+    scenario: str, clock: str, executor: str, workdir: Path, options: tuple[str, ...] = ()
+) -> dict:
     """One orchestrated run (options: more orchestrator arguments); its summary."""
     results = workdir / f'{scenario}_{clock}_{executor}_{time.monotonic_ns()}.json'
     environment = dict(os.environ, YWAGON_EXECUTOR=executor)
     completed = subprocess.run(
-        [str(ORCHESTRATE), '--rig', RIG, '--scenario', scenario, '--clock', clock,
-         '--results', str(results), '--log-dir', str(results.with_suffix('')), *options],
-        capture_output=True, text=True, env=environment, timeout=900)
+        [
+            str(ORCHESTRATE),
+            '--rig',
+            RIG,
+            '--scenario',
+            scenario,
+            '--clock',
+            clock,
+            '--results',
+            str(results),
+            '--log-dir',
+            str(results.with_suffix('')),
+            *options,
+        ],
+        capture_output=True,
+        text=True,
+        env=environment,
+        timeout=900,
+    )
     if completed.returncode != 0:
-        raise RuntimeError(f'{scenario} ({clock}, {executor}) failed:\n'
-                           f'{completed.stdout}\n{completed.stderr}')
+        raise RuntimeError(
+            f'{scenario} ({clock}, {executor}) failed:\n' f'{completed.stdout}\n{completed.stderr}'
+        )
     return json.loads(results.read_text())
 
 
-def graph_lockstep(runs: int, executor: str, workdir: Path,
-                   options: tuple[str, ...] = ()) -> dict:
+def graph_lockstep(runs: int, executor: str, workdir: Path, options: tuple[str, ...] = ()) -> dict:
     """(a), (c) in the graph and (e): the sim-clock graph on benchmark_1s."""
     period = load_rig(rig_file(RIG)).servo.sample_period
     factors, compute, short_runs = [], [], []
@@ -91,19 +115,31 @@ def graph_lockstep(runs: int, executor: str, workdir: Path,
         compute.append(timing['compute_time_us'])
         short_runs.append(summary)
     long_run = orchestrate('benchmark_wall', 'sim', executor, workdir, options)
-    simulated = (long_run['results']['timing']['cycles']
-                 - statistics.median(s['results']['timing']['cycles'] for s in short_runs)) \
-        * period
-    cpu = {node: round((seconds - statistics.median(s['cpu_time'][node] for s in short_runs))
-                       / simulated, 3)
-           for node, seconds in long_run['cpu_time'].items()}
-    return {'executor': executor, 'options': list(options), 'runs': runs,
-            'real_time_factor': {'median': statistics.median(factors),
-                                 'min': min(factors), 'max': max(factors)},
-            'real_time_factor_long_run': long_run['results']['timing']['real_time_factor'],
-            'servo_compute_time_us_median_run': sorted(compute, key=lambda c: c['p99'])
-            [len(compute) // 2],
-            'e_cpu_seconds_per_simulated_second': cpu}
+    simulated = (
+        long_run['results']['timing']['cycles']
+        - statistics.median(s['results']['timing']['cycles'] for s in short_runs)
+    ) * period
+    cpu = {
+        node: round(
+            (seconds - statistics.median(s['cpu_time'][node] for s in short_runs)) / simulated, 3
+        )
+        for node, seconds in long_run['cpu_time'].items()
+    }
+    return {
+        'executor': executor,
+        'options': list(options),
+        'runs': runs,
+        'real_time_factor': {
+            'median': statistics.median(factors),
+            'min': min(factors),
+            'max': max(factors),
+        },
+        'real_time_factor_long_run': long_run['results']['timing']['real_time_factor'],
+        'servo_compute_time_us_median_run': sorted(compute, key=lambda c: c['p99'])[
+            len(compute) // 2
+        ],
+        'e_cpu_seconds_per_simulated_second': cpu,
+    }
 
 
 def in_process(runs: int) -> dict:
@@ -112,8 +148,14 @@ def in_process(runs: int) -> dict:
     scenario = load_scenario(scenario_file('benchmark_1s'))
     simulate(rig, scenario)
     factors = [simulate(rig, scenario).real_time_factor for _ in range(runs)]
-    return {'runs': runs, 'real_time_factor': {'median': statistics.median(factors),
-                                               'min': min(factors), 'max': max(factors)}}
+    return {
+        'runs': runs,
+        'real_time_factor': {
+            'median': statistics.median(factors),
+            'min': min(factors),
+            'max': max(factors),
+        },
+    }
 
 
 def core_step_times(steps: int = 20000) -> dict:
@@ -132,10 +174,20 @@ def core_step_times(steps: int = 20000) -> dict:
         servo_times[step], plant_times[step] = middle - started, clock() - middle
         if step == 0:  # a move once the servo runs: 0.3 m at 1 m/s and back
             for move_id, (start, by) in enumerate(((10, 0.3), (1500, -0.3)), 1):
-                servo.submit(MoveRequest(move_id, 0, rig.plant.initial_position + max(0.0, by),
-                                         start_step=start, max_velocity=1.0))
-    return {'steps': steps, 'servo_update_us': distribution_us(servo_times),
-            'plant_update_us': distribution_us(plant_times)}
+                servo.submit(
+                    MoveRequest(
+                        move_id,
+                        0,
+                        rig.plant.initial_position + max(0.0, by),
+                        start_step=start,
+                        max_velocity=1.0,
+                    )
+                )
+    return {
+        'steps': steps,
+        'servo_update_us': distribution_us(servo_times),
+        'plant_update_us': distribution_us(plant_times),
+    }
 
 
 def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> dict:
@@ -152,19 +204,25 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
         return int(report.get(key, 0))
 
     steps = results['last_step'] - results['first_step'] + 1
-    return {'executor': executor, 'options': list(options), 'cycles': cycles,
-            'period_error_us': timing.get('period_error_us'),
-            'servo_compute_time_us': timing['compute_time_us'],
-            'servo_late_samples': count(servo, 'late_inputs'),
-            'servo_missed_cycles': count(servo, 'missed_cycles'),
-            'plant_late_references': count(plant, 'late_inputs'),
-            'plant_missed_cycles': count(plant, 'missed_cycles'),
-            'plant_overrun_percent': round(100.0 * count(plant, 'missed_cycles')
-                                           / count(plant, 'cycles'), 3),
-            'late_reference_percent': round(100.0 * count(plant, 'late_inputs')
-                                            / count(plant, 'cycles'), 3),
-            'scenario_late_percent': round(100.0 * results['late_periods'] / steps, 3),
-            'scenario_missed_percent': round(100.0 * results['missed_periods'] / steps, 3)}
+    return {
+        'executor': executor,
+        'options': list(options),
+        'cycles': cycles,
+        'period_error_us': timing.get('period_error_us'),
+        'servo_compute_time_us': timing['compute_time_us'],
+        'servo_late_samples': count(servo, 'late_inputs'),
+        'servo_missed_cycles': count(servo, 'missed_cycles'),
+        'plant_late_references': count(plant, 'late_inputs'),
+        'plant_missed_cycles': count(plant, 'missed_cycles'),
+        'plant_overrun_percent': round(
+            100.0 * count(plant, 'missed_cycles') / count(plant, 'cycles'), 3
+        ),
+        'late_reference_percent': round(
+            100.0 * count(plant, 'late_inputs') / count(plant, 'cycles'), 3
+        ),
+        'scenario_late_percent': round(100.0 * results['late_periods'] / steps, 3),
+        'scenario_missed_percent': round(100.0 * results['missed_periods'] / steps, 3),
+    }
 
 
 def wall_runs(runs: int, workdir: Path) -> dict:
@@ -177,8 +235,12 @@ def wall_runs(runs: int, workdir: Path) -> dict:
     """
     rig = load_rig(rig_file(RIG))
     count, period = rig.plant.encoder_resolution, rig.servo.sample_period
-    floors = {'undershoot': count, 'overshoot': count, 'settling_time': period,
-              'position_error_rms': count}
+    floors = {
+        'undershoot': count,
+        'overshoot': count,
+        'settling_time': period,
+        'position_error_rms': count,
+    }
     sim = orchestrate('default', 'sim', 'events', workdir)['results']['moves']
     passed, late, missed, failures = 0, [], [], []
     ratios: dict[str, list[tuple[float, int, int, float, float]]] = {k: [] for k in floors}
@@ -194,60 +256,98 @@ def wall_runs(runs: int, workdir: Path) -> dict:
         missed.append(100.0 * results['missed_periods'] / periods)
         for wall, reference in zip(results['moves'], sim):
             for key, floor in floors.items():
+
                 def value(metrics: dict, name: str = key) -> float:
                     if name == 'position_error_rms':
                         return metrics['position_error']['rms'] or 0.0
                     return metrics[name] or 0.0
-                ratios[key].append((value(wall) / max(value(reference), floor), run,
-                                    wall['move_id'], value(wall), value(reference)))
+
+                ratios[key].append(
+                    (
+                        value(wall) / max(value(reference), floor),
+                        run,
+                        wall['move_id'],
+                        value(wall),
+                        value(reference),
+                    )
+                )
     metrics = {}
     for key, found in ratios.items():
         if found:
             worst = max(found)
-            metrics[key] = {'largest_ratio': round(worst[0], 2), 'run': worst[1],
-                            'move': worst[2], 'wall': worst[3], 'sim': worst[4],
-                            'within_2x_percent': round(100.0 * sum(r[0] <= 2.0 for r in found)
-                                                       / len(found), 1)}
-    return {'runs': runs, 'passed': passed, 'failures': failures, 'metrics_to_sim': metrics,
-            'late_percent': {'median': round(statistics.median(late), 2),
-                             'max': round(max(late), 2)} if late else None,
-            'missed_percent': {'median': round(statistics.median(missed), 2),
-                               'max': round(max(missed), 2)} if missed else None}
+            metrics[key] = {
+                'largest_ratio': round(worst[0], 2),
+                'run': worst[1],
+                'move': worst[2],
+                'wall': worst[3],
+                'sim': worst[4],
+                'within_2x_percent': round(
+                    100.0 * sum(r[0] <= 2.0 for r in found) / len(found), 1
+                ),
+            }
+    return {
+        'runs': runs,
+        'passed': passed,
+        'failures': failures,
+        'metrics_to_sim': metrics,
+        'late_percent': {'median': round(statistics.median(late), 2), 'max': round(max(late), 2)}
+        if late
+        else None,
+        'missed_percent': {
+            'median': round(statistics.median(missed), 2),
+            'max': round(max(missed), 2),
+        }
+        if missed
+        else None,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmarks, print the figures, write the results file."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--runs', type=int, default=3, help='repetitions of (a)')
-    parser.add_argument('--in-process-runs', type=int, default=9,
-                        help='repetitions of (b) (~0.06 s each)')
-    parser.add_argument('--executors', nargs='+', default=['events'],
-                        choices=['events', 'single'], help='executors to measure (a) with')
-    parser.add_argument('--wall-runs', type=int, default=20,
-                        help='repetitions of (f), the default scenario on the wall clock')
-    parser.add_argument('--output', type=Path,
-                        default=ROOT / 'benchmarks' / 'results' / 'latest.json')
+    parser.add_argument(
+        '--in-process-runs', type=int, default=9, help='repetitions of (b) (~0.06 s each)'
+    )
+    parser.add_argument(
+        '--executors',
+        nargs='+',
+        default=['events'],
+        choices=['events', 'single'],
+        help='executors to measure (a) with',
+    )
+    parser.add_argument(
+        '--wall-runs',
+        type=int,
+        default=20,
+        help='repetitions of (f), the default scenario on the wall clock',
+    )
+    parser.add_argument(
+        '--output', type=Path, default=ROOT / 'benchmarks' / 'results' / 'latest.json'
+    )
     args = parser.parse_args(argv)
     report = {'machine': machine()}
     with tempfile.TemporaryDirectory(prefix='ywagon-bench-') as work:
         workdir = Path(work)
         report['b_in_process'] = in_process(args.in_process_runs)
         report['c_core_step_times'] = core_step_times()
-        report['a_graph_lockstep'] = [graph_lockstep(args.runs, e, workdir)
-                                      for e in args.executors]
-        report['a_graph_lockstep'].append(graph_lockstep(args.runs, args.executors[0],
-                                                         workdir, ('--no-pin',)))
+        report['a_graph_lockstep'] = [
+            graph_lockstep(args.runs, e, workdir) for e in args.executors
+        ]
+        report['a_graph_lockstep'].append(
+            graph_lockstep(args.runs, args.executors[0], workdir, ('--no-pin',))
+        )
         first = report['a_graph_lockstep'][0]['real_time_factor']['median']
-        report['b_over_a'] = round(report['b_in_process']['real_time_factor']['median']
-                                   / first, 2)
+        report['b_over_a'] = round(report['b_in_process']['real_time_factor']['median'] / first, 2)
         report['d_wall_clock'] = {}
         for variant, options in (('normal_scheduler', ()), ('realtime', ('--realtime',))):
             try:
-                report['d_wall_clock'][variant] = wall_clock(args.executors[0], workdir,
-                                                             options)
+                report['d_wall_clock'][variant] = wall_clock(args.executors[0], workdir, options)
             except RuntimeError as err:
-                report['d_wall_clock'][variant] = {'error': str(err).splitlines()[0],
-                                                   'detail': str(err).splitlines()[-1]}
+                report['d_wall_clock'][variant] = {
+                    'error': str(err).splitlines()[0],
+                    'detail': str(err).splitlines()[-1],
+                }
         report['f_wall_clock_default_scenario'] = wall_runs(args.wall_runs, workdir)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(report, indent=2) + '\n')

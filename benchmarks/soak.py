@@ -81,31 +81,58 @@ def main(argv: list[str] | None = None) -> int:
     """Run the soak, print and write its figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--minutes', type=float, default=10.0)
-    parser.add_argument('--every', type=float, default=20.0,
-                        help='seconds between two joins of a subscriber')
+    parser.add_argument(
+        '--every', type=float, default=20.0, help='seconds between two joins of a subscriber'
+    )
     parser.add_argument('--stay', type=float, default=5.0, help='seconds a joiner stays')
-    parser.add_argument('--nice', type=int, default=0,
-                        help='niceness of the two loop nodes (negative: needs the permission)')
-    parser.add_argument('--set', action='append', default=[], metavar='NAME:=VALUE',
-                        help='a parameter for both loop nodes (e.g. reference_timeout:=0.05)')
-    parser.add_argument('--output', type=Path,
-                        default=ROOT / 'benchmarks' / 'results' / 'soak.json')
+    parser.add_argument(
+        '--nice',
+        type=int,
+        default=0,
+        help='niceness of the two loop nodes (negative: needs the permission)',
+    )
+    parser.add_argument(
+        '--set',
+        action='append',
+        default=[],
+        metavar='NAME:=VALUE',
+        help='a parameter for both loop nodes (e.g. reference_timeout:=0.05)',
+    )
+    parser.add_argument(
+        '--output', type=Path, default=ROOT / 'benchmarks' / 'results' / 'soak.json'
+    )
     args = parser.parse_args(argv)
     faults, trips, joins = [], [], []
     diagnostics: dict[str, dict] = {}
     with domain_lease(None) as domain, tempfile.TemporaryDirectory(prefix='ywagon-soak-') as work:
-        environment = dict(os.environ, ROS_DOMAIN_ID=str(domain),
-                           ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+        environment = dict(
+            os.environ,
+            ROS_DOMAIN_ID=str(domain),
+            ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+            PYTHONUNBUFFERED='1',
+        )
         environment.pop('ROS_STATIC_PEERS', None)
-        node_arguments = ['--ros-args', '-r', '__ns:=/ywagon', '--params-file', str(RIG),
-                          '-p', 'clock_mode:=wall',
-                          *(word for value in args.set for word in ('-p', value))]
+        node_arguments = [
+            '--ros-args',
+            '-r',
+            '__ns:=/ywagon',
+            '--params-file',
+            str(RIG),
+            '-p',
+            'clock_mode:=wall',
+            *(word for value in args.set for word in ('-p', value)),
+        ]
         logs = Path(work)
-        nodes = [subprocess.Popen([executable(package, name), *node_arguments],
-                                  env=environment, stdout=subprocess.DEVNULL,
-                                  stderr=open(logs / f'{name}.err', 'w'),
-                                  preexec_fn=(lambda: os.nice(args.nice)) if args.nice else None)
-                 for package, name in (('ywagon_servo', 'servo'), ('ywagon_plant', 'plant'))]
+        nodes = [
+            subprocess.Popen(
+                [executable(package, name), *node_arguments],
+                env=environment,
+                stdout=subprocess.DEVNULL,
+                stderr=open(logs / f'{name}.err', 'w'),
+                preexec_fn=(lambda: os.nice(args.nice)) if args.nice else None,
+            )
+            for package, name in (('ywagon_servo', 'servo'), ('ywagon_plant', 'plant'))
+        ]
         os.environ['ROS_DOMAIN_ID'] = str(domain)
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -118,11 +145,17 @@ def main(argv: list[str] | None = None) -> int:
 
         def on_status(message: ServoStatus) -> None:
             statuses.append(message)
-            largest_error[0] = max(largest_error[0],
-                                   abs(message.position - message.target_position))
+            largest_error[0] = max(
+                largest_error[0], abs(message.position - message.target_position)
+            )
             if message.fault and (not faults or faults[-1]['step'] != message.step):
-                faults.append({'step': message.step, 'fault': message.fault,
-                               'message': message.fault_message})
+                faults.append(
+                    {
+                        'step': message.step,
+                        'fault': message.fault,
+                        'message': message.fault_message,
+                    }
+                )
 
         def on_diagnostics(message: DiagnosticArray) -> None:
             for status in message.status:
@@ -142,19 +175,37 @@ def main(argv: list[str] | None = None) -> int:
                 now = time.monotonic()
                 if joiner is None and now >= next_join:
                     if kind % 2 == 0:
-                        joiner = subprocess.Popen([sys.executable, '-c', ECHO], env=environment,
-                                                  stdout=subprocess.PIPE, text=True)
+                        joiner = subprocess.Popen(
+                            [sys.executable, '-c', ECHO],
+                            env=environment,
+                            stdout=subprocess.PIPE,
+                            text=True,
+                        )
                     else:
                         joiner = subprocess.Popen(
-                            [executable('tpsys_host', 'recorder'), '--ros-args', '-r',
-                             '__ns:=/ywagon', '-p', f'output:={logs / f"bag{kind}"}',
-                             '-p', 'clock_mode:=wall'], env=environment,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            [
+                                executable('tpsys_host', 'recorder'),
+                                '--ros-args',
+                                '-r',
+                                '__ns:=/ywagon',
+                                '-p',
+                                f'output:={logs / f"bag{kind}"}',
+                                '-p',
+                                'clock_mode:=wall',
+                            ],
+                            env=environment,
+                            stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL,
+                        )
                     joined_at, kind = now, kind + 1
                 elif joiner is not None and now >= joined_at + args.stay:
                     stop(joiner)
-                    joins.append({'at_s': round(joined_at - started, 1),
-                                  'kind': 'echo' if kind % 2 == 1 else 'recorder'})
+                    joins.append(
+                        {
+                            'at_s': round(joined_at - started, 1),
+                            'kind': 'echo' if kind % 2 == 1 else 'recorder',
+                        }
+                    )
                     joiner, next_join = None, now + args.every
         finally:
             if joiner is not None:
@@ -166,16 +217,19 @@ def main(argv: list[str] | None = None) -> int:
     plant = diagnostics.get('ywagon plant: loop', {})
     servo = diagnostics.get('ywagon servo: control loop', {})
     cycles = int(plant.get('cycles', 0)) or 1
-    report = {'minutes': args.minutes, 'joins': len(joins), 'faults': faults,
-              'watchdog_trip_reports': len(trips),
-              'plant_cycles': cycles,
-              'late_reference_percent': round(100.0 * int(plant.get('late_inputs', 0))
-                                              / cycles, 3),
-              'plant_missed_cycles': int(plant.get('missed_cycles', 0)),
-              'servo_missed_samples': int(servo.get('missed_cycles', 0)),
-              'longest_reference_gap_periods': int(plant.get('longest_reference_gap', 0)),
-              'largest_standstill_error_um': round(largest_error[0] * 1e6, 2),
-              'last_status_fault': statuses[-1].fault if statuses else None}
+    report = {
+        'minutes': args.minutes,
+        'joins': len(joins),
+        'faults': faults,
+        'watchdog_trip_reports': len(trips),
+        'plant_cycles': cycles,
+        'late_reference_percent': round(100.0 * int(plant.get('late_inputs', 0)) / cycles, 3),
+        'plant_missed_cycles': int(plant.get('missed_cycles', 0)),
+        'servo_missed_samples': int(servo.get('missed_cycles', 0)),
+        'longest_reference_gap_periods': int(plant.get('longest_reference_gap', 0)),
+        'largest_standstill_error_um': round(largest_error[0] * 1e6, 2),
+        'last_status_fault': statuses[-1].fault if statuses else None,
+    }
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(report, indent=2) + '\n')
     print(json.dumps(report, indent=2))

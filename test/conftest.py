@@ -12,5 +12,6 @@ def no_node_left_running():
     """After the whole session, no process started from the workspace may remain."""
     yield
     from ros_support import workspace_processes
+
     leftovers = workspace_processes()
     assert not leftovers, f'processes left running: {leftovers}'

@@ -30,16 +30,18 @@ def private_context() -> Iterator[tuple[Context, int]]:
     """An initialised rclpy Context on a leased domain; shut down on exit."""
     with domain_lease(None) as domain:
         context = Context()
-        rclpy.init(context=context, domain_id=domain,
-                   signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(
+            context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO
+        )
         try:
             yield context, domain
         finally:
             rclpy.try_shutdown(context=context)
 
 
-def spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool],
-               timeout: float = 10.0) -> bool:
+def spin_until(
+    executor: SingleThreadedExecutor, condition: Callable[[], bool], timeout: float = 10.0
+) -> bool:
     """Spin until condition() is true or timeout (s) passes; return condition()."""
     deadline = time.monotonic() + timeout
     while not condition():

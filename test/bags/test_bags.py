@@ -30,6 +30,7 @@ pytestmark = pytest.mark.graph
 def digest_of(rows, pack, first: int, last: int) -> str:
     """SHA-256 of the packed records with first <= step <= last, in order."""
     import hashlib
+
     digest = hashlib.sha256()
     for row in rows:
         if first <= row.step <= last:
@@ -43,10 +44,24 @@ def recorded_run(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp('record')
     bag, results = tmp_path / 'bag', tmp_path / 'results.json'
     completed = subprocess.run(
-        [str(ORCHESTRATE), '--scenario', 'smoke', '--record', str(bag),
-         '--record-topics', 'servo_state_batch,plant_truth_batch,servo_state,servo_status,'
-         'move_command,air_pressure,/diagnostics', '--results', str(results),
-         '--log-dir', str(tmp_path / 'logs')], capture_output=True, text=True, timeout=300)
+        [
+            str(ORCHESTRATE),
+            '--scenario',
+            'smoke',
+            '--record',
+            str(bag),
+            '--record-topics',
+            'servo_state_batch,plant_truth_batch,servo_state,servo_status,'
+            'move_command,air_pressure,/diagnostics',
+            '--results',
+            str(results),
+            '--log-dir',
+            str(tmp_path / 'logs'),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert completed.returncode == 0, completed.stdout + completed.stderr
     return bag, json.loads(results.read_text())['results']
 
@@ -84,8 +99,9 @@ def test_recorded_bag_reads_with_the_mcap_and_rosbags_libraries(recorded_run):
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         encodings = {s.encoding for s in summary.schemas.values()}
-        decoded = next(m for _, _, _, m in reader.iter_decoded_messages(
-            topics=['/ywagon/servo_state_batch']))
+        decoded = next(
+            m for _, _, _, m in reader.iter_decoded_messages(topics=['/ywagon/servo_state_batch'])
+        )
     assert encodings == {'ros2msg'}
     assert len(decoded.step) > 0 and decoded.header.stamp.sec >= 1
     recording = Recording(bag)
@@ -97,8 +113,9 @@ def test_recorded_bag_reads_with_the_mcap_and_rosbags_libraries(recorded_run):
 def test_bag_info_names_topics_counts_and_completeness(recorded_run):
     """bag info: finalised, each topic with its type and count, the record streams complete."""
     bag, results = recorded_run
-    completed = subprocess.run([str(BAG), 'info', str(bag)], capture_output=True, text=True,
-                               timeout=60)
+    completed = subprocess.run(
+        [str(BAG), 'info', str(bag)], capture_output=True, text=True, timeout=60
+    )
     assert completed.returncode == 0, completed.stderr
     text = completed.stdout
     assert 'finalised' in text and 'NOT finalised' not in text
@@ -113,8 +130,12 @@ def test_bag_metrics_equal_what_the_run_reported(recorded_run, tmp_path):
     run's own results, field for field, and its digests too."""
     bag, results = recorded_run
     out = tmp_path / 'metrics.json'
-    completed = subprocess.run([str(BAG), 'metrics', str(bag), '--json', str(out)],
-                               capture_output=True, text=True, timeout=60)
+    completed = subprocess.run(
+        [str(BAG), 'metrics', str(bag), '--json', str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert completed.returncode == 0, completed.stderr
     recomputed = json.loads(out.read_text())
     assert recomputed['moves'] == results['moves']
@@ -126,8 +147,9 @@ def test_bag_plot_writes_a_png(recorded_run, tmp_path):
     """bag plot: a PNG of position, tracking error and current."""
     bag, _ = recorded_run
     out = tmp_path / 'run.png'
-    completed = subprocess.run([str(BAG), 'plot', str(bag), str(out)], capture_output=True,
-                               text=True, timeout=120)
+    completed = subprocess.run(
+        [str(BAG), 'plot', str(bag), str(out)], capture_output=True, text=True, timeout=120
+    )
     assert completed.returncode == 0, completed.stderr
     assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and out.stat().st_size > 20_000
 
@@ -136,8 +158,12 @@ def test_bag_export_writes_a_csv_per_topic_with_a_row_per_record(recorded_run, t
     """bag export: one CSV per topic, a time column and one column per field; the batch
     topics have one row per record, in step order."""
     bag, _ = recorded_run
-    completed = subprocess.run([str(BAG), 'export', str(bag), str(tmp_path / 'csv')],
-                               capture_output=True, text=True, timeout=120)
+    completed = subprocess.run(
+        [str(BAG), 'export', str(bag), str(tmp_path / 'csv')],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert completed.returncode == 0, completed.stderr
     recording = Recording(bag)
     with open(tmp_path / 'csv' / 'ywagon__servo_state_batch.csv', encoding='utf-8') as stream:
@@ -152,8 +178,9 @@ def test_bag_export_writes_a_csv_per_topic_with_a_row_per_record(recorded_run, t
 
 def test_bag_tool_refuses_a_directory_without_a_bag(tmp_path):
     """A clear error, exit code 2, for a path that holds no MCAP file."""
-    completed = subprocess.run([str(BAG), 'info', str(tmp_path)], capture_output=True,
-                               text=True, timeout=60)
+    completed = subprocess.run(
+        [str(BAG), 'info', str(tmp_path)], capture_output=True, text=True, timeout=60
+    )
     assert completed.returncode == 2 and 'no MCAP file' in completed.stderr
 
 
@@ -198,9 +225,19 @@ def _wait_for_records(bag: Path, seconds: float, timeout: float = 120.0) -> None
 def _start_recorded_run(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     bag = tmp_path / 'bag'
     process = subprocess.Popen(
-        [str(ORCHESTRATE), '--scenario', 'seed_steps', '--record', str(bag),
-         '--log-dir', str(tmp_path / 'logs')], stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT, text=True)
+        [
+            str(ORCHESTRATE),
+            '--scenario',
+            'seed_steps',
+            '--record',
+            str(bag),
+            '--log-dir',
+            str(tmp_path / 'logs'),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     return process, bag
 
 

@@ -14,8 +14,13 @@ import pytest
 
 import ywagon_servo.servo_core as servo_core
 from tpsys_host.bags import Recording
-from tpsys_host.regression import RecordedRun, check_bag, compare_closed_loop, replay_plant, \
-    replay_servo
+from tpsys_host.regression import (
+    RecordedRun,
+    check_bag,
+    compare_closed_loop,
+    replay_plant,
+    replay_servo,
+)
 from tpsys_host.rigs import rig_file, scenario_file
 from tpsys_host.simulation import simulate
 from ywagon_plant.plant_model import WagonPlant
@@ -24,7 +29,7 @@ from ywagon_servo.servo_core import ServoController
 DATA = Path(__file__).resolve().parent / 'data'
 CASES = (DATA / 'cases.txt').read_text().split()
 RERECORD = 'scripts/record_regression_bags.sh'
-ULP = 2.0 ** -52
+ULP = 2.0**-52
 
 
 @pytest.fixture(scope='module')
@@ -40,13 +45,16 @@ def test_regression_bag_holds(case):
     bag = DATA / case.replace('/', '_')
     rig, scenario = case.split('/')
     stored = Recording(bag).run_metadata
-    assert stored['rig'] == rig_file(rig).read_text(encoding='utf-8'), \
-        f'{rig}.yaml changed since the bag was recorded: re-record with {RERECORD} {case}'
-    assert stored['scenario'] == scenario_file(scenario).read_text(encoding='utf-8'), \
-        f'{scenario}.yaml changed since the bag was recorded: re-record with {RERECORD} {case}'
+    assert stored['rig'] == rig_file(rig).read_text(
+        encoding='utf-8'
+    ), f'{rig}.yaml changed since the bag was recorded: re-record with {RERECORD} {case}'
+    assert stored['scenario'] == scenario_file(scenario).read_text(
+        encoding='utf-8'
+    ), f'{scenario}.yaml changed since the bag was recorded: re-record with {RERECORD} {case}'
     divergences = check_bag(bag)
     assert not divergences, '\n'.join(str(d) for d in divergences) + (
-        f'\nif the change is intended, re-record: {RERECORD} {case}')
+        f'\nif the change is intended, re-record: {RERECORD} {case}'
+    )
 
 
 def test_regression_bags_are_small():
@@ -58,8 +66,7 @@ def test_regression_bags_are_small():
 def scaled_gains(monkeypatch, factor: float) -> None:
     """Make every servo core built from now on use its state-feedback gains times factor."""
     design = servo_core.state_feedback_gains
-    monkeypatch.setattr(servo_core, 'state_feedback_gains',
-                        lambda *args: design(*args) * factor)
+    monkeypatch.setattr(servo_core, 'state_feedback_gains', lambda *args: design(*args) * factor)
 
 
 def test_a_five_percent_gain_change_is_caught(typical, monkeypatch):
@@ -94,8 +101,9 @@ def test_a_last_bit_change_is_tolerated(typical, monkeypatch):
     """What another CPU may do: the servo's gains and the plant's force constant one ulp
     off.  Every comparison still holds."""
     scaled_gains(monkeypatch, 1.0 + ULP)
-    plant_config = replace(typical.rig.plant,
-                           force_constant=typical.rig.plant.force_constant * (1.0 + ULP))
+    plant_config = replace(
+        typical.rig.plant, force_constant=typical.rig.plant.force_constant * (1.0 + ULP)
+    )
     assert replay_servo(typical, ServoController(typical.rig.servo)) is None
     assert replay_plant(typical, WagonPlant(plant_config)) is None
     rerun = simulate(replace(typical.rig, plant=plant_config), typical.scenario)

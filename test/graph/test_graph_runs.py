@@ -25,9 +25,20 @@ def orchestrate(tmp_path, name: str, *arguments: str) -> tuple[int, dict, str]:
     """Run the orchestrator; return its exit code, its results JSON and its output."""
     results = tmp_path / f'{name}.json'
     completed = subprocess.run(
-        [str(ORCHESTRATE), '--results', str(results), '--log-dir', str(tmp_path / name),
-         '--timeout', '240', *arguments],
-        capture_output=True, text=True, timeout=300)
+        [
+            str(ORCHESTRATE),
+            '--results',
+            str(results),
+            '--log-dir',
+            str(tmp_path / name),
+            '--timeout',
+            '240',
+            *arguments,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     output = completed.stdout + completed.stderr
     summary = json.loads(results.read_text()) if results.exists() else {}
     return completed.returncode, summary, output
@@ -97,8 +108,7 @@ def test_an_air_supply_loss_is_stopped_in_the_graph_as_in_process(tmp_path):
 
 def test_wall_clock_run_completes(tmp_path):
     """In wall-clock mode the same scenario runs in real time and settles."""
-    code, summary, output = orchestrate(tmp_path, 'wall', '--scenario', 'smoke',
-                                        '--clock', 'wall')
+    code, summary, output = orchestrate(tmp_path, 'wall', '--scenario', 'smoke', '--clock', 'wall')
     assert code == 0, output
     plant_cpu = loop_cpus()['plant']
     if plant_cpu is not None:  # pinned by default
@@ -111,8 +121,14 @@ def test_wall_clock_run_completes(tmp_path):
 
 def realtime_permitted() -> bool:
     """Whether this user may give a process SCHED_FIFO (tried on a short-lived child)."""
-    probe = subprocess.run([sys.executable, '-c', 'import os; os.sched_setscheduler(0, '
-                            'os.SCHED_FIFO, os.sched_param(1))'], capture_output=True)
+    probe = subprocess.run(
+        [
+            sys.executable,
+            '-c',
+            'import os; os.sched_setscheduler(0, ' 'os.SCHED_FIFO, os.sched_param(1))',
+        ],
+        capture_output=True,
+    )
     return probe.returncode == 0
 
 
@@ -121,8 +137,9 @@ def test_realtime_wall_clock_run_gives_plant_and_servo_fifo_priority(tmp_path):
     lines say so)."""
     if not realtime_permitted():
         pytest.skip('SCHED_FIFO not permitted here')
-    code, summary, output = orchestrate(tmp_path, 'realtime', '--scenario', 'smoke',
-                                        '--clock', 'wall', '--realtime')
+    code, summary, output = orchestrate(
+        tmp_path, 'realtime', '--scenario', 'smoke', '--clock', 'wall', '--realtime'
+    )
     assert code == 0, output
     cpus = loop_cpus()
     for node, priority in REALTIME_PRIORITY.items():
@@ -162,24 +179,33 @@ def test_a_servo_fault_is_reported_with_the_servo_s_own_log_line(tmp_path):
     rig = tmp_path / 'tight_rig.yaml'
     text = rig_file('air_y').read_text()
     assert text.count('/**/servo:\n  ros__parameters:\n') == 1
-    rig.write_text(text.replace('/**/servo:\n  ros__parameters:\n',
-                                '/**/servo:\n  ros__parameters:\n'
-                                '    following_error_limit: 1.0e-6\n'))
-    code, summary, output = orchestrate(tmp_path, 'tight', '--rig', str(rig),
-                                        '--scenario', 'smoke')
+    rig.write_text(
+        text.replace(
+            '/**/servo:\n  ros__parameters:\n',
+            '/**/servo:\n  ros__parameters:\n' '    following_error_limit: 1.0e-6\n',
+        )
+    )
+    code, summary, output = orchestrate(
+        tmp_path, 'tight', '--rig', str(rig), '--scenario', 'smoke'
+    )
     assert code == 1
     assert any('servo fault at step' in error for error in summary['results']['errors'])
-    assert any(line.startswith('servo: [ERROR]') and 'following_error_limit 1e-06 m' in line
-               for line in output.splitlines()), output
+    assert any(
+        line.startswith('servo: [ERROR]') and 'following_error_limit 1e-06 m' in line
+        for line in output.splitlines()
+    ), output
 
 
 def test_bad_rig_parameter_is_reported_before_any_node_starts(tmp_path):
     """A rig file with an out-of-range value fails with the name, value and range."""
     rig = tmp_path / 'bad_rig.yaml'
     rig.write_text(rig_file('air_y').read_text().replace('mass: 30.0', 'mass: -30.0', 1))
-    completed = subprocess.run([str(ORCHESTRATE), '--rig', str(rig), '--scenario', 'smoke'],
-                               capture_output=True, text=True, timeout=60)
+    completed = subprocess.run(
+        [str(ORCHESTRATE), '--rig', str(rig), '--scenario', 'smoke'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert completed.returncode != 0
     assert "parameter 'mass' = -30.0" in completed.stderr
     assert '[0.1, 500] kg' in completed.stderr
-

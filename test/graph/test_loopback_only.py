@@ -21,8 +21,9 @@ CAPTURE_FILTER = 'igmp or (udp and not port 53 and not port 123 and not portrang
 def external_interfaces() -> dict[str, str]:
     """Interfaces that are up, other than loopback, with one IPv4 peer address on each."""
     found = {}
-    listing = subprocess.run(['ip', '-4', '-o', 'addr', 'show'], capture_output=True,
-                             text=True).stdout
+    listing = subprocess.run(
+        ['ip', '-4', '-o', 'addr', 'show'], capture_output=True, text=True
+    ).stdout
     for line in listing.splitlines():
         fields = line.split()
         name, address = fields[1], fields[3].split('/')[0]
@@ -33,8 +34,10 @@ def external_interfaces() -> dict[str, str]:
     return found
 
 
-@pytest.mark.skipif(shutil.which('tcpdump') is None or os.geteuid() != 0,
-                    reason='needs tcpdump and root to capture')
+@pytest.mark.skipif(
+    shutil.which('tcpdump') is None or os.geteuid() != 0,
+    reason='needs tcpdump and root to capture',
+)
 def test_no_packet_leaves_on_external_interfaces(tmp_path):
     """A recorded run sends no UDP/IGMP packet off loopback, even with static peers set.
 
@@ -48,23 +51,42 @@ def test_no_packet_leaves_on_external_interfaces(tmp_path):
     captures = []
     for name in interfaces:
         out = tmp_path / f'{name}.pcap'
-        captures.append((name, out, subprocess.Popen(
-            ['tcpdump', '-i', name, '-n', '-U', '-w', str(out), CAPTURE_FILTER],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)))
+        captures.append(
+            (
+                name,
+                out,
+                subprocess.Popen(
+                    ['tcpdump', '-i', name, '-n', '-U', '-w', str(out), CAPTURE_FILTER],
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.PIPE,
+                ),
+            )
+        )
     try:
         deadline = time.monotonic() + 10
         while not all(out.exists() for _, out, _ in captures) and time.monotonic() < deadline:
             time.sleep(0.05)  # tcpdump creates the file once it listens
-        completed = subprocess.run([str(ORCHESTRATE), '--scenario', 'smoke', '--record',
-                                    str(tmp_path / 'bag'), '--log-dir', str(tmp_path / 'logs')],
-                                   capture_output=True, text=True, timeout=300, env=environment)
+        completed = subprocess.run(
+            [
+                str(ORCHESTRATE),
+                '--scenario',
+                'smoke',
+                '--record',
+                str(tmp_path / 'bag'),
+                '--log-dir',
+                str(tmp_path / 'logs'),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=environment,
+        )
         assert completed.returncode == 0, completed.stdout + completed.stderr
     finally:
         for _, _, process in captures:
             process.terminate()
             process.wait(timeout=10)
     for name, out, _ in captures:
-        counted = subprocess.run(['tcpdump', '-r', str(out), '-n'], capture_output=True,
-                                 text=True)
+        counted = subprocess.run(['tcpdump', '-r', str(out), '-n'], capture_output=True, text=True)
         packets = [line for line in counted.stdout.splitlines() if line.strip()]
         assert not packets, f'{len(packets)} packets on {name}: {packets[:3]}'

@@ -41,12 +41,21 @@ def test_node_stops_cleanly(tmp_path, name, stop_signal):
     stderr_path = tmp_path / 'stderr.txt'
     with domain_lease(None) as domain, open(stderr_path, 'wb') as stderr:
         process = subprocess.Popen(
-            [str(INSTALL / package / 'lib' / package / exe), '--ros-args',
-             '--params-file', str(rig_file('air_y')), *arguments],
-            stdout=subprocess.DEVNULL, stderr=stderr, env=node_environment(domain))
+            [
+                str(INSTALL / package / 'lib' / package / exe),
+                '--ros-args',
+                '--params-file',
+                str(rig_file('air_y')),
+                *arguments,
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+            env=node_environment(domain),
+        )
         try:
-            ready = wait_for_text(stderr_path, 'ready' if name != 'recorder' else 'recording',
-                                  process)
+            ready = wait_for_text(
+                stderr_path, 'ready' if name != 'recorder' else 'recording', process
+            )
             process.send_signal(stop_signal)
             code = process.wait(timeout=15)
         finally:

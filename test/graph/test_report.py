@@ -31,10 +31,10 @@ def outcomes(tmp_path_factory):
     graph, in_process = {}, {}
     for experiment in ex.experiments(cal.AS_BUILT_RIGS):
         if experiment.name in COMPARED:
-            graph[experiment.name] = ex.run_graph(experiment, experiment.rig, workdir,
-                                                  ORCHESTRATE)
+            graph[experiment.name] = ex.run_graph(experiment, experiment.rig, workdir, ORCHESTRATE)
             in_process[experiment.name] = ex.run_in_process(
-                experiment, load_rig(rig_file(experiment.rig)))
+                experiment, load_rig(rig_file(experiment.rig))
+            )
     return graph, in_process
 
 
@@ -42,8 +42,9 @@ def test_graph_and_in_process_runs_are_identical(outcomes):
     graph, in_process = outcomes
     for name in COMPARED:
         # NaN (a move that never settled) compares equal in JSON text
-        assert (json.dumps(graph[name].moves, sort_keys=True)
-                == json.dumps(in_process[name].moves, sort_keys=True)), name
+        assert json.dumps(graph[name].moves, sort_keys=True) == json.dumps(
+            in_process[name].moves, sort_keys=True
+        ), name
         for field, column in in_process[name].servo.items():
             np.testing.assert_array_equal(graph[name].servo[field], column, err_msg=field)
         for field, column in in_process[name].truth.items():
@@ -53,8 +54,9 @@ def test_graph_and_in_process_runs_are_identical(outcomes):
 def test_graph_and_in_process_report_cells_agree(outcomes):
     graph, in_process = outcomes
     for table in (table_d1, table_6_2):
-        assert ([c.as_dict() for c in table(graph)]
-                == [c.as_dict() for c in table(in_process)]), table.__name__
+        assert [c.as_dict() for c in table(graph)] == [
+            c.as_dict() for c in table(in_process)
+        ], table.__name__
     assert len(table_d1(graph)) == 36
 
 

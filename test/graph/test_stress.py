@@ -76,9 +76,21 @@ def test_a_random_node_killed_at_a_random_time_is_reported_and_nothing_is_left(t
         clock = 'sim' if run % 2 == 0 else 'wall'
         victim, moment = chooser.choice(NODES), chooser.uniform(0.2, 3.0)
         orchestrator = subprocess.Popen(
-            [str(ORCHESTRATE), '--scenario', 'benchmark_wall', '--clock', clock,
-             '--record', str(tmp_path / f'bag{run}'), '--log-dir', str(tmp_path / f'run{run}')],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            [
+                str(ORCHESTRATE),
+                '--scenario',
+                'benchmark_wall',
+                '--clock',
+                clock,
+                '--record',
+                str(tmp_path / f'bag{run}'),
+                '--log-dir',
+                str(tmp_path / f'run{run}'),
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         try:
             pid = _node_pid(orchestrator, victim)
             # the test's input: a random moment of the run, not a wait for an event

@@ -6,8 +6,7 @@ from __future__ import annotations
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import FluidPressure
-from ywagon_msgs.msg import CurrentReference, FaultCommand, MoveCommand, ServoState, \
-    ServoStatus
+from ywagon_msgs.msg import CurrentReference, FaultCommand, MoveCommand, ServoState, ServoStatus
 
 from ros_support import private_context, spin_until
 from tpsys_host.rigs import rig_file
@@ -33,8 +32,9 @@ def test_air_supply_loss_at_full_speed_stops_the_wagon_before_the_pads_touch_dow
         pressures: list[FluidPressure] = []
         driver.create_subscription(ServoState, 'servo_state', states.append, LOG_QOS)
         driver.create_subscription(ServoStatus, 'servo_status', statuses.append, STATUS_QOS)
-        driver.create_subscription(CurrentReference, 'current_reference', references.append,
-                                   control_qos('best_effort'))
+        driver.create_subscription(
+            CurrentReference, 'current_reference', references.append, control_qos('best_effort')
+        )
         driver.create_subscription(FluidPressure, 'air_pressure', pressures.append, STATUS_QOS)
         move_pub = driver.create_publisher(MoveCommand, 'move_command', COMMAND_QOS)
         fault_pub = driver.create_publisher(FaultCommand, 'fault_command', COMMAND_QOS)
@@ -45,28 +45,38 @@ def test_air_supply_loss_at_full_speed_stops_the_wagon_before_the_pads_touch_dow
             assert spin_until(executor, lambda: len(states) > 20, timeout=30.0)
             assert move_pub.get_subscription_count() > 0
             move_pub.publish(MoveCommand(move_id=1, target_position=1.2))
-            assert spin_until(executor, lambda: states[-1].reference_velocity > 1.5,
-                              timeout=30.0)
+            assert spin_until(executor, lambda: states[-1].reference_velocity > 1.5, timeout=30.0)
             assert fault_pub.get_subscription_count() > 0
-            fault_pub.publish(FaultCommand(fault=FaultCommand.FAULT_AIR_PRESSURE_LOSS,
-                                           inject=True))
-            assert spin_until(executor, lambda: any(
-                s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in statuses), timeout=30.0)
+            fault_pub.publish(
+                FaultCommand(fault=FaultCommand.FAULT_AIR_PRESSURE_LOSS, inject=True)
+            )
+            assert spin_until(
+                executor,
+                lambda: any(s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in statuses),
+                timeout=30.0,
+            )
             fault = next(s for s in statuses if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
             assert 'air_pressure_min' in fault.fault_message
 
             def at_rest_for(steps: int) -> bool:
                 tail = states[-steps:]
-                return len(tail) == steps and tail[0].step > fault.step \
+                return (
+                    len(tail) == steps
+                    and tail[0].step > fault.step
                     and all(s.reference_velocity == 0.0 for s in tail)
+                )
+
             assert spin_until(executor, lambda: at_rest_for(500), timeout=60.0)
             after = [s for s in states if s.step >= fault.step]
             stopped = next(s for s in after if s.reference_velocity == 0.0)
             assert all(s.reference_velocity >= 0.0 for s in after)  # braked, no reversal
             assert 0.15 <= stopped.reference_position - after[0].reference_position <= 0.25
             lift = plant.get_parameter('air_lift_pressure').value
-            before_rest = [p for p in pressures
-                           if time_to_ns(p.header.stamp) <= time_to_ns(stopped.header.stamp)]
+            before_rest = [
+                p
+                for p in pressures
+                if time_to_ns(p.header.stamp) <= time_to_ns(stopped.header.stamp)
+            ]
             assert before_rest[-1].fluid_pressure > lift  # at rest before the pads touch
             held = states[-1]
             assert abs(held.measured_position - held.reference_position) < 5e-6

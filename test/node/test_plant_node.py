@@ -12,8 +12,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure
-from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, PlantTruth, \
-    PlantTruthBatch
+from ywagon_msgs.msg import (
+    CurrentReference,
+    EncoderSample,
+    FaultCommand,
+    PlantTruth,
+    PlantTruthBatch,
+)
 
 from ros_support import assert_batches_match, batch_rows, private_context, spin_until
 from ywagon_common.parameters import ParameterError
@@ -30,8 +35,10 @@ PERIOD_NS = 420_000
 def plant_graph(parameters: list[Parameter], answer: bool):
     """A plant node (sim clock) and a driver playing the servo; answer: 0 A to every sample."""
     with private_context() as (context, _domain):
-        plant = PlantNode(context=context, parameter_overrides=[
-            Parameter('lockstep_timeout', value=0.05), *parameters])
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[Parameter('lockstep_timeout', value=0.05), *parameters],
+        )
         driver = rclpy.create_node('driver', namespace='ywagon', context=context)
         qos = control_qos('best_effort')
         samples: list[EncoderSample] = []
@@ -44,23 +51,32 @@ def plant_graph(parameters: list[Parameter], answer: bool):
             """Record the sample and, if asked to, answer it."""
             samples.append(sample)
             if answer:
-                reference_pub.publish(CurrentReference(step=sample.step, current=0.0,
-                                                       amplifier_enable=True))
+                reference_pub.publish(
+                    CurrentReference(step=sample.step, current=0.0, amplifier_enable=True)
+                )
+
         driver.create_subscription(EncoderSample, 'encoder', on_sample, qos)
         driver.create_subscription(Clock, '/clock', clocks.append, 10)
         driver.create_subscription(PlantTruth, 'plant_truth', truths.append, LOG_QOS)
         batches: list[PlantTruthBatch] = []
-        driver.create_subscription(PlantTruthBatch, 'plant_truth_batch', batches.append,
-                                   BATCH_QOS)
+        driver.create_subscription(PlantTruthBatch, 'plant_truth_batch', batches.append, BATCH_QOS)
         driver.create_subscription(FluidPressure, 'air_pressure', pressures.append, STATUS_QOS)
         fault_pub = driver.create_publisher(FaultCommand, 'fault_command', COMMAND_QOS)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(plant)
         executor.add_node(driver)
         try:
-            yield {'plant': plant, 'reference_pub': reference_pub, 'fault_pub': fault_pub,
-                   'samples': samples, 'clocks': clocks, 'truths': truths,
-                   'batches': batches, 'pressures': pressures, 'executor': executor}
+            yield {
+                'plant': plant,
+                'reference_pub': reference_pub,
+                'fault_pub': fault_pub,
+                'samples': samples,
+                'clocks': clocks,
+                'truths': truths,
+                'batches': batches,
+                'pressures': pressures,
+                'executor': executor,
+            }
         finally:
             executor.shutdown()
             plant.destroy_node()
@@ -72,8 +88,14 @@ def graph():
     """A plant node (sim clock, fast resend) and a driver playing the servo, answering
     nothing; the truth comes as the batches."""
     with plant_graph([], answer=False) as nodes:
-        yield (nodes['plant'], nodes['reference_pub'], nodes['samples'], nodes['clocks'],
-               nodes['batches'], nodes['executor'])
+        yield (
+            nodes['plant'],
+            nodes['reference_pub'],
+            nodes['samples'],
+            nodes['clocks'],
+            nodes['batches'],
+            nodes['executor'],
+        )
 
 
 def _stamp(step: int) -> Time:
@@ -126,8 +148,10 @@ def test_truth_batches_carry_the_per_cycle_truth():
     """plant_truth_batch: every plant_truth record, log_batch_size of them a message."""
     with plant_graph([Parameter('log_batch_size', value=10)], answer=True) as nodes:
         truths, batches, executor = nodes['truths'], nodes['batches'], nodes['executor']
-        assert spin_until(executor, lambda: batches and batches[-1].step[-1] >= 40
-                          and truths and truths[-1].step >= 40)
+        assert spin_until(
+            executor,
+            lambda: batches and batches[-1].step[-1] >= 40 and truths and truths[-1].step >= 40,
+        )
         assert max(len(batch.step) for batch in batches) == 10
         assert sorted(batch_rows(batches))[:41] == list(range(41))
         # the per-cycle topic is best effort (a live view): what came equals the batches
@@ -138,14 +162,18 @@ def test_inconsistent_cogging_arrays_fail_at_declaration():
     """Cogging arrays of different lengths are a configuration error naming the parameter."""
     with private_context() as (context, _domain):
         with pytest.raises(ParameterError, match='cogging_phases'):
-            PlantNode(context=context, parameter_overrides=[
-                Parameter('cogging_phases', value=[1.8])])
+            PlantNode(
+                context=context, parameter_overrides=[Parameter('cogging_phases', value=[1.8])]
+            )
 
 
 def test_fault_kinds_match_the_fault_command_constants():
     """FaultKind values are exactly FaultCommand's FAULT_* constants."""
-    constants = {name[len('FAULT_'):]: getattr(FaultCommand, name) for name in dir(FaultCommand)
-                 if name.startswith('FAULT_') and name.isupper()}
+    constants = {
+        name[len('FAULT_') :]: getattr(FaultCommand, name)
+        for name in dir(FaultCommand)
+        if name.startswith('FAULT_') and name.isupper()
+    }
     assert constants == {kind.name: kind.value for kind in FaultKind}
 
 
@@ -157,8 +185,9 @@ def test_fault_command_loses_the_encoder_signal_at_its_start_step_and_clears():
         assert spin_until(executor, lambda: samples and samples[-1].step >= 30)
         status = _status_by_step(samples)
         assert all(status[k] == EncoderSample.STATUS_OK for k in range(0, 20) if k in status)
-        assert all(status[k] == EncoderSample.STATUS_SIGNAL_LOST for k in range(20, 31)
-                   if k in status)
+        assert all(
+            status[k] == EncoderSample.STATUS_SIGNAL_LOST for k in range(20, 31) if k in status
+        )
         _send_fault(nodes, FaultCommand.FAULT_ENCODER_SIGNAL_LOST, False)
         assert spin_until(executor, lambda: samples[-1].status == EncoderSample.STATUS_OK)
 
@@ -166,20 +195,25 @@ def test_fault_command_loses_the_encoder_signal_at_its_start_step_and_clears():
 def test_air_pressure_is_published_and_falls_after_an_air_fault():
     """air_pressure every 10 steps at 6 bar gauge; from the fault at step 30 on it decays."""
     tau = 0.005
-    parameters = [Parameter('air_pressure_period', value=10 * PERIOD_NS * 1e-9),
-                  Parameter('air_pressure_time_constant', value=tau)]
+    parameters = [
+        Parameter('air_pressure_period', value=10 * PERIOD_NS * 1e-9),
+        Parameter('air_pressure_time_constant', value=tau),
+    ]
     with plant_graph(parameters, answer=True) as nodes:
         pressures, executor = nodes['pressures'], nodes['executor']
         _send_fault(nodes, FaultCommand.FAULT_AIR_PRESSURE_LOSS, True, _stamp(30))
         assert spin_until(executor, lambda: len(pressures) >= 8)
         supply = ATMOSPHERIC_PRESSURE + 6e5
         for message in pressures:
-            step = ((message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec)
-                    - EPOCH_NS) // PERIOD_NS
+            step = (
+                (message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec)
+                - EPOCH_NS
+            ) // PERIOD_NS
             assert step % 10 == 0
             elapsed = max(0, step - 30) * PERIOD_NS * 1e-9
             expected = ATMOSPHERIC_PRESSURE + (supply - ATMOSPHERIC_PRESSURE) * math.exp(
-                -elapsed / tau)
+                -elapsed / tau
+            )
             assert message.fluid_pressure == pytest.approx(expected, rel=1e-9)
         assert pressures[-1].fluid_pressure < supply - 1e5
 
@@ -193,8 +227,7 @@ def test_rig_without_air_bearings_publishes_no_air_pressure_and_ignores_bad_faul
         _send_fault(nodes, FaultCommand.FAULT_AIR_PRESSURE_LOSS, True)
         _send_fault(nodes, 99, True)  # not a fault kind
         _send_fault(nodes, FaultCommand.FAULT_ENCODER_SIGNAL_LOST, True)
-        assert spin_until(executor,
-                          lambda: samples[-1].status == EncoderSample.STATUS_SIGNAL_LOST)
+        assert spin_until(executor, lambda: samples[-1].status == EncoderSample.STATUS_SIGNAL_LOST)
         step = samples[-1].step
         assert spin_until(executor, lambda: samples[-1].step > step + 5)  # the loop runs on
         assert not nodes['pressures']
@@ -205,8 +238,13 @@ def test_wall_clock_integrates_each_answer_and_holds_through_a_late_one():
     wagon accelerates on 5 A); unanswered ticks are counted late and still advance.  (A
     5 ms period: the driver shares the test's Python executor with the plant.)"""
     with private_context() as (context, _domain):
-        plant = PlantNode(context=context, parameter_overrides=[
-            Parameter('clock_mode', value='wall'), Parameter('sample_period', value=0.005)])
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[
+                Parameter('clock_mode', value='wall'),
+                Parameter('sample_period', value=0.005),
+            ],
+        )
         driver = rclpy.create_node('driver', namespace='ywagon', context=context)
         qos = control_qos('best_effort')
         reference_pub = driver.create_publisher(CurrentReference, 'current_reference', qos)
@@ -216,8 +254,10 @@ def test_wall_clock_integrates_each_answer_and_holds_through_a_late_one():
         def on_sample(sample: EncoderSample) -> None:
             samples.append(sample)
             if answering[0]:
-                reference_pub.publish(CurrentReference(step=sample.step, current=5.0,
-                                                       amplifier_enable=True))
+                reference_pub.publish(
+                    CurrentReference(step=sample.step, current=5.0, amplifier_enable=True)
+                )
+
         driver.create_subscription(EncoderSample, 'encoder', on_sample, qos)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(plant)

@@ -13,15 +13,33 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure
-from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, MoveCommand, \
-    ServoState, ServoStateBatch, ServoStatus
+from ywagon_msgs.msg import (
+    CommandHorizon,
+    CurrentReference,
+    EncoderSample,
+    MoveCommand,
+    ServoState,
+    ServoStateBatch,
+    ServoStatus,
+)
 
-from ros_support import INSTALL, assert_batches_match, node_environment, private_context, \
-    spin_until
+from ros_support import (
+    INSTALL,
+    assert_batches_match,
+    node_environment,
+    private_context,
+    spin_until,
+)
 from tpsys_host.orchestrator import domain_lease
 from ywagon_common.parameters import ParameterError
-from ywagon_common.ros_io import BATCH_QOS, COMMAND_QOS, LOG_QOS, STATUS_QOS, control_qos, \
-    time_from_ns
+from ywagon_common.ros_io import (
+    BATCH_QOS,
+    COMMAND_QOS,
+    LOG_QOS,
+    STATUS_QOS,
+    control_qos,
+    time_from_ns,
+)
 from ywagon_servo.servo_node import ServoNode
 
 EPOCH_NS = 1_000_000_000
@@ -40,14 +58,17 @@ class Driver:
         self.references: list[CurrentReference] = []
         self.states: list[ServoState] = []
         self.statuses: list[ServoStatus] = []
-        self.node.create_subscription(CurrentReference, 'current_reference',
-                                      self.references.append, qos)
+        self.node.create_subscription(
+            CurrentReference, 'current_reference', self.references.append, qos
+        )
         self.node.create_subscription(ServoState, 'servo_state', self.states.append, LOG_QOS)
         self.batches: list[ServoStateBatch] = []
-        self.node.create_subscription(ServoStateBatch, 'servo_state_batch', self.batches.append,
-                                      BATCH_QOS)
-        self.node.create_subscription(ServoStatus, 'servo_status', self.statuses.append,
-                                      STATUS_QOS)
+        self.node.create_subscription(
+            ServoStateBatch, 'servo_state_batch', self.batches.append, BATCH_QOS
+        )
+        self.node.create_subscription(
+            ServoStatus, 'servo_status', self.statuses.append, STATUS_QOS
+        )
 
     def sample(self, step: int, ticks: int, delay_ns: int = 0) -> None:
         """Publish the clock of step, then its encoder sample (stamped delay_ns late)."""
@@ -55,9 +76,13 @@ class Driver:
         self.clock_pub.publish(Clock(clock=stamp))
         # the amplifier ready and following: its monitor reads the last answer's current
         last = self.references[-1] if self.references else None
-        msg = EncoderSample(step=step, ticks=ticks, amplifier_ready=True,
-                            current_monitor=last.current if last else 0.0,
-                            applied_step=last.step if last else -1)
+        msg = EncoderSample(
+            step=step,
+            ticks=ticks,
+            amplifier_ready=True,
+            current_monitor=last.current if last else 0.0,
+            applied_step=last.step if last else -1,
+        )
         msg.header.stamp = stamp
         self.encoder_pub.publish(msg)
 
@@ -152,9 +177,12 @@ def test_cogging_feedforward_is_tuned_at_run_time(graph):
     """The cogging belief is writable (the thesis tuned it on the rig); a change that
     leaves the amplitudes, harmonics and phases of unequal length is refused."""
     servo, _driver, _executor = graph
-    result = servo.set_parameters_atomically([
-        Parameter('feedforward_cogging', value=True),
-        Parameter('cogging_amplitudes', value=[2.5, 3.5])])
+    result = servo.set_parameters_atomically(
+        [
+            Parameter('feedforward_cogging', value=True),
+            Parameter('cogging_amplitudes', value=[2.5, 3.5]),
+        ]
+    )
     assert result.successful, result.reason
     assert servo._core.describe()['feedforward.cogging_amplitudes'] == [2.5, 3.5]
     bad = servo.set_parameters([Parameter('cogging_amplitudes', value=[1.0, 2.0, 3.0])])[0]
@@ -167,8 +195,10 @@ def test_unstable_poles_fail_at_declaration_with_name_value_and_range():
     """A positive pole is outside the declared range: the error names all three."""
     with private_context() as (context, _domain):
         with pytest.raises(ParameterError) as error:
-            ServoNode(context=context, parameter_overrides=[
-                Parameter('controller_poles_hz', value=[70.0, -50.0, -40.0])])
+            ServoNode(
+                context=context,
+                parameter_overrides=[Parameter('controller_poles_hz', value=[70.0, -50.0, -40.0])],
+            )
     text = str(error.value)
     assert 'controller_poles_hz' in text and '70.0' in text and '-0.01] Hz' in text
 
@@ -183,15 +213,20 @@ def test_out_of_range_scalar_fails_at_declaration():
 
 def _servo_graph(context, **overrides):
     """A servo node with parameter overrides and a driver, matched; (servo, driver, executor)."""
-    servo = ServoNode(context=context, parameter_overrides=[
-        Parameter(name, value=value) for name, value in overrides.items()])
+    servo = ServoNode(
+        context=context,
+        parameter_overrides=[Parameter(name, value=value) for name, value in overrides.items()],
+    )
     driver = Driver(context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(servo)
     executor.add_node(driver.node)
-    assert spin_until(executor, lambda: driver.encoder_pub.get_subscription_count() > 0
-                      and servo.count_subscribers('/clock') > 0
-                      and driver.node.count_publishers('current_reference') > 0)
+    assert spin_until(
+        executor,
+        lambda: driver.encoder_pub.get_subscription_count() > 0
+        and servo.count_subscribers('/clock') > 0
+        and driver.node.count_publishers('current_reference') > 0,
+    )
     return servo, driver, executor
 
 
@@ -211,15 +246,17 @@ def test_an_air_supply_below_its_limit_latches_the_fault_and_keeps_the_output_on
             pressure_pub.publish(low)
             answers = [run_step(executor, driver, step, 400_000) for step in range(1, 8)]
             assert all(answer.amplifier_enable for answer in answers)
-            assert spin_until(executor, lambda: any(
-                s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in driver.statuses))
-            status = next(s for s in driver.statuses
-                          if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
+            assert spin_until(
+                executor,
+                lambda: any(s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in driver.statuses),
+            )
+            status = next(s for s in driver.statuses if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
             assert status.state == ServoStatus.STATE_FAULT and status.step == 3
             assert 'air_pressure_min' in status.fault_message
             driver.command_pub.publish(MoveCommand(move_id=6, target_position=0.25))
-            assert spin_until(executor, lambda: any(
-                s.command_move_id == 6 for s in driver.statuses))
+            assert spin_until(
+                executor, lambda: any(s.command_move_id == 6 for s in driver.statuses)
+            )
             answered = next(s for s in driver.statuses if s.command_move_id == 6)
             assert answered.command_reason == ServoStatus.REASON_FAULT_ACTIVE
         finally:
@@ -235,33 +272,41 @@ def test_in_wall_mode_air_readings_age_in_control_steps_not_in_stamps():
     rig's time paused with the plant.  It is stale at the step by which the timeout's
     worth of steps (10 ms: 23.8 periods) has passed since its arrival before step 0: 23."""
     with private_context() as (context, _domain):
-        servo = ServoNode(context=context, parameter_overrides=[
-            Parameter('clock_mode', value='wall'), Parameter('air_pressure_min', value=6.0e5),
-            Parameter('air_pressure_timeout', value=0.01)])
+        servo = ServoNode(
+            context=context,
+            parameter_overrides=[
+                Parameter('clock_mode', value='wall'),
+                Parameter('air_pressure_min', value=6.0e5),
+                Parameter('air_pressure_timeout', value=0.01),
+            ],
+        )
         driver = Driver(context)
         pressure_pub = driver.node.create_publisher(FluidPressure, 'air_pressure', STATUS_QOS)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(servo)
         executor.add_node(driver.node)
         try:
-            assert spin_until(executor, lambda: driver.encoder_pub.get_subscription_count() > 0
-                              and pressure_pub.get_subscription_count() > 0
-                              and driver.node.count_publishers('current_reference') > 0)
+            assert spin_until(
+                executor,
+                lambda: driver.encoder_pub.get_subscription_count() > 0
+                and pressure_pub.get_subscription_count() > 0
+                and driver.node.count_publishers('current_reference') > 0,
+            )
             good = FluidPressure(fluid_pressure=7.0e5)
             good.header.stamp = time_from_ns(EPOCH_NS)
             for _ in range(50):  # best effort: a reading sent before the match is lost
                 pressure_pub.publish(good)
-                if spin_until(executor, lambda: servo._air_pressure.newest == 7.0e5,
-                              timeout=0.2):
+                if spin_until(executor, lambda: servo._air_pressure.newest == 7.0e5, timeout=0.2):
                     break
             assert servo._air_pressure.newest == 7.0e5
             run_step(executor, driver, 0, 0)
             for step in range(1, 26):
                 run_step(executor, driver, step, 0, delay_ns=400_000_000)
-            assert spin_until(executor, lambda: any(
-                s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in driver.statuses))
-            status = next(s for s in driver.statuses
-                          if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
+            assert spin_until(
+                executor,
+                lambda: any(s.fault == ServoStatus.FAULT_AIR_PRESSURE for s in driver.statuses),
+            )
+            status = next(s for s in driver.statuses if s.fault == ServoStatus.FAULT_AIR_PRESSURE)
             assert status.step == 23 and 'readings stopped' in status.fault_message
         finally:
             executor.shutdown()
@@ -274,31 +319,47 @@ def test_every_servo_state_field_is_filled():
     disturbance estimate, cogging current, feedback, compute time."""
     with private_context() as (context, _domain):
         servo, driver, executor = _servo_graph(
-            context, velocity_estimator='dual_observer', feedforward_cogging=True,
-            log_batch_size=10)
+            context,
+            velocity_estimator='dual_observer',
+            feedforward_cogging=True,
+            log_batch_size=10,
+        )
         try:
             run_step(executor, driver, 0, 400_000)
             driver.command_pub.publish(MoveCommand(move_id=4, target_position=0.2005))
-            assert spin_until(executor, lambda: any(
-                s.command_move_id == 4 for s in driver.statuses))
+            assert spin_until(
+                executor, lambda: any(s.command_move_id == 4 for s in driver.statuses)
+            )
             ticks = 400_000
             for step in range(1, 60):
                 reference = run_step(executor, driver, step, ticks)
-                ticks += round(reference.current * 2)   # a crude plant: the wagon moves
+                ticks += round(reference.current * 2)  # a crude plant: the wagon moves
             assert spin_until(executor, lambda: driver.states and driver.states[-1].step == 59)
             moving = [s for s in driver.states if s.move_id == 4]
             assert moving
-            for name in ('reference_velocity', 'reference_acceleration', 'reference_jerk',
-                         'estimated_velocity', 'estimated_disturbance', 'position_error',
-                         'velocity_error', 'integral_error', 'current_feedforward_acceleration',
-                         'current_feedforward_friction', 'current_feedforward_cogging',
-                         'current_feedback', 'current_command', 'compute_time'):
+            for name in (
+                'reference_velocity',
+                'reference_acceleration',
+                'reference_jerk',
+                'estimated_velocity',
+                'estimated_disturbance',
+                'position_error',
+                'velocity_error',
+                'integral_error',
+                'current_feedforward_acceleration',
+                'current_feedforward_friction',
+                'current_feedforward_cogging',
+                'current_feedback',
+                'current_command',
+                'compute_time',
+            ):
                 assert any(getattr(s, name) != 0.0 for s in moving), name
                 assert all(math.isfinite(getattr(s, name)) for s in moving), name
             # servo_state_batch: the same records, up to 10 a message (the flush timer
             # publishes the batches that are not full, the last one among them).
-            assert spin_until(executor, lambda: driver.batches
-                              and driver.batches[-1].step[-1] == 59)
+            assert spin_until(
+                executor, lambda: driver.batches and driver.batches[-1].step[-1] == 59
+            )
             sizes = [len(b.step) for b in driver.batches]
             assert sum(sizes) == 60 and max(sizes) == 10
             assert_batches_match(driver.batches, driver.states, range(60))
@@ -313,20 +374,23 @@ def test_diagnostics_report_cycle_statistics_configuration_and_faults():
     design values, the feedforward switches, poles, gains and the fault record."""
     with private_context() as (context, _domain):
         servo, driver, executor = _servo_graph(
-            context, diagnostics_period=0.1, velocity_estimator='integral_observer')
+            context, diagnostics_period=0.1, velocity_estimator='integral_observer'
+        )
         reports = []
         driver.node.create_subscription(DiagnosticArray, '/diagnostics', reports.append, 10)
         try:
             for step in range(20):
                 run_step(executor, driver, step, 400_000)
-            assert spin_until(executor, lambda: any(
-                int(_value(r, 'cycles') or 0) >= 20 for r in reports))
+            assert spin_until(
+                executor, lambda: any(int(_value(r, 'cycles') or 0) >= 20 for r in reports)
+            )
             report = next(r for r in reports if int(_value(r, 'cycles') or 0) >= 20)
             status = report.status[0]
             assert status.level == DiagnosticStatus.OK, status.message
             assert float(_value(report, 'compute_time_mean_us')) > 0.0
             assert float(_value(report, 'compute_time_max_us')) >= float(
-                _value(report, 'compute_time_mean_us'))
+                _value(report, 'compute_time_mean_us')
+            )
             assert _value(report, 'compute_overruns') is not None
             assert _value(report, 'estimator') == 'integral_observer'
             assert _value(report, 'estimator.integral_observer_gains') is not None
@@ -356,9 +420,13 @@ def test_an_unstable_estimator_fails_at_start_up_naming_the_parameter():
     of the node naming the parameter, not a traceback from the first control step."""
     with private_context() as (context, _domain):
         with pytest.raises(ParameterError) as error:
-            ServoNode(context=context, parameter_overrides=[
-                Parameter('velocity_estimator', value='dual_observer'),
-                Parameter('disturbance_observer_cutoff', value=400.0)])
+            ServoNode(
+                context=context,
+                parameter_overrides=[
+                    Parameter('velocity_estimator', value='dual_observer'),
+                    Parameter('disturbance_observer_cutoff', value=400.0),
+                ],
+            )
     text = str(error.value)
     assert "'disturbance_observer_cutoff' = 400.0" in text and 'unstable' in text
 
@@ -369,6 +437,7 @@ def test_a_pole_placement_failure_names_controller_poles_hz(monkeypatch):
 
     def unreachable(*_args):
         raise ValueError('the model is not reachable: its poles cannot be placed')
+
     monkeypatch.setattr(servo_core, 'state_feedback_gains', unreachable)
     with private_context() as (context, _domain):
         with pytest.raises(ParameterError, match="'controller_poles_hz'.*not reachable"):
@@ -381,9 +450,19 @@ def test_the_servo_executable_exits_2_with_one_line_naming_the_parameter():
     executable = INSTALL / 'ywagon_servo' / 'lib' / 'ywagon_servo' / 'servo'
     with domain_lease(None) as domain:
         completed = subprocess.run(
-            [str(executable), '--ros-args', '-p', 'velocity_estimator:=integral_observer',
-             '-p', 'integral_observer_gains:=[1.0, 100.0]'],
-            env=node_environment(domain), capture_output=True, text=True, timeout=60)
+            [
+                str(executable),
+                '--ros-args',
+                '-p',
+                'velocity_estimator:=integral_observer',
+                '-p',
+                'integral_observer_gains:=[1.0, 100.0]',
+            ],
+            env=node_environment(domain),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     assert completed.returncode == 2, completed.stderr
     fatal = [line for line in completed.stderr.splitlines() if line.startswith('[FATAL]')]
     assert len(fatal) == 1
@@ -408,8 +487,7 @@ def test_with_wait_for_host_a_step_waits_for_the_horizon_and_the_promised_comman
     sent is missing; each answer comes once the horizon covers the step."""
     with private_context() as (context, _domain):
         servo, driver, executor = _servo_graph(context, wait_for_host=True)
-        horizon_pub = driver.node.create_publisher(CommandHorizon, 'command_horizon',
-                                                   STATUS_QOS)
+        horizon_pub = driver.node.create_publisher(CommandHorizon, 'command_horizon', STATUS_QOS)
         try:
             assert spin_until(executor, lambda: horizon_pub.get_subscription_count() > 0)
             for _ in range(5):  # no horizon yet: sample 0 is not answered
@@ -428,10 +506,12 @@ def test_with_wait_for_host_a_step_waits_for_the_horizon_and_the_promised_comman
             spin_until(executor, lambda: False, timeout=0.2)
             assert [r.step for r in driver.references] == [0, 1]
             start = time_from_ns(EPOCH_NS + 5 * PERIOD_NS)
-            driver.command_pub.publish(MoveCommand(move_id=7, target_position=0.2005,
-                                                   start_time=start))
-            assert spin_until(executor, lambda: driver.references
-                              and driver.references[-1].step == 2)
+            driver.command_pub.publish(
+                MoveCommand(move_id=7, target_position=0.2005, start_time=start)
+            )
+            assert spin_until(
+                executor, lambda: driver.references and driver.references[-1].step == 2
+            )
             for step in range(3, 7):
                 run_step(executor, driver, step, 400_000)
             assert spin_until(executor, lambda: driver.states and driver.states[-1].step == 6)

@@ -21,8 +21,11 @@ def d1_cells():
 
 
 def test_as_built_rigs_stay_in_the_table_d1_band(d1_cells):
-    out = [f"{dict(c.key)} {c.metric}: {c.emulator:.1f} vs {c.seed}" for c in d1_cells
-           if not c.in_band]
+    out = [
+        f"{dict(c.key)} {c.metric}: {c.emulator:.1f} vs {c.seed}"
+        for c in d1_cells
+        if not c.in_band
+    ]
     assert len(d1_cells) == 36
     assert sum(c.in_band for c in d1_cells) >= D1_IN_BAND_AT_LEAST, '\n'.join(out)
 

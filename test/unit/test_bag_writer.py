@@ -25,9 +25,11 @@ def pressure_message(stamp_ns: int, value: float) -> bytes:
     """A serialized sensor_msgs/FluidPressure."""
     msgtype = STORE.types['sensor_msgs/msg/FluidPressure']
     header = STORE.types['std_msgs/msg/Header'](
-        stamp=STORE.types['builtin_interfaces/msg/Time'](sec=stamp_ns // 10**9,
-                                                         nanosec=stamp_ns % 10**9),
-        frame_id='')
+        stamp=STORE.types['builtin_interfaces/msg/Time'](
+            sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9
+        ),
+        frame_id='',
+    )
     message = msgtype(header=header, fluid_pressure=value, variance=0.0)
     return bytes(STORE.serialize_cdr(message, 'sensor_msgs/msg/FluidPressure'))
 
@@ -36,8 +38,9 @@ def test_chunks_reach_the_file_every_chunk_period(tmp_path):
     """Before chunk_period has passed the messages wait in memory; after it, a reader of
     the unfinished file sees them all (not finalised); close() finalises it."""
     clock = FakeClock()
-    writer = BagWriter(tmp_path / 'bag', STORE, run_metadata={'clock_mode': 'sim'},
-                       chunk_period=0.5, clock=clock)
+    writer = BagWriter(
+        tmp_path / 'bag', STORE, run_metadata={'clock_mode': 'sim'}, chunk_period=0.5, clock=clock
+    )
     channel = writer.add_topic('/ywagon/air_pressure', 'sensor_msgs/msg/FluidPressure')
     for index in range(10):
         writer.write(channel, 1_000_000_000 + index, pressure_message(index, 6e5 + index))
@@ -70,7 +73,7 @@ def test_a_torn_file_reads_up_to_its_last_whole_chunk(tmp_path):
         writer.flush_if_due()
         sizes.append(writer.path.stat().st_size)
     data = writer.path.read_bytes()
-    writer.path.write_bytes(data[:(sizes[1] + sizes[2]) // 2])  # inside the third chunk
+    writer.path.write_bytes(data[: (sizes[1] + sizes[2]) // 2])  # inside the third chunk
     torn = Recording(tmp_path / 'bag')
     assert torn.truncated and not torn.finalised
     assert torn.topics['/p'].count == 10

@@ -52,8 +52,9 @@ def test_constant_speed_tracking_no_worse_than_the_seed():
 def test_without_the_standstill_settings_the_ripple_is_the_moving_sets(seed_air):
     """The ablation's point: the moving set alone holds the wagon with several times the
     seed's ripple; the standstill settings are what brings it below."""
-    moving = {key: value for key, value in beyond.ours('air').items()
-              if not key.startswith('standstill')}
+    moving = {
+        key: value for key, value in beyond.ours('air').items() if not key.startswith('standstill')
+    }
     assert beyond.steps('air', moving, 'nominal').ripple_a > 3.0 * seed_air.ripple_a
 
 
@@ -71,30 +72,61 @@ def test_report_section_markdown_and_entries():
     """The report's section from report_section()'s document: one table row per point
     and controller, the standstill and tracking rows, the ablation."""
     rows = [(1.0, 2.0, 3.0)] * 6
-    entries = [{'rig': 'air', 'controller': controller, 'case': case, 'move': label,
-                'undershoot_um': u, 'overshoot_um': o, 'settling_ms': s}
-               for controller in ('seed', 'ours') for case in beyond.CASES
-               for label, (u, o, s) in zip(beyond.move_labels(), rows)]
+    entries = [
+        {
+            'rig': 'air',
+            'controller': controller,
+            'case': case,
+            'move': label,
+            'undershoot_um': u,
+            'overshoot_um': o,
+            'settling_ms': s,
+        }
+        for controller in ('seed', 'ours')
+        for case in beyond.CASES
+        for label, (u, o, s) in zip(beyond.move_labels(), rows)
+    ]
     section = {
-        'beyond': entries, 'beyond_wall_time_s': 1.0,
-        'beyond_standstill': [{'rig': 'air', 'controller': c, 'ripple_a': 0.05,
-                               'hand_rms_um': 0.2, 'hand_peak_um': 0.5, 'noise_seeds': [1, 2],
-                               'ripple_a_per_noise_seed': [0.05, 0.07],
-                               'hand_rms_um_per_noise_seed': [0.2, 0.3]}
-                              for c in ('seed', 'ours')],
-        'beyond_tracking': [{'rig': 'air', 'controller': c, 'case': '2 m/s', 'rms_um': 1.0,
-                             'peak_um': 2.0} for c in ('seed', 'ours')],
-        'beyond_verdicts': {'air': {'meets': {'steps': True},
-                                    'no_worse_than_seed': {'ripple': False}}},
-        'beyond_ablation': {'air': [{'step': 'seed controller', 'undershoot_um': 1.0,
-                                     'overshoot_um': 2.0, 'settling_ms': 3.0,
-                                     'ripple_a': 0.05, 'hand_rms_um': 0.2,
-                                     'tracking_rms_um': 1.0},
-                                    {'step': 'broken', 'error': 'unstable'}]}}
+        'beyond': entries,
+        'beyond_wall_time_s': 1.0,
+        'beyond_standstill': [
+            {
+                'rig': 'air',
+                'controller': c,
+                'ripple_a': 0.05,
+                'hand_rms_um': 0.2,
+                'hand_peak_um': 0.5,
+                'noise_seeds': [1, 2],
+                'ripple_a_per_noise_seed': [0.05, 0.07],
+                'hand_rms_um_per_noise_seed': [0.2, 0.3],
+            }
+            for c in ('seed', 'ours')
+        ],
+        'beyond_tracking': [
+            {'rig': 'air', 'controller': c, 'case': '2 m/s', 'rms_um': 1.0, 'peak_um': 2.0}
+            for c in ('seed', 'ours')
+        ],
+        'beyond_verdicts': {
+            'air': {'meets': {'steps': True}, 'no_worse_than_seed': {'ripple': False}}
+        },
+        'beyond_ablation': {
+            'air': [
+                {
+                    'step': 'seed controller',
+                    'undershoot_um': 1.0,
+                    'overshoot_um': 2.0,
+                    'settling_ms': 3.0,
+                    'ripple_a': 0.05,
+                    'hand_rms_um': 0.2,
+                    'tracking_rms_um': 1.0,
+                },
+                {'step': 'broken', 'error': 'unstable'},
+            ]
+        },
+    }
     text = '\n'.join(beyond.markdown(section))
     assert text.count('1.0/2.0/3.0') == 60  # ten rows (five points, two controllers)
     assert '| mass+20 | seed |' in text and 'ripple **no**' in text
     assert '| broken | refused: unstable |' in text
-    assert '| Table 6.2 RMS [um], noise seeds 1, 2: mean (min-max) | 0.250 (0.200-0.300) |' \
-        in text
+    assert '| Table 6.2 RMS [um], noise seeds 1, 2: mean (min-max) | 0.250 (0.200-0.300) |' in text
     assert {e['case'] for e in entries} == set(beyond.CASES)

@@ -63,6 +63,7 @@ def test_value_at_stays_in_the_bound_and_inverts(unknown, fraction):
 
 def test_every_unknown_has_a_bound_a_reason_and_one_source_in_the_ablation():
     from tpsys_host.report import SOURCES
+
     for unknown in cal.UNKNOWNS:
         assert unknown.low < unknown.high and unknown.reason, unknown.name
         assert set(unknown.rigs) <= {'air', 'ball'} and unknown.rigs, unknown.name
@@ -78,17 +79,18 @@ def test_force_factors_scale_the_motor_and_what_was_identified_through_it(ideal)
     # friction and cogging were identified as current x the data sheet's force constant
     # on the rig as it was: their true force scales with the true constant
     assert plant['friction_coulomb_positive'] == pytest.approx(
-        air.friction_coulomb_positive * 0.72)
-    assert plant['cogging_amplitudes'] == pytest.approx(
-        [a * 0.72 for a in air.cogging_amplitudes])
+        air.friction_coulomb_positive * 0.72
+    )
+    assert plant['cogging_amplitudes'] == pytest.approx([a * 0.72 for a in air.cogging_amplitudes])
     # the magnetic attraction falls with the square of the field across the gap
     assert plant['magnetic_attraction'] == pytest.approx(air.magnetic_attraction * 0.64)
 
 
 def test_unknowns_of_the_other_rig_leave_a_plant_alone(ideal):
     ball = ideal['ball'].plant
-    plant = cal.plant_values({'flying_height_force_factor': 0.7,
-                              'bearing_mount_stiffness': 1e5}, 'ball', ball)
+    plant = cal.plant_values(
+        {'flying_height_force_factor': 0.7, 'bearing_mount_stiffness': 1e5}, 'ball', ball
+    )
     assert plant == {}
 
 
@@ -155,6 +157,7 @@ def _ball_steps_with_believed_force_constant(factor: float) -> list[dict]:
     from dataclasses import replace
 
     from tpsys_host import experiments as ex
+
     rig = load_rig(rig_file('ball_y'))
     servo = replace(rig.servo, force_constant=rig.servo.force_constant * factor)
     steps = next(e for e in ex.experiments(cal.IDEAL_RIGS) if e.name == 'steps_ball')

@@ -7,18 +7,30 @@ from hypothesis import given, strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
-from ywagon_msgs.msg import CurrentReference, EncoderSample, PlantTruth, PlantTruthBatch, \
-    ServoState, ServoStateBatch
+from ywagon_msgs.msg import (
+    CurrentReference,
+    EncoderSample,
+    PlantTruth,
+    PlantTruthBatch,
+    ServoState,
+    ServoStateBatch,
+)
 
 from ywagon_common.cdr import CdrColumns, CdrLayout
 
 STAMPED = [EncoderSample, CurrentReference, ServoState, PlantTruth]
 FLOATS = st.floats(allow_nan=False, allow_infinity=True, width=64)
-STRATEGY = {'uint64': st.integers(0, 2 ** 64 - 1), 'int64': st.integers(-2 ** 63, 2 ** 63 - 1),
-            'uint32': st.integers(0, 2 ** 32 - 1), 'uint8': st.integers(0, 255),
-            'boolean': st.booleans(), 'double': FLOATS}
-STAMP = st.integers(0, 2 ** 31 - 1).flatmap(
-    lambda sec: st.integers(0, 999_999_999).map(lambda ns: sec * 1_000_000_000 + ns))
+STRATEGY = {
+    'uint64': st.integers(0, 2**64 - 1),
+    'int64': st.integers(-(2**63), 2**63 - 1),
+    'uint32': st.integers(0, 2**32 - 1),
+    'uint8': st.integers(0, 255),
+    'boolean': st.booleans(),
+    'double': FLOATS,
+}
+STAMP = st.integers(0, 2**31 - 1).flatmap(
+    lambda sec: st.integers(0, 999_999_999).map(lambda ns: sec * 1_000_000_000 + ns)
+)
 
 
 def field_values(msg_type):
@@ -62,7 +74,14 @@ def test_non_empty_frame_id_falls_back_to_rclpy():
     message.header.frame_id = 'scale'
     message.header.stamp.sec = 2
     assert CdrLayout(EncoderSample).decode(serialize_message(message)) == (
-        2_000_000_000, 7, -3, 1, False, 0.0, 0)
+        2_000_000_000,
+        7,
+        -3,
+        1,
+        False,
+        0.0,
+        0,
+    )
 
 
 def test_clock_layout_has_no_header():
@@ -87,10 +106,11 @@ BATCH_OF = [(ServoStateBatch, ServoState), (PlantTruthBatch, PlantTruth)]
 
 def batch_columns(msg_type, count):
     """A strategy for the columns of a batch of count records, in field order."""
-    kinds = [kind[len('sequence<'):-1]
-             for kind in list(msg_type.get_fields_and_field_types().values())[1:]]
-    return st.tuples(*(st.lists(STRATEGY[kind], min_size=count, max_size=count)
-                       for kind in kinds))
+    kinds = [
+        kind[len('sequence<') : -1]
+        for kind in list(msg_type.get_fields_and_field_types().values())[1:]
+    ]
+    return st.tuples(*(st.lists(STRATEGY[kind], min_size=count, max_size=count) for kind in kinds))
 
 
 @pytest.mark.parametrize('msg_type', BATCHES, ids=lambda t: t.__name__)

@@ -15,8 +15,14 @@ import pytest
 from scipy.linalg import expm
 from scipy.signal import place_poles
 
-from ywagon_servo.control_design import (ackermann, augmented_model, discrete_double_integrator,
-                                         discrete_poles, observer_gains, state_feedback_gains)
+from ywagon_servo.control_design import (
+    ackermann,
+    augmented_model,
+    discrete_double_integrator,
+    discrete_poles,
+    observer_gains,
+    state_feedback_gains,
+)
 
 H = 420e-6
 KF = 38.3
@@ -32,7 +38,7 @@ def maple_gains(z, h, kf, m):
     s3 = p1 * p2 * p3
     l1 = m * (2 + s3 - s1) / (h * h * kf)
     l2 = -m * (-11 + 2 * s3 + 2 * s1 + s2) / (6 * h * kf)
-    l3 = m * (-1 + s3 + s1 - s2) / (h ** 3 * kf)
+    l3 = m * (-1 + s3 + s1 - s2) / (h**3 * kf)
     return np.array([l1, l2, l3])
 
 
@@ -44,16 +50,22 @@ def z_of(poles_hz, h):
 def maple_phi_gamma(h, g):
     """Phi_aug and Gamma_aug as printed in the thesis."""
     phi = np.array([[1.0, h, 0.0], [0.0, 1.0, 0.0], [-h, -h * h / 2.0, 1.0]])
-    gamma = g * np.array([h * h / 2.0, h, -h ** 3 / 6.0])
+    gamma = g * np.array([h * h / 2.0, h, -(h**3) / 6.0])
     return phi, gamma
 
 
 # ----------------------------------------------------------------------------- pole map
 def test_discrete_poles_map():
     """discrete_poles maps Hz poles to exp(2 pi p h)."""
-    np.testing.assert_allclose(discrete_poles([-70.0, -50.0, -40.0], H),
-                               [math.exp(-2 * math.pi * 70 * H), math.exp(-2 * math.pi * 50 * H),
-                                math.exp(-2 * math.pi * 40 * H)], rtol=1e-14)
+    np.testing.assert_allclose(
+        discrete_poles([-70.0, -50.0, -40.0], H),
+        [
+            math.exp(-2 * math.pi * 70 * H),
+            math.exp(-2 * math.pi * 50 * H),
+            math.exp(-2 * math.pi * 40 * H),
+        ],
+        rtol=1e-14,
+    )
     np.testing.assert_allclose(discrete_poles([-100.0], H), [0.7680551159101003], rtol=1e-13)
 
 
@@ -70,39 +82,49 @@ def test_gains_match_maple(rig, h):
 def test_gains_fixed_values_air_rig():
     """Air-rig gains at 420 us equal fixed values (from the Maple formula, 12 digits)."""
     gains = state_feedback_gains((-70.0, -50.0, -40.0), H, KF, 30.0)
-    np.testing.assert_allclose(gains, [2.13320438100e+05, 6.86477057273e+02,
-                                       -2.20819768119e+07], rtol=1e-9)
+    np.testing.assert_allclose(
+        gains, [2.13320438100e05, 6.86477057273e02, -2.20819768119e07], rtol=1e-9
+    )
 
 
 def test_gains_fixed_values_ball_rig():
     """Ball-rig gains at 420 us equal fixed values (from the Maple formula, 12 digits)."""
     gains = state_feedback_gains((-100.0, -30.0, -80.0), H, KF, 40.0)
-    np.testing.assert_allclose(gains, [4.31752735422e+05, 1.14722669703e+03,
-                                       -4.73645198810e+07], rtol=1e-9)
+    np.testing.assert_allclose(
+        gains, [4.31752735422e05, 1.14722669703e03, -4.73645198810e07], rtol=1e-9
+    )
 
 
 def test_gains_scale_with_mass_over_force_constant():
     """Doubling m/Kf doubles every gain (u enters the model through Kf/m only)."""
     base = state_feedback_gains(AIR['poles'], H, KF, 30.0)
-    np.testing.assert_allclose(state_feedback_gains(AIR['poles'], H, KF / 2.0, 30.0),
-                               2.0 * base, rtol=1e-12)
-    np.testing.assert_allclose(state_feedback_gains(AIR['poles'], H, KF, 60.0),
-                               2.0 * base, rtol=1e-12)
+    np.testing.assert_allclose(
+        state_feedback_gains(AIR['poles'], H, KF / 2.0, 30.0), 2.0 * base, rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        state_feedback_gains(AIR['poles'], H, KF, 60.0), 2.0 * base, rtol=1e-12
+    )
 
 
 def test_pole_order_does_not_matter():
     """Permuting the poles gives the same gains."""
-    np.testing.assert_allclose(state_feedback_gains((-40.0, -70.0, -50.0), H, KF, 30.0),
-                               maple_gains(z_of(AIR['poles'], H), H, KF, 30.0), rtol=1e-9)
+    np.testing.assert_allclose(
+        state_feedback_gains((-40.0, -70.0, -50.0), H, KF, 30.0),
+        maple_gains(z_of(AIR['poles'], H), H, KF, 30.0),
+        rtol=1e-9,
+    )
 
 
 # ----------------------------------------------------------------------------- place_poles
-@pytest.mark.parametrize('poles, mass', [
-    ((-70.0, -50.0, -40.0), 30.0),
-    ((-100.0, -30.0, -80.0), 40.0),
-    ((-300.0, -200.0, -20.0), 12.5),
-    ((-5.0, -2.0, -1.0), 100.0),
-])
+@pytest.mark.parametrize(
+    'poles, mass',
+    [
+        ((-70.0, -50.0, -40.0), 30.0),
+        ((-100.0, -30.0, -80.0), 40.0),
+        ((-300.0, -200.0, -20.0), 12.5),
+        ((-5.0, -2.0, -1.0), 100.0),
+    ],
+)
 def test_gains_match_place_poles(poles, mass):
     """Gains equal scipy.signal.place_poles for distinct poles (place_poles is iterative)."""
     phi, gamma = maple_phi_gamma(H, KF / mass)
@@ -119,8 +141,9 @@ def test_ackermann_generic_system_matches_place_poles():
     gain = ackermann(phi, gamma, z)
     reference = place_poles(phi, gamma[:, None], z).gain_matrix[0]
     np.testing.assert_allclose(gain, reference, rtol=1e-9)
-    np.testing.assert_allclose(np.sort(np.linalg.eigvals(phi - np.outer(gamma, gain)).real),
-                               np.sort(z), atol=1e-10)
+    np.testing.assert_allclose(
+        np.sort(np.linalg.eigvals(phi - np.outer(gamma, gain)).real), np.sort(z), atol=1e-10
+    )
 
 
 @pytest.mark.parametrize('rig', [AIR, BALL], ids=['air', 'ball'])
@@ -184,8 +207,7 @@ def test_observer_distinct_poles_match_place_poles():
     phi = np.array([[1.0, H], [0.0, 1.0]])
     z = z_of((-150.0, -80.0), H)
     reference = place_poles(phi.T, np.array([[1.0], [0.0]]), z).gain_matrix[0]
-    np.testing.assert_allclose(observer_gains((-150.0, -80.0), H, KF, 30.0), reference,
-                               rtol=1e-8)
+    np.testing.assert_allclose(observer_gains((-150.0, -80.0), H, KF, 30.0), reference, rtol=1e-8)
 
 
 def test_place_poles_refuses_repeated_poles():
@@ -197,8 +219,9 @@ def test_place_poles_refuses_repeated_poles():
 
 
 # ----------------------------------------------------------------------------- errors
-@pytest.mark.parametrize('poles', [(-70.0, -50.0, 0.0), (10.0, -50.0, -40.0),
-                                   (-70.0, 1e-9, -40.0)])
+@pytest.mark.parametrize(
+    'poles', [(-70.0, -50.0, 0.0), (10.0, -50.0, -40.0), (-70.0, 1e-9, -40.0)]
+)
 def test_unstable_poles_rejected(poles):
     """Poles >= 0 Hz raise ValueError saying they must be strictly negative."""
     with pytest.raises(ValueError, match='strictly negative'):
@@ -207,8 +230,9 @@ def test_unstable_poles_rejected(poles):
         discrete_poles(poles, H)
 
 
-@pytest.mark.parametrize('poles', [(-70.0, math.nan, -40.0), (-math.inf, -50.0, -40.0),
-                                   (math.inf, -50.0, -40.0)])
+@pytest.mark.parametrize(
+    'poles', [(-70.0, math.nan, -40.0), (-math.inf, -50.0, -40.0), (math.inf, -50.0, -40.0)]
+)
 def test_non_finite_poles_rejected(poles):
     """NaN or infinite poles raise ValueError saying they must be finite."""
     with pytest.raises(ValueError, match='must be finite'):

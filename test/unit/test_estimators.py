@@ -19,9 +19,15 @@ import pytest
 
 from ywagon_common.parameters import ParameterError
 from ywagon_servo.config import ServoConfig, default_integral_gains
-from ywagon_servo.estimators import (DifferencedVelocity, DualObserver, Estimate,
-                                     IntegralObserver, LuenbergerObserver, WindowedVelocity,
-                                     make_estimator)
+from ywagon_servo.estimators import (
+    DifferencedVelocity,
+    DualObserver,
+    Estimate,
+    IntegralObserver,
+    LuenbergerObserver,
+    WindowedVelocity,
+    make_estimator,
+)
 
 H = 420e-6
 KF, MASS = 38.3, 30.0
@@ -68,7 +74,7 @@ def error_matrix():
 def test_error_decays_at_the_designed_rate():
     """From a wrong start the error is bounded by (|z|^N + N |z|^(N-1) |A - zI|) |e0|."""
     observer = LuenbergerObserver(H, KF, MASS, POLES)
-    observer.reset(0.101, 0.0)           # truth starts at 0.1 m moving at -0.05 m/s
+    observer.reset(0.101, 0.0)  # truth starts at 0.1 m moving at -0.05 m/s
     currents = current_sequence(400)
     truth, est = simulate(observer, 0.1, -0.05, currents)
     err = truth - est[:, :2]
@@ -76,10 +82,10 @@ def test_error_decays_at_the_designed_rate():
     np.testing.assert_allclose(e0, [-0.001, -0.05], rtol=1e-12)
     nilpotent = error_matrix() - Z * np.eye(2)
     for n in range(1, len(err)):
-        bound = Z ** n * np.linalg.norm(e0) + n * Z ** (n - 1) * np.linalg.norm(nilpotent @ e0)
+        bound = Z**n * np.linalg.norm(e0) + n * Z ** (n - 1) * np.linalg.norm(nilpotent @ e0)
         assert np.linalg.norm(err[n]) <= 1.000001 * bound + 1e-13, n
     # ...and not much faster either: the error after 60 steps is still of order N z^N.
-    assert np.linalg.norm(err[60]) > 1e-3 * 60 * Z ** 60 * np.linalg.norm(e0)
+    assert np.linalg.norm(err[60]) > 1e-3 * 60 * Z**60 * np.linalg.norm(e0)
     assert np.all(np.abs(err[300:]) < 1e-12)
 
 
@@ -113,7 +119,7 @@ def test_exact_model_zero_error_tracks_exactly():
     observer = LuenbergerObserver(H, KF, MASS, POLES)
     observer.reset(0.35, 0.02)
     truth, est = simulate(observer, 0.35, 0.02, current_sequence(3000))
-    assert np.max(np.abs(truth[:, 1])) > 0.05   # the plant really moves
+    assert np.max(np.abs(truth[:, 1])) > 0.05  # the plant really moves
     np.testing.assert_allclose(est[:, :2], truth, rtol=0, atol=1e-12)
 
 
@@ -122,13 +128,13 @@ def test_estimate_is_the_prediction():
     observer = LuenbergerObserver(H, KF, MASS, POLES)
     observer.reset(0.01, 0.5)
     assert observer.estimate(0.0) == observer.estimate(123.0) == Estimate(0.01, 0.5, 0.0)
-    observer.advance(0.01, 0.0)                # zero innovation, zero current
+    observer.advance(0.01, 0.0)  # zero innovation, zero current
     assert observer.estimate(0.0).position == pytest.approx(0.01 + H * 0.5, rel=1e-15)
     assert observer.estimate(0.0).velocity == pytest.approx(0.5, rel=1e-15)
 
 
 # ----------------------------------------------------------------------------- model errors
-G_FORCE = np.array([H * H / 2.0, H]) / MASS     # Gamma_D: a force's path into the model
+G_FORCE = np.array([H * H / 2.0, H]) / MASS  # Gamma_D: a force's path into the model
 
 
 def dual_error_matrix(cutoff_hz):
@@ -153,7 +159,7 @@ def test_luenberger_is_biased_by_a_force_it_does_not_model():
     truth, est = simulate(observer, 0.0, 0.0, current_sequence(3000), force=20.0)
     expected = np.linalg.solve(np.eye(2) - error_matrix(), -G_FORCE * 20.0)
     np.testing.assert_allclose((truth - est[:, :2])[-1], expected, rtol=1e-6)
-    assert abs(expected[1]) > 1e-3            # a velocity bias of over 1 mm/s
+    assert abs(expected[1]) > 1e-3  # a velocity bias of over 1 mm/s
 
 
 @pytest.mark.parametrize('cutoff', [3.0, 10.0, 40.0])
@@ -220,8 +226,9 @@ def test_integral_observer_default_gains_leave_no_velocity_bias():
     truth, est = simulate(observer, 0.0, 0.0, current_sequence(8000), force=20.0)
     np.testing.assert_allclose(truth[-1] - est[-1, :2], 0.0, atol=1e-10)
     assert est[-1, 2] == pytest.approx(20.0, rel=1e-6)
-    poles = np.log(np.linalg.eigvals(integral_error_matrix(
-        default_integral_gains(H))).astype(complex)) / (2 * math.pi * H)
+    poles = np.log(
+        np.linalg.eigvals(integral_error_matrix(default_integral_gains(H))).astype(complex)
+    ) / (2 * math.pi * H)
     np.testing.assert_allclose(np.sort(poles.real), [-131.2, -57.5, -11.8], atol=0.1)
     assert np.all(np.abs(poles.imag) < 1e-6)
 
@@ -233,7 +240,8 @@ def test_integral_observer_default_follows_the_sample_period():
     observer = make_estimator(config)
     assert observer.describe()['integral_observer_gains'] == list(default_integral_gains(210e-6))
     poles = np.log(np.linalg.eigvals(observer.error_matrix()).astype(complex)) / (
-        2 * math.pi * 210e-6)
+        2 * math.pi * 210e-6
+    )
     np.testing.assert_allclose(np.sort(poles.real), [-127.0, -63.4, -9.7], atol=0.1)
     given = make_estimator(dataclasses.replace(config, integral_observer_gains=(0.001, 2.0)))
     assert given.describe()['integral_observer_gains'] == [0.001, 2.0]
@@ -254,9 +262,10 @@ def test_raw_difference_is_the_backward_difference():
     estimator = DifferencedVelocity(H)
     estimator.reset(0.1, 0.5)
     assert estimator.estimate(0.1) == Estimate(0.1, pytest.approx(0.5))
-    estimator.advance(0.1, 123.0)                    # the current is ignored
-    assert estimator.estimate(0.1 + 0.5e-6) == Estimate(0.1 + 0.5e-6,
-                                                        pytest.approx(0.5e-6 / H, rel=1e-9))
+    estimator.advance(0.1, 123.0)  # the current is ignored
+    assert estimator.estimate(0.1 + 0.5e-6) == Estimate(
+        0.1 + 0.5e-6, pytest.approx(0.5e-6 / H, rel=1e-9)
+    )
 
 
 def _windowed_run(velocity, steps=40, resolution=0.5e-6, **window):
@@ -302,10 +311,16 @@ def test_filtered_difference_rejects_inverted_window_limits():
 
 
 # ----------------------------------------------------------------------------- factory
-@pytest.mark.parametrize('kind, cls', [
-    ('luenberger', LuenbergerObserver), ('dual_observer', DualObserver),
-    ('integral_observer', IntegralObserver), ('raw_difference', DifferencedVelocity),
-    ('filtered_difference', WindowedVelocity)])
+@pytest.mark.parametrize(
+    'kind, cls',
+    [
+        ('luenberger', LuenbergerObserver),
+        ('dual_observer', DualObserver),
+        ('integral_observer', IntegralObserver),
+        ('raw_difference', DifferencedVelocity),
+        ('filtered_difference', WindowedVelocity),
+    ],
+)
 def test_make_estimator_builds_the_configured_kind(kind, cls):
     """make_estimator builds the class the velocity_estimator parameter names."""
     estimator = make_estimator(dataclasses.replace(ServoConfig(), velocity_estimator=kind))
@@ -322,7 +337,8 @@ def test_unknown_estimator_is_refused_by_the_parameter(kind):
 
 def test_make_estimator_names_the_parameter_of_an_unstable_design():
     """The factory's errors name the parameter to change."""
-    config = dataclasses.replace(ServoConfig(), velocity_estimator='integral_observer',
-                                 integral_observer_gains=(1.0, 100.0))
+    config = dataclasses.replace(
+        ServoConfig(), velocity_estimator='integral_observer', integral_observer_gains=(1.0, 100.0)
+    )
     with pytest.raises(ParameterError, match="'integral_observer_gains' = \\[1.0, 100.0\\]"):
         make_estimator(config)

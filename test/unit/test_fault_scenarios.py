@@ -25,9 +25,15 @@ def test_air_loss_stops_the_wagon_before_the_pads_touch_down():
     cut = round(AIR_LOSS_AT / period)
     detected = run.result.servo_fault_step
     assert cut < detected < cut + round(0.1 / period)
-    touchdown = cut + rig.plant.air_pressure_time_constant * math.log(
-        (rig.plant.air_supply_pressure - ATMOSPHERIC_PRESSURE)
-        / (rig.plant.air_lift_pressure - ATMOSPHERIC_PRESSURE)) / period
+    touchdown = (
+        cut
+        + rig.plant.air_pressure_time_constant
+        * math.log(
+            (rig.plant.air_supply_pressure - ATMOSPHERIC_PRESSURE)
+            / (rig.plant.air_lift_pressure - ATMOSPHERIC_PRESSURE)
+        )
+        / period
+    )
     after = run.servo_records[detected:]
     assert after[0].reference_velocity == pytest.approx(2.0)  # at full speed
     stopped = next(c.step for c in after if c.reference_velocity == 0.0)

@@ -22,8 +22,9 @@ SPEEDS = (0.2, 0.5, 1.0, 2.0)
 @pytest.fixture(scope='module', params=['air_y', 'ball_y'])
 def identified(request):
     rig = load_rig(rig_file(request.param))
-    runs = {e.name: ex.run_in_process(e, rig)
-            for e in idf.experiments_for(request.param, rig, SPEEDS)}
+    runs = {
+        e.name: ex.run_in_process(e, rig) for e in idf.experiments_for(request.param, rig, SPEEDS)
+    }
     friction, cogging = idf.identify_friction_and_cogging(runs['friction'], rig, SPEEDS)
     stiction = idf.identify_stiction(runs['stribeck'], runs['static'], rig, friction, cogging)
     return request.param, rig, friction, cogging, stiction
@@ -32,8 +33,7 @@ def identified(request):
 def test_friction_lines_recover_the_truth_within_5_percent(identified):
     _, rig, friction, _, _ = identified
     truth = identify_tool.truth(rig)
-    for name in ('coulomb_positive', 'coulomb_negative', 'viscous_positive',
-                 'viscous_negative'):
+    for name in ('coulomb_positive', 'coulomb_negative', 'viscous_positive', 'viscous_negative'):
         estimate = getattr(friction, name)
         assert estimate.value == pytest.approx(truth[f'friction_{name}'], rel=0.05), name
         assert estimate.half_width > 0.0
@@ -48,8 +48,9 @@ def test_cogging_recovers_amplitudes_within_10_percent_and_phases_within_0_1_rad
             assert amplitude < 0.05 * max(truth['cogging_amplitudes'])
             continue
         assert amplitude == pytest.approx(true_amplitude, rel=0.10)
-        phase_error = math.remainder(cogging.phases[index].value
-                                     - truth['cogging_phases'][index], 2.0 * math.pi)
+        phase_error = math.remainder(
+            cogging.phases[index].value - truth['cogging_phases'][index], 2.0 * math.pi
+        )
         assert abs(phase_error) < 0.1
 
 
@@ -58,8 +59,7 @@ def test_static_friction_within_10_percent_where_the_guides_stick(identified):
     if rig.plant.friction_model != 'stick_slip':
         assert stiction.static_friction is None  # air bearings: nothing to break away
         return
-    assert stiction.static_friction.value == pytest.approx(rig.plant.friction_breakaway,
-                                                           rel=0.10)
+    assert stiction.static_friction.value == pytest.approx(rig.plant.friction_breakaway, rel=0.10)
     # the Stribeck sweep shows the force above the Coulomb line at the slowest speeds
     slowest = [f for v, f in stiction.stribeck_points if abs(v) == min(idf.STRIBECK_SPEEDS)]
     assert all(abs(f) > 5.0 for f in slowest)
@@ -69,12 +69,12 @@ def test_cogging_force_model_matches_the_plant_shape():
     """The basis and the amplitude/phase conversion agree: a cogging model made from
     known coefficients gives A sin(2 pi n x / Ec + phi)."""
     amplitude, phase, cycle = 4.0, 1.2, 0.06
-    coefficients = np.array([amplitude * math.cos(phase), amplitude * math.sin(phase),
-                             0.0, 0.0])
+    coefficients = np.array([amplitude * math.cos(phase), amplitude * math.sin(phase), 0.0, 0.0])
     cogging = idf._cogging_from(coefficients, np.eye(4) * 1e-6, cycle)
     x = np.linspace(0.0, 0.2, 50)
-    np.testing.assert_allclose(cogging.force(x), amplitude * np.sin(2 * math.pi * x / cycle
-                                                                     + phase), atol=1e-12)
+    np.testing.assert_allclose(
+        cogging.force(x), amplitude * np.sin(2 * math.pi * x / cycle + phase), atol=1e-12
+    )
     assert cogging.amplitudes[0].value == pytest.approx(amplitude)
     assert cogging.phases[0].value == pytest.approx(phase)
 
@@ -85,9 +85,11 @@ def test_the_written_belief_loads_and_runs(tmp_path):
     rig = load_rig(rig_file('ball_y'), extra=(written,))
     values = document['values']
     assert rig.servo.friction_coulomb_positive == pytest.approx(
-        values['friction_coulomb_positive']['identified']['value'], rel=1e-6)
+        values['friction_coulomb_positive']['identified']['value'], rel=1e-6
+    )
     assert rig.servo.static_friction == pytest.approx(
-        values['static_friction']['identified']['value'], rel=1e-6)
+        values['static_friction']['identified']['value'], rel=1e-6
+    )
     assert rig.plant == load_rig(rig_file('ball_y')).plant  # the belief only
     run = simulate(rig, load_scenario(scenario_file('smoke')))
     assert run.result.ok

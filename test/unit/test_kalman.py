@@ -28,8 +28,9 @@ NOISE = dict(force_noise=1.0, disturbance_noise=2.0, measurement_noise=1.44e-7)
 
 
 def observer(order: int = 1, tau: float = TAU, received: int = 1, **kwargs) -> KalmanObserver:
-    return KalmanObserver(H, KF, MASS, tau, received, disturbance_order=order,
-                          **{**NOISE, **kwargs})
+    return KalmanObserver(
+        H, KF, MASS, tau, received, disturbance_order=order, **{**NOISE, **kwargs}
+    )
 
 
 def currents(n: int) -> np.ndarray:
@@ -67,11 +68,12 @@ def test_riccati_solution_equals_scipy(order):
     # the module's process noise, rebuilt here
     force_path = np.array([H * H / (2 * MASS), H / MASS] + [0.0] * (n - 2))
     if order == 1:
-        dist_path = np.array([-H ** 3 / (6 * MASS), -H * H / (2 * MASS), H])
+        dist_path = np.array([-(H**3) / (6 * MASS), -H * H / (2 * MASS), H])
     else:
-        dist_path = np.array([-H ** 4 / (24 * MASS), -H ** 3 / (6 * MASS), H * H / 2, H])
-    q = (NOISE['force_noise'] ** 2 * np.outer(force_path, force_path)
-         + (NOISE['disturbance_noise'] / H) ** 2 * np.outer(dist_path, dist_path))
+        dist_path = np.array([-(H**4) / (24 * MASS), -(H**3) / (6 * MASS), H * H / 2, H])
+    q = NOISE['force_noise'] ** 2 * np.outer(force_path, force_path) + (
+        NOISE['disturbance_noise'] / H
+    ) ** 2 * np.outer(dist_path, dist_path)
     r = np.array([[NOISE['measurement_noise'] ** 2]])
     expected = scipy.linalg.solve_discrete_are(a.T, c, q, r)
     got = np.array(obs.covariance)
@@ -114,8 +116,7 @@ def test_error_follows_the_error_matrix(order):
         e = m @ e
         predicted.append(e[:3].copy())
     np.testing.assert_allclose(state_errors[:, 0], np.array(predicted)[:, 0], atol=1e-12)
-    np.testing.assert_allclose(state_errors[:, 2], np.array(predicted)[:, 2],
-                               atol=1e-6 * force)
+    np.testing.assert_allclose(state_errors[:, 2], np.array(predicted)[:, 2], atol=1e-6 * force)
     assert abs(state_errors[-1, 2]) < 1e-6 * force
     assert abs(state_errors[-1, 1]) < 1e-9
 
@@ -191,7 +192,7 @@ def test_prediction_carries_the_state_to_the_delay():
     fraction = TAU - whole * H
     xt, vt = xs[k + whole], vs[k + whole]
     a = (KF * u[k - 1] - 3.0) / MASS  # the current that drives the first fraction
-    xt += vt * fraction + 0.5 * a * fraction ** 2
+    xt += vt * fraction + 0.5 * a * fraction**2
     vt += a * fraction
     assert x == pytest.approx(xt, abs=1e-11)
     assert v == pytest.approx(vt, abs=1e-7)
@@ -209,8 +210,9 @@ def test_coast_is_the_model_without_a_measurement():
 
 
 def test_config_selects_and_checks_the_kalman_filter():
-    config = dataclasses.replace(ServoConfig(), velocity_estimator='kalman',
-                                 output_delay_periods=1, kalman_input_delay=TAU)
+    config = dataclasses.replace(
+        ServoConfig(), velocity_estimator='kalman', output_delay_periods=1, kalman_input_delay=TAU
+    )
     estimator = make_estimator(config)
     assert isinstance(estimator, KalmanObserver)
     assert estimator.describe()['kind'] == 'kalman'
@@ -224,6 +226,7 @@ def test_config_selects_and_checks_the_kalman_filter():
 
 def _build(values: dict):
     from ywagon_common.parameters import build_config
+
     return build_config(ServoConfig, values)
 
 
@@ -251,11 +254,13 @@ def _scipy_gain(noise: tuple[float, float, float]) -> np.ndarray:
     obs = observer()
     a = np.array(obs.transition)
     force_path = np.array([H * H / (2 * MASS), H / MASS, 0.0])
-    dist_path = np.array([-H ** 3 / (6 * MASS), -H * H / (2 * MASS), H])
-    q = (noise[0] ** 2 * np.outer(force_path, force_path)
-         + (noise[1] / H) ** 2 * np.outer(dist_path, dist_path))
-    p = scipy.linalg.solve_discrete_are(a.T, np.array([[1.0], [0.0], [0.0]]), q,
-                                        np.array([[noise[2] ** 2]]))
+    dist_path = np.array([-(H**3) / (6 * MASS), -H * H / (2 * MASS), H])
+    q = noise[0] ** 2 * np.outer(force_path, force_path) + (noise[1] / H) ** 2 * np.outer(
+        dist_path, dist_path
+    )
+    p = scipy.linalg.solve_discrete_are(
+        a.T, np.array([[1.0], [0.0], [0.0]]), q, np.array([[noise[2] ** 2]])
+    )
     return p[:, 0] / (p[0, 0] + noise[2] ** 2)
 
 
@@ -268,7 +273,7 @@ def test_standstill_family_is_the_riccati_gain_of_geometric_noise():
     for point in range(points):
         a = point / (points - 1)
         obs.schedule(a)
-        noise = tuple(m ** (1 - a) * s ** a for m, s in zip(moving, STILL))
+        noise = tuple(m ** (1 - a) * s**a for m, s in zip(moving, STILL))
         np.testing.assert_allclose(obs.gain, _scipy_gain(noise), rtol=1e-6)
     assert obs.standstill_gain == obs.gain
     obs.schedule(0.0)
@@ -310,7 +315,8 @@ def test_standstill_settings_are_checked_at_declaration():
     with pytest.raises(ParameterError, match='standstill_poles_hz'):
         _build({'velocity_estimator': 'kalman', 'standstill_kalman_force_noise': 0.5})
     with pytest.raises(ParameterError, match='standstill_kalman_force_noise'):
-        _build({'standstill_poles_hz': [-10.0, -20.0, -15.0],
-                'standstill_kalman_force_noise': 0.5})
+        _build(
+            {'standstill_poles_hz': [-10.0, -20.0, -15.0], 'standstill_kalman_force_noise': 0.5}
+        )
     with pytest.raises(ParameterError, match='standstill_delay'):
         _build({'standstill_delay': -1.0})

@@ -7,16 +7,30 @@ import math
 import numpy as np
 import pytest
 
-from tpsys_host.metrics import ErrorStatistic, MoveSignals, format_table, move_metrics, \
-    settling_time
+from tpsys_host.metrics import (
+    ErrorStatistic,
+    MoveSignals,
+    format_table,
+    move_metrics,
+    settling_time,
+)
 
 PERIOD = 420e-6
 UM = 1e-6
 
 
-def make_signals(measured, reference_end, *, reference=None, reference_velocity=None,
-                 reference_acceleration=None, velocity=None, acceleration=None, current=None,
-                 saturated=None) -> MoveSignals:
+def make_signals(
+    measured,
+    reference_end,
+    *,
+    reference=None,
+    reference_velocity=None,
+    reference_acceleration=None,
+    velocity=None,
+    acceleration=None,
+    current=None,
+    saturated=None,
+) -> MoveSignals:
     """MoveSignals with zeros for every signal not given."""
     measured = np.asarray(measured, dtype=float)
     n = measured.size
@@ -29,16 +43,21 @@ def make_signals(measured, reference_end, *, reference=None, reference_velocity=
         reference_position=column(reference),
         reference_velocity=column(reference_velocity),
         reference_acceleration=column(reference_acceleration),
-        measured_position=measured, velocity=column(velocity),
-        acceleration=column(acceleration), current=column(current),
-        saturated=column(saturated, bool), reference_end=reference_end)
+        measured_position=measured,
+        velocity=column(velocity),
+        acceleration=column(acceleration),
+        current=column(current),
+        saturated=column(saturated, bool),
+        reference_end=reference_end,
+    )
 
 
 def step_response(start: float, target: float):
     """A 100-sample move; afterwards 2 um lag, 3 um overshoot, then settling to the target."""
     direction = 1.0 if target >= start else -1.0
-    reference = np.concatenate([np.linspace(start, target, 100, endpoint=False),
-                                np.full(60, target)])
+    reference = np.concatenate(
+        [np.linspace(start, target, 100, endpoint=False), np.full(60, target)]
+    )
     after = np.array([-2.0, -1.0, 1.5, 3.0, 2.0, -0.5, 0.8, 0.2] + [0.0] * 52) * UM
     measured = reference.copy()
     measured[100:] = target + direction * after
@@ -47,8 +66,8 @@ def step_response(start: float, target: float):
 
 # --- overshoot / undershoot / settling ---------------------------------------------------
 
-@pytest.mark.parametrize('start, target', [(0.2, 0.21), (0.21, 0.2)],
-                         ids=['positive', 'negative'])
+
+@pytest.mark.parametrize('start, target', [(0.2, 0.21), (0.21, 0.2)], ids=['positive', 'negative'])
 def test_overshoot_and_undershoot_of_a_step(start, target):
     """3 um past the target is overshoot, 2 um short of it is undershoot, in both directions."""
     reference, measured = step_response(start, target)
@@ -106,12 +125,16 @@ def test_window_edge_survives_float_round_off():
 
 # --- tracking errors ---------------------------------------------------------------------
 
-@pytest.mark.parametrize('error, rms, peak', [
-    ([3.0, -4.0], math.sqrt(12.5), 4.0),
-    ([1.0, -1.0, 1.0, -1.0], 1.0, 1.0),
-    ([0.0, 0.0, 0.0, -2.0], 1.0, 2.0),
-    ([-5.0], 5.0, 5.0),
-])
+
+@pytest.mark.parametrize(
+    'error, rms, peak',
+    [
+        ([3.0, -4.0], math.sqrt(12.5), 4.0),
+        ([1.0, -1.0, 1.0, -1.0], 1.0, 1.0),
+        ([0.0, 0.0, 0.0, -2.0], 1.0, 2.0),
+        ([-5.0], 5.0, 5.0),
+    ],
+)
 def test_error_statistic_on_hand_made_arrays(error, rms, peak):
     """RMS and peak of small arrays with known answers."""
     statistic = ErrorStatistic.of(np.array(error))
@@ -133,10 +156,15 @@ def test_tracking_errors_only_while_the_reference_moves():
     velocity = reference_velocity - np.array([0.1, 0.0, 0.0, 0.3, 0.0, 0.0, 9.0, 9, 9, 9])
     reference_acceleration = np.array([1.0, 1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0])
     acceleration = reference_acceleration - np.array([2.0, 0, 0, 0, 0, 1.0, 7.0, 7, 7, 7])
-    signals = make_signals(reference - deviation, 6, reference=reference,
-                           reference_velocity=reference_velocity, velocity=velocity,
-                           reference_acceleration=reference_acceleration,
-                           acceleration=acceleration)
+    signals = make_signals(
+        reference - deviation,
+        6,
+        reference=reference,
+        reference_velocity=reference_velocity,
+        velocity=velocity,
+        reference_acceleration=reference_acceleration,
+        acceleration=acceleration,
+    )
     metrics = move_metrics(1, 0.0, 6e-3, signals)
     assert metrics.position_error.rms == pytest.approx(math.sqrt(10.0 / 6.0) * UM, rel=1e-9)
     assert metrics.position_error.peak == pytest.approx(2.0 * UM, rel=1e-9)
@@ -146,7 +174,8 @@ def test_tracking_errors_only_while_the_reference_moves():
     assert metrics.acceleration_error.peak == pytest.approx(2.0, rel=1e-9)
     assert metrics.standstill_position_error.peak == pytest.approx(50.0 * UM, rel=1e-9)
     assert metrics.standstill_position_error.rms == pytest.approx(
-        math.sqrt((3 * 2500.0 + 1600.0) / 4.0) * UM, rel=1e-9)
+        math.sqrt((3 * 2500.0 + 1600.0) / 4.0) * UM, rel=1e-9
+    )
 
 
 def test_cruise_velocity_error_uses_only_constant_speed_samples():
@@ -154,9 +183,13 @@ def test_cruise_velocity_error_uses_only_constant_speed_samples():
     reference_velocity = np.array([0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0, 0.3, 0.3, 0.0])
     reference_acceleration = np.array([0.0, 5.0, 0.0, 0.0, 0.0, -5.0, 0.0, 0.0, 0.0, 0.0])
     velocity_error = np.array([0.7, 0.6, 0.01, -0.02, 0.02, -0.6, 0.8, 0.9, 0.9, 0.9])
-    signals = make_signals(np.zeros(10), 6, reference_velocity=reference_velocity,
-                           reference_acceleration=reference_acceleration,
-                           velocity=reference_velocity - velocity_error)
+    signals = make_signals(
+        np.zeros(10),
+        6,
+        reference_velocity=reference_velocity,
+        reference_acceleration=reference_acceleration,
+        velocity=reference_velocity - velocity_error,
+    )
     cruise = move_metrics(1, 0.0, 0.0, signals).cruise_velocity_error
     assert cruise.rms == pytest.approx(math.sqrt(9e-4 / 3.0), rel=1e-9)
     assert cruise.peak == pytest.approx(0.02, rel=1e-9)
@@ -164,16 +197,24 @@ def test_cruise_velocity_error_uses_only_constant_speed_samples():
 
 def test_cruise_velocity_error_nan_without_cruise():
     """A move that never cruises has a NaN cruise error."""
-    signals = make_signals(np.zeros(4), 3, reference_velocity=[0.0, 1.0, 1.0, 0.0],
-                           reference_acceleration=[1.0, 1.0, -1.0, 0.0])
+    signals = make_signals(
+        np.zeros(4),
+        3,
+        reference_velocity=[0.0, 1.0, 1.0, 0.0],
+        reference_acceleration=[1.0, 1.0, -1.0, 0.0],
+    )
     cruise = move_metrics(1, 0.0, 0.0, signals).cruise_velocity_error
     assert math.isnan(cruise.rms) and math.isnan(cruise.peak)
 
 
 def test_peak_current_and_saturated_cycles():
     """Largest |current| over the window and the number of saturated cycles."""
-    signals = make_signals(np.zeros(6), 3, current=[1.0, -7.5, 3.0, 2.0, -1.0, 0.0],
-                           saturated=[False, True, True, False, True, False])
+    signals = make_signals(
+        np.zeros(6),
+        3,
+        current=[1.0, -7.5, 3.0, 2.0, -1.0, 0.0],
+        saturated=[False, True, True, False, True, False],
+    )
     metrics = move_metrics(1, 0.0, 0.0, signals)
     assert metrics.peak_current == 7.5
     assert metrics.saturated_cycles == 3
@@ -181,13 +222,15 @@ def test_peak_current_and_saturated_cycles():
 
 # --- format_table ------------------------------------------------------------------------
 
+
 def test_format_table_renders_micrometres_and_milliseconds():
     """Overshoot 3 um shows as 3.00, a 5-period settling as 2.1 ms, currents in A."""
     reference, measured = step_response(0.2, 0.21)
     current = np.zeros(160)
     current[10] = -12.346
-    metrics = move_metrics(7, 0.2, 0.21, make_signals(measured, 100, reference=reference,
-                                                      current=current))
+    metrics = move_metrics(
+        7, 0.2, 0.21, make_signals(measured, 100, reference=reference, current=current)
+    )
     lines = format_table([metrics]).splitlines()
     assert len(lines) == 3
     assert '[um]' in lines[1] and '[ms]' in lines[1] and '[mm/s]' in lines[1]

@@ -11,8 +11,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tpsys_host.rigs import RIGS, load_rig, rig_file, share_directory
-from ywagon_common.parameters import ParameterError, build_config, coerce_value, \
-    load_parameters_file, parameter_fields
+from ywagon_common.parameters import (
+    ParameterError,
+    build_config,
+    coerce_value,
+    load_parameters_file,
+    parameter_fields,
+)
 from ywagon_common.timebase import TimeBase
 from ywagon_plant.config import PlantConfig
 from ywagon_servo.config import ServoConfig
@@ -33,6 +38,7 @@ def coerce(config_cls: type, name: str, value):
 
 
 # --- coerce_value ------------------------------------------------------------------------
+
 
 def test_out_of_range_float_names_parameter_value_and_range():
     """mass = -3.0 is rejected with the name, the value and '[0.1, 500]' in the message."""
@@ -106,12 +112,15 @@ def test_array_is_converted_to_a_tuple_of_floats():
     assert all(type(item) is float for item in value)
 
 
-@pytest.mark.parametrize('config_cls, name, value', [
-    (PlantConfig, 'cogging_amplitudes', [1.0] * 17),          # max_length 16
-    (ServoConfig, 'controller_poles_hz', [-70.0, -50.0]),      # exactly 3
-    (ServoConfig, 'controller_poles_hz', [-70.0, -50.0, -40.0, -30.0]),
-    (ServoConfig, 'observer_poles_hz', [-100.0]),              # exactly 2
-])
+@pytest.mark.parametrize(
+    'config_cls, name, value',
+    [
+        (PlantConfig, 'cogging_amplitudes', [1.0] * 17),  # max_length 16
+        (ServoConfig, 'controller_poles_hz', [-70.0, -50.0]),  # exactly 3
+        (ServoConfig, 'controller_poles_hz', [-70.0, -50.0, -40.0, -30.0]),
+        (ServoConfig, 'observer_poles_hz', [-100.0]),  # exactly 2
+    ],
+)
 def test_array_length_is_checked(config_cls, name, value):
     """Too short or too long arrays are rejected with the allowed length."""
     with pytest.raises(ParameterError, match='elements') as caught:
@@ -119,14 +128,17 @@ def test_array_length_is_checked(config_cls, name, value):
     assert caught.value.name == name
 
 
-@pytest.mark.parametrize('config_cls, name, value', [
-    (PlantConfig, 'cogging_amplitudes', [5.0, -1.0]),          # amplitudes >= 0
-    (ServoConfig, 'controller_poles_hz', [-70.0, 50.0, -40.0]),  # poles must be negative
-    (PlantConfig, 'cogging_harmonics', [1.0, True]),           # no bools
-    (PlantConfig, 'cogging_harmonics', [1.0, 'two']),
-    (PlantConfig, 'cogging_phases', [math.nan]),
-    (PlantConfig, 'cogging_phases', 1.8),                      # not a list
-])
+@pytest.mark.parametrize(
+    'config_cls, name, value',
+    [
+        (PlantConfig, 'cogging_amplitudes', [5.0, -1.0]),  # amplitudes >= 0
+        (ServoConfig, 'controller_poles_hz', [-70.0, 50.0, -40.0]),  # poles must be negative
+        (PlantConfig, 'cogging_harmonics', [1.0, True]),  # no bools
+        (PlantConfig, 'cogging_harmonics', [1.0, 'two']),
+        (PlantConfig, 'cogging_phases', [math.nan]),
+        (PlantConfig, 'cogging_phases', 1.8),  # not a list
+    ],
+)
 def test_array_elements_are_checked(config_cls, name, value):
     """Every element must be a finite number inside the range."""
     with pytest.raises(ParameterError) as caught:
@@ -146,10 +158,11 @@ def test_non_finite_is_rejected(value):
 def test_huge_integer_for_float_is_a_parameter_error():
     """An integer beyond the float range is rejected with ParameterError."""
     with pytest.raises(ParameterError, match='mass'):
-        coerce(PlantConfig, 'mass', 10 ** 400)
+        coerce(PlantConfig, 'mass', 10**400)
 
 
 # --- build_config ------------------------------------------------------------------------
+
 
 def test_build_config_uses_defaults_and_values():
     """Given values override the defaults; the rest keep their defaults."""
@@ -174,11 +187,14 @@ def test_build_config_reports_bad_value():
         build_config(PlantConfig, {'electrical_cycle': 0.0})
 
 
-@pytest.mark.parametrize('values', [
-    {'cogging_amplitudes': [5.0, 6.0, 7.0]},
-    {'cogging_harmonics': [1.0]},
-    {'cogging_phases': []},
-])
+@pytest.mark.parametrize(
+    'values',
+    [
+        {'cogging_amplitudes': [5.0, 6.0, 7.0]},
+        {'cogging_harmonics': [1.0]},
+        {'cogging_phases': []},
+    ],
+)
 def test_cogging_arrays_must_have_equal_lengths(values):
     """cogging_amplitudes, _harmonics and _phases of different lengths are rejected."""
     with pytest.raises(ParameterError) as caught:
@@ -220,6 +236,7 @@ def test_cross_field_rules_also_apply_to_replace():
 
 # --- load_parameters_file ----------------------------------------------------------------
 
+
 def write_yaml(path, document) -> str:
     """Write a YAML document; return the path as text."""
     path.write_text(yaml.safe_dump(document, sort_keys=False), encoding='utf-8')
@@ -228,37 +245,56 @@ def write_yaml(path, document) -> str:
 
 def test_parameter_file_sections_merge_from_general_to_specific(tmp_path):
     """'/**', then '/**/plant', then '/ywagon/plant'; other nodes' sections are ignored."""
-    path = write_yaml(tmp_path / 'rig.yaml', {
-        '/**': {'ros__parameters': {'sample_period': 1.0e-3, 'mass': 1.0, 'substeps': 5}},
-        '/**/plant': {'ros__parameters': {'mass': 2.0, 'force_constant': 10.0}},
-        '/ywagon/plant': {'ros__parameters': {'mass': 3.0}},
-        '/**/servo': {'ros__parameters': {'mass': 99.0, 'current_limit': 1.0}},
-        '/other/plant': {'ros__parameters': {'mass': 77.0}},
-    })
+    path = write_yaml(
+        tmp_path / 'rig.yaml',
+        {
+            '/**': {'ros__parameters': {'sample_period': 1.0e-3, 'mass': 1.0, 'substeps': 5}},
+            '/**/plant': {'ros__parameters': {'mass': 2.0, 'force_constant': 10.0}},
+            '/ywagon/plant': {'ros__parameters': {'mass': 3.0}},
+            '/**/servo': {'ros__parameters': {'mass': 99.0, 'current_limit': 1.0}},
+            '/other/plant': {'ros__parameters': {'mass': 77.0}},
+        },
+    )
     assert load_parameters_file(path, '/ywagon/plant') == {
-        'sample_period': 1.0e-3, 'mass': 3.0, 'substeps': 5, 'force_constant': 10.0}
+        'sample_period': 1.0e-3,
+        'mass': 3.0,
+        'substeps': 5,
+        'force_constant': 10.0,
+    }
     assert load_parameters_file(path, '/ywagon/servo') == {
-        'sample_period': 1.0e-3, 'mass': 99.0, 'substeps': 5, 'current_limit': 1.0}
+        'sample_period': 1.0e-3,
+        'mass': 99.0,
+        'substeps': 5,
+        'current_limit': 1.0,
+    }
 
 
 def test_parameter_file_accepts_name_without_leading_slash(tmp_path):
     """A section 'ywagon/plant' applies to the node /ywagon/plant."""
-    path = write_yaml(tmp_path / 'rig.yaml', {
-        '/**': {'ros__parameters': {'mass': 1.0}},
-        'ywagon/plant': {'ros__parameters': {'mass': 4.0}},
-    })
+    path = write_yaml(
+        tmp_path / 'rig.yaml',
+        {
+            '/**': {'ros__parameters': {'mass': 1.0}},
+            'ywagon/plant': {'ros__parameters': {'mass': 4.0}},
+        },
+    )
     assert load_parameters_file(path, '/ywagon/plant') == {'mass': 4.0}
 
 
 def test_parameter_file_flattens_nested_keys(tmp_path):
     """Nested mappings become dotted names, as ROS does."""
-    path = write_yaml(tmp_path / 'nested.yaml', {
-        '/**/plant': {'ros__parameters': {
-            'group': {'a': 1, 'b': {'c': 'x'}}, 'mass': 2.0}},
-        '/ywagon/plant': {'ros__parameters': {'group': {'b': {'c': 'y'}}}},
-    })
+    path = write_yaml(
+        tmp_path / 'nested.yaml',
+        {
+            '/**/plant': {'ros__parameters': {'group': {'a': 1, 'b': {'c': 'x'}}, 'mass': 2.0}},
+            '/ywagon/plant': {'ros__parameters': {'group': {'b': {'c': 'y'}}}},
+        },
+    )
     assert load_parameters_file(path, '/ywagon/plant') == {
-        'group.a': 1, 'group.b.c': 'y', 'mass': 2.0}
+        'group.a': 1,
+        'group.b.c': 'y',
+        'mass': 2.0,
+    }
 
 
 def test_empty_parameter_file_gives_no_values(tmp_path):
@@ -272,11 +308,14 @@ def test_empty_parameter_file_gives_no_values(tmp_path):
 
 def test_parameter_file_precedence_matches_ros_file_order(tmp_path):
     """Sections that match the node are applied in file order, as rclpy does."""
-    path = write_yaml(tmp_path / 'reversed.yaml', {
-        '/ywagon/plant': {'ros__parameters': {'mass': 3.0}},
-        '/**/plant': {'ros__parameters': {'mass': 2.0, 'force_constant': 10.0}},
-        '/**': {'ros__parameters': {'mass': 1.0, 'substeps': 5}},
-    })
+    path = write_yaml(
+        tmp_path / 'reversed.yaml',
+        {
+            '/ywagon/plant': {'ros__parameters': {'mass': 3.0}},
+            '/**/plant': {'ros__parameters': {'mass': 2.0, 'force_constant': 10.0}},
+            '/**': {'ros__parameters': {'mass': 1.0, 'substeps': 5}},
+        },
+    )
     assert load_parameters_file(path, '/ywagon/plant')['mass'] == 1.0
 
 
@@ -366,6 +405,7 @@ def test_rig_file_with_bad_value_is_rejected(tmp_path):
 
 # --- TimeBase ----------------------------------------------------------------------------
 
+
 def test_time_base_from_seconds_rounds_to_whole_ns():
     """420e-6 s is 420000 ns; periods are rounded, not truncated, to whole ns."""
     base = TimeBase.from_seconds(420e-6)
@@ -384,9 +424,11 @@ def test_time_base_rejects_non_positive_period():
         TimeBase(-420_000)
 
 
-@given(step=st.integers(min_value=-10 ** 9, max_value=10 ** 12),
-       period_ns=st.integers(min_value=1, max_value=10 ** 7),
-       epoch_ns=st.integers(min_value=0, max_value=10 ** 15))
+@given(
+    step=st.integers(min_value=-(10**9), max_value=10**12),
+    period_ns=st.integers(min_value=1, max_value=10**7),
+    epoch_ns=st.integers(min_value=0, max_value=10**15),
+)
 def test_time_base_round_trips_exactly(step, period_ns, epoch_ns):
     """step -> time_ns -> step is exact, for the last-at-or-before and first-at-or-after."""
     base = TimeBase(period_ns, epoch_ns)
@@ -396,8 +438,10 @@ def test_time_base_round_trips_exactly(step, period_ns, epoch_ns):
     assert base.first_step_at_or_after(t) == step
 
 
-@given(step=st.integers(min_value=-10 ** 6, max_value=10 ** 9),
-       offset=st.integers(min_value=1, max_value=419_999))
+@given(
+    step=st.integers(min_value=-(10**6), max_value=10**9),
+    offset=st.integers(min_value=1, max_value=419_999),
+)
 def test_time_base_between_samples(step, offset):
     """Between two sample instants step_at floors and first_step_at_or_after ceils."""
     base = TimeBase(420_000, 1_000_000_000)

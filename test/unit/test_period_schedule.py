@@ -37,6 +37,7 @@ def test_reference_line_shifts_the_commands_by_the_delay(delay):
 
 # --- PeriodSchedule: answers ---------------------------------------------------------------
 
+
 @pytest.mark.parametrize('delay', [0, 1])
 def test_driving_gives_the_answer_to_sample_period_minus_delay(delay):
     """Period k is driven by the answer to sample k - d, once it has arrived."""
@@ -84,6 +85,7 @@ def test_latest_never_goes_back_to_an_older_step():
 
 
 # --- PeriodSchedule: late periods and the watchdog ---------------------------------------
+
 
 def test_held_integrates_on_the_newest_reference_and_counts_it_late():
     """A period without its answer runs on the newest reference: late, a gap of one."""
@@ -156,10 +158,10 @@ def test_an_answer_after_its_late_period_does_not_drive_a_later_period():
     schedule.on_reference(answer(0))
     assert schedule.driving(1) == answer(0)
     assert schedule.driving(2) is None
-    assert schedule.held() == answer(0)         # period 2 ran late on answer 0
-    schedule.on_reference(answer(1))            # ... then its answer came
+    assert schedule.held() == answer(0)  # period 2 ran late on answer 0
+    schedule.on_reference(answer(1))  # ... then its answer came
     assert schedule.driving(3) is None, 'period 3 needs the answer to sample 2'
-    assert schedule.held() == answer(1)         # the line holds the newest value
+    assert schedule.held() == answer(1)  # the line holds the newest value
     schedule.on_reference(answer(3))
     assert schedule.driving(4) == answer(3)
     assert schedule.driving(2) is None, 'the late answer 1 was dropped with answer 3'

@@ -15,20 +15,18 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 
-from ywagon_servo.planner import (JerkProfile, KinematicState, MotionLimits, Segment,
-                                  rest_to_rest)
+from ywagon_servo.planner import JerkProfile, KinematicState, MotionLimits, Segment, rest_to_rest
 
-H = 420e-6                      # CMOT sample period (s)
-RIG = MotionLimits(2.0, 10.0, 10.0 / 0.015)   # air-rig defaults (v, a, j)
-REL = 1e-9                      # relative tolerance on the limits
+H = 420e-6  # CMOT sample period (s)
+RIG = MotionLimits(2.0, 10.0, 10.0 / 0.015)  # air-rig defaults (v, a, j)
+REL = 1e-9  # relative tolerance on the limits
 EPS = np.finfo(float).eps
-MAX_GRID = 12_000               # h-grid points sampled per profile (windows if longer)
+MAX_GRID = 12_000  # h-grid points sampled per profile (windows if longer)
 
 
 # ----------------------------------------------------------------------------- helpers
 def _log_uniform(low: float, high: float):
-    return st.floats(math.log10(low), math.log10(high)).map(
-        lambda e: min(high, max(low, 10.0 ** e)))
+    return st.floats(math.log10(low), math.log10(high)).map(lambda e: min(high, max(low, 10.0**e)))
 
 
 @st.composite
@@ -37,16 +35,17 @@ def moves(draw):
     distance = draw(_log_uniform(1e-6, 1.2))
     direction = draw(st.sampled_from((1.0, -1.0)))
     start = draw(st.floats(0.0, 1.3))
-    limits = MotionLimits(draw(_log_uniform(0.01, 4.5)), draw(_log_uniform(0.1, 35.0)),
-                          draw(_log_uniform(10.0, 1e5)))
+    limits = MotionLimits(
+        draw(_log_uniform(0.01, 4.5)), draw(_log_uniform(0.1, 35.0)), draw(_log_uniform(10.0, 1e5))
+    )
     return start, start + direction * distance, limits
 
 
 # Edge cases: the distances at which the acceleration limit and the velocity limit are
 # just reached for the rig limits, and the extremes of the ranges.
 _V, _A, _J = RIG
-_KNEE_DISTANCE = 2.0 * (_A * _A / _J) ** 1.5 / math.sqrt(_J)     # a_max just reached
-_RAMP_DISTANCE = _V * (_V / _A + _A / _J)                        # v_max just reached
+_KNEE_DISTANCE = 2.0 * (_A * _A / _J) ** 1.5 / math.sqrt(_J)  # a_max just reached
+_RAMP_DISTANCE = _V * (_V / _A + _A / _J)  # v_max just reached
 EDGE_MOVES = [
     (0.3, 0.3 + _KNEE_DISTANCE, RIG),
     (0.3, 0.3 + _RAMP_DISTANCE, RIG),
@@ -77,8 +76,9 @@ def h_grid(profile: JerkProfile) -> np.ndarray:
     n = int(profile.duration / H) + 2
     k = np.arange(n)
     if n > MAX_GRID:
-        near = np.concatenate([np.arange(int(b / H) - 400, int(b / H) + 400)
-                               for b in boundaries(profile)])
+        near = np.concatenate(
+            [np.arange(int(b / H) - 400, int(b / H) + 400) for b in boundaries(profile)]
+        )
         stride = k[:: max(1, n // (MAX_GRID // 2))]
         k = np.unique(np.clip(np.concatenate((near, stride, [n - 1])), 0, n - 1))
     return k * H
@@ -89,8 +89,9 @@ def fine_grid(profile: JerkProfile, points: int = 2000) -> np.ndarray:
     b = boundaries(profile)
     d = profile.duration
     tiny = 1e-9 * max(d, 1e-3)
-    return np.unique(np.concatenate((np.linspace(0.0, d, points), b, b - tiny, b + tiny,
-                                     [d * 1.5 + 1.0])))
+    return np.unique(
+        np.concatenate((np.linspace(0.0, d, points), b, b - tiny, b + tiny, [d * 1.5 + 1.0]))
+    )
 
 
 def sample_all(profile: JerkProfile, times) -> np.ndarray:
@@ -104,7 +105,7 @@ def analytic_duration(distance: float, limits: MotionLimits) -> float:
     ramp = v / a + a / j if v * j >= a * a else 2.0 * math.sqrt(v / j)
     if distance >= v * ramp:
         return distance / v + ramp
-    if distance >= 2.0 * a ** 3 / j ** 2:   # a_max reached, v_max not
+    if distance >= 2.0 * a**3 / j**2:  # a_max reached, v_max not
         return a / j + math.sqrt((a / j) ** 2 + 4.0 * distance / a)
     return 4.0 * (distance / (2.0 * j)) ** (1.0 / 3.0)
 
@@ -187,16 +188,15 @@ def test_state_is_continuous_across_boundaries(move):
         right = profile.sample(b)
         assert abs(right.position - left.position) <= v_lim * (dt + tau) + 8 * EPS * scale
         assert abs(right.velocity - left.velocity) <= a_lim * (dt + tau) + 16 * EPS * v_lim
-        assert (abs(right.acceleration - left.acceleration)
-                <= j_lim * (dt + tau) + 16 * EPS * a_lim)
+        assert abs(right.acceleration - left.acceleration) <= j_lim * (dt + tau) + 16 * EPS * a_lim
     # Just before the end the polynomial itself must have arrived at rest at the target:
     # |p - target| <= j dt^3 / 6, |v| <= j dt^2 / 2, |a| <= j dt near a rest end.
     before = profile.duration - delta
     dt = (profile.duration - before) * (1.0 + 1e-9)
     end = profile.sample(before)
     dt += tau
-    assert abs(end.position - target) <= j_lim * dt ** 3 / 6.0 + 8 * EPS * scale
-    assert abs(end.velocity) <= j_lim * dt ** 2 / 2.0 + 16 * EPS * v_lim
+    assert abs(end.position - target) <= j_lim * dt**3 / 6.0 + 8 * EPS * scale
+    assert abs(end.velocity) <= j_lim * dt**2 / 2.0 + 16 * EPS * v_lim
     assert abs(end.acceleration) <= j_lim * dt + 16 * EPS * a_lim
 
 
@@ -303,8 +303,7 @@ def test_long_move_reaches_all_limits():
     d = 1.1
     v_lim, a_lim, j_lim = RIG
     profile = rest_to_rest(0.1, 0.1 + d, RIG)
-    assert profile.duration == pytest.approx(d / v_lim + v_lim / a_lim + a_lim / j_lim,
-                                             rel=1e-12)
+    assert profile.duration == pytest.approx(d / v_lim + v_lim / a_lim + a_lim / j_lim, rel=1e-12)
     assert profile.duration == pytest.approx(0.765, rel=1e-12)
     np.testing.assert_allclose(profile.peak(), RIG, rtol=1e-12)
     mid = profile.sample(profile.duration / 2.0)
@@ -341,7 +340,7 @@ def test_sampling_in_shuffled_order_matches_analytic_curve():
     for t in times:
         s = profile.sample(float(t))
         if t <= tj:  # first jerk phase, analytic
-            assert s.position == pytest.approx(j_lim * t ** 3 / 6.0, rel=1e-12, abs=1e-15)
+            assert s.position == pytest.approx(j_lim * t**3 / 6.0, rel=1e-12, abs=1e-15)
             assert s.acceleration == pytest.approx(j_lim * t, rel=1e-12, abs=1e-15)
         elif t <= tj + ta:  # constant acceleration
             assert s.acceleration == pytest.approx(a_lim, rel=1e-12)
@@ -349,14 +348,17 @@ def test_sampling_in_shuffled_order_matches_analytic_curve():
             assert s.velocity == pytest.approx(v_lim, rel=1e-12)
 
 
-@pytest.mark.parametrize('bad', [
-    MotionLimits(0.0, 10.0, 100.0),
-    MotionLimits(2.0, -1.0, 100.0),
-    MotionLimits(2.0, 10.0, -5.0),
-    MotionLimits(math.inf, 10.0, 100.0),
-    MotionLimits(2.0, math.nan, 100.0),
-    MotionLimits(2.0, 10.0, -math.inf),
-])
+@pytest.mark.parametrize(
+    'bad',
+    [
+        MotionLimits(0.0, 10.0, 100.0),
+        MotionLimits(2.0, -1.0, 100.0),
+        MotionLimits(2.0, 10.0, -5.0),
+        MotionLimits(math.inf, 10.0, 100.0),
+        MotionLimits(2.0, math.nan, 100.0),
+        MotionLimits(2.0, 10.0, -math.inf),
+    ],
+)
 def test_validate_rejects_non_positive_or_non_finite(bad):
     """MotionLimits.validate and rest_to_rest raise ValueError naming the bad limit."""
     name = next(n for n, v in bad._asdict().items() if not (math.isfinite(v) and v > 0))

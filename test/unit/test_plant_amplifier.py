@@ -52,8 +52,9 @@ def test_first_order_current_loop_lags_with_its_bandwidth():
 def test_rl_pi_loop_at_rest_is_a_first_order_lag_at_its_bandwidth():
     """'rl_pi' at rest, unsaturated: the PI zero cancels the R-L pole, i = i_ref (1 - e^-wt)."""
     bandwidth = 500.0
-    amplifier = Amplifier(replace(FREE, current_loop='rl_pi', current_loop_bandwidth=bandwidth),
-                          (PERIOD / 20,))
+    amplifier = Amplifier(
+        replace(FREE, current_loop='rl_pi', current_loop_bandwidth=bandwidth), (PERIOD / 20,)
+    )
     currents = amplifier.currents(2.0, 40, PERIOD / 20, 0.0, True)
     for k, current in enumerate(currents):
         expected = 2.0 * (1.0 - math.exp(-2.0 * math.pi * bandwidth * k * PERIOD / 20))
@@ -102,8 +103,11 @@ def test_output_delay_applies_the_previous_reference_first():
 
 def test_force_ripple_modulates_the_force_constant_with_position():
     """Eq. 3.7: F = Kf i (1 + r sin(2 pi x / Ec + phase)) at the wagon's position."""
-    ripple = {'force_ripple_amplitudes': (0.05,), 'force_ripple_harmonics': (1.0,),
-              'force_ripple_phases': (0.3,)}
+    ripple = {
+        'force_ripple_amplitudes': (0.05,),
+        'force_ripple_harmonics': (1.0,),
+        'force_ripple_phases': (0.3,),
+    }
     for x0 in (0.2, 0.215, 0.23, 0.245):
         plant = WagonPlant(replace(FREE, mass=500.0, initial_position=x0, **ripple))
         sample = plant.update(5.0)

@@ -21,13 +21,23 @@ from ywagon_plant.plant_model import WagonPlant
 
 NO_COGGING = {'cogging_amplitudes': (), 'cogging_harmonics': (), 'cogging_phases': ()}
 #: Ball rig friction (Sec. 4.3.1) without cogging, its wagon presliding 5 um at breakaway.
-BALL = replace(PlantConfig(), mass=40.0, friction_model='stick_slip', friction_breakaway=40.0,
-               friction_coulomb_positive=27.92, friction_coulomb_negative=26.34,
-               friction_viscous_positive=10.91, friction_viscous_negative=9.87,
-               air_bearings=False, cable_chain_forces_positive=(),
-               cable_chain_positions_positive=(), cable_chain_forces_negative=(),
-               cable_chain_positions_negative=(), friction_presliding_distance=5e-6,
-               **NO_COGGING)
+BALL = replace(
+    PlantConfig(),
+    mass=40.0,
+    friction_model='stick_slip',
+    friction_breakaway=40.0,
+    friction_coulomb_positive=27.92,
+    friction_coulomb_negative=26.34,
+    friction_viscous_positive=10.91,
+    friction_viscous_negative=9.87,
+    air_bearings=False,
+    cable_chain_forces_positive=(),
+    cable_chain_positions_positive=(),
+    cable_chain_forces_negative=(),
+    cable_chain_positions_negative=(),
+    friction_presliding_distance=5e-6,
+    **NO_COGGING,
+)
 
 
 # ----------------------------------------------------------------------------- noise
@@ -54,7 +64,7 @@ def test_current_noise_drives_the_motor_and_is_reproducible():
         plant = WagonPlant(config)
         runs.append([plant.update(0.0) for _ in range(20_000)])
     currents = np.array([sample.current for sample in runs[0]])
-    assert np.sqrt(np.mean(currents ** 2)) == pytest.approx(0.05, rel=0.03)
+    assert np.sqrt(np.mean(currents**2)) == pytest.approx(0.05, rel=0.03)
     assert [s.position for s in runs[0]] == [s.position for s in runs[1]]
     forces = np.array([sample.motor_force for sample in runs[0]])
     assert forces == pytest.approx(KF * currents, rel=1e-12)
@@ -109,10 +119,11 @@ def test_bearing_mount_in_series_with_the_pads_sets_the_lateral_and_yaw_modes():
     per_pad = 1.0 / (1.0 / pad + 1.0 / 2e5)
     modes = bearing_modes(config)
     assert modes.lateral.stiffness == pytest.approx(4 * per_pad, rel=1e-12)
-    inertia = config.mass * (config.wagon_length ** 2 + config.wagon_width ** 2) / 12
+    inertia = config.mass * (config.wagon_length**2 + config.wagon_width**2) / 12
     assert modes.yaw.mass == pytest.approx(inertia, rel=1e-12)
-    assert modes.yaw.stiffness == pytest.approx(4 * per_pad * config.bearing_lever_arm ** 2,
-                                                rel=1e-12)
+    assert modes.yaw.stiffness == pytest.approx(
+        4 * per_pad * config.bearing_lever_arm**2, rel=1e-12
+    )
     assert modes.lateral.damping_ratio == pytest.approx(0.04, rel=1e-12)
     assert modes.yaw.damping_ratio == pytest.approx(0.04, rel=1e-12)
     # 100 N sideways moves the wagon 1 / (4 k_x) per newton: about 0.125 mm here (the
@@ -125,20 +136,27 @@ def test_bearing_mount_in_series_with_the_pads_sets_the_lateral_and_yaw_modes():
 def test_compliant_mounting_turns_the_read_head_and_rings_at_the_yaw_frequency():
     """A constant motor force r_F off the centre of mass: the read head's offset rings at
     the yaw mode's damped frequency about r_enc sin(F r_F / k_yaw)."""
-    config = replace(FREE, mass=500.0, bearing_mount_stiffness=2e5,
-                     bearing_mount_damping_ratio=0.02, motor_force_offset=0.03)
+    config = replace(
+        FREE,
+        mass=500.0,
+        bearing_mount_stiffness=2e5,
+        bearing_mount_damping_ratio=0.02,
+        motor_force_offset=0.03,
+    )
     yaw = bearing_modes(config).yaw
     plant = WagonPlant(config)
     offsets = np.array([plant.update(5.0).encoder_offset for _ in range(4000)])
     static = config.encoder_lever_arm * math.sin(KF * 5.0 * 0.03 / yaw.stiffness)
     assert offsets[-1000:].mean() == pytest.approx(static, rel=0.05)
-    assert offsets.max() == pytest.approx(static * (1 + math.exp(
-        -math.pi * 0.02 / math.sqrt(1 - 0.02 ** 2))), rel=0.02)
+    assert offsets.max() == pytest.approx(
+        static * (1 + math.exp(-math.pi * 0.02 / math.sqrt(1 - 0.02**2))), rel=0.02
+    )
     crossings = np.flatnonzero(np.diff(np.sign(offsets - static)) > 0)
     measured = (crossings[-1] - crossings[0]) / (crossings.size - 1) * PERIOD
     natural = math.sqrt(yaw.stiffness / yaw.mass)
-    assert 1.0 / measured == pytest.approx(natural * math.sqrt(1 - 0.02 ** 2) / (2 * math.pi),
-                                           rel=0.02)
+    assert 1.0 / measured == pytest.approx(
+        natural * math.sqrt(1 - 0.02**2) / (2 * math.pi), rel=0.02
+    )
 
 
 # ----------------------------------------------------------------------------- presliding

@@ -24,15 +24,17 @@ MAX_FORCE = 400.0
 #: Slocum's reduction of the pad dimensions for reflow through the porous pad (Sec. 3.1.1).
 REDUCTION = 4.4
 THEORETICAL = PlantConfig()
-SCALED = replace(THEORETICAL,
-                 bearing_damping=squeeze_film_damping(0.04 / REDUCTION, 0.08 / REDUCTION, 5e-6))
+SCALED = replace(
+    THEORETICAL, bearing_damping=squeeze_film_damping(0.04 / REDUCTION, 0.08 / REDUCTION, 5e-6)
+)
 
 
 def test_squeeze_film_damping_of_eq_3_2():
     """40 x 80 mm at 5 um: about 477 kN s/m; dimensions / 4.4: about 1.3 kN s/m."""
     assert squeeze_film_damping(0.04, 0.08, 5e-6) == pytest.approx(477e3, rel=0.02)
-    assert squeeze_film_damping(0.04 / REDUCTION, 0.08 / REDUCTION, 5e-6) == \
-        pytest.approx(1.3e3, rel=0.02)
+    assert squeeze_film_damping(0.04 / REDUCTION, 0.08 / REDUCTION, 5e-6) == pytest.approx(
+        1.3e3, rel=0.02
+    )
     assert THEORETICAL.bearing_damping == squeeze_film_damping(0.04, 0.08, 5e-6)
 
 
@@ -41,7 +43,8 @@ def test_static_compliance_matches_figures_a1_and_a2():
     modes = bearing_modes(THEORETICAL)
     k = 58e6
     assert modes.vertical.static_compliance == pytest.approx(
-        1.0 / (2 * k + 4 * k * math.cos(math.radians(40))), rel=1e-12)
+        1.0 / (2 * k + 4 * k * math.cos(math.radians(40))), rel=1e-12
+    )
     assert modes.vertical.static_compliance == pytest.approx(3.4e-9, rel=0.02)
     assert modes.lateral.static_compliance == pytest.approx(6.7e-9, rel=0.02)
 
@@ -72,8 +75,9 @@ def test_yaw_for_400_newton_at_10_cm_is_a_thousandth_of_a_degree():
         assert lowest <= response.max() <= highest
 
 
-@pytest.mark.parametrize('config, too_far', [(THEORETICAL, 0.25), (SCALED, 0.12)],
-                         ids=['eq_3_2', 'reduced_4_4'])
+@pytest.mark.parametrize(
+    'config, too_far', [(THEORETICAL, 0.25), (SCALED, 0.12)], ids=['eq_3_2', 'reduced_4_4']
+)
 def test_force_offset_up_to_10_cm_keeps_the_encoder_offset_below_2_um(config, too_far):
     """Sec. 4.2.2: r_F <= 10 cm gives |dy| < 2 um at the largest force, a larger offset not."""
     # the bound is tight for the lightly damped pads (their yaw overshoots to twice the
@@ -87,8 +91,7 @@ def test_force_offset_up_to_10_cm_keeps_the_encoder_offset_below_2_um(config, to
 
 def test_plant_encoder_reads_the_yaw_offset():
     """With r_F = 0.1 m the latched count includes r_enc sin(phi_static) for the applied force."""
-    config = replace(without_friction_and_cogging(THEORETICAL), motor_force_offset=0.1,
-                     mass=500.0)
+    config = replace(without_friction_and_cogging(THEORETICAL), motor_force_offset=0.1, mass=500.0)
     plant = WagonPlant(config)
     for _ in range(500):  # 0.2 s: the overdamped yaw's slow pole (8.3 ms) has settled
         sample = plant.update(5.0)

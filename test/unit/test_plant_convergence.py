@@ -32,9 +32,14 @@ def _differences(coarse, fine, resolution) -> list[tuple[int, str, float]]:
     for a, b in zip(coarse, fine):
         for name, allowed in resolution.items():
             first, second = getattr(a, name), getattr(b, name)
-            pairs = ([(name, first, second)] if not hasattr(first, 'rms') else
-                     [(f'{name}.{part}', getattr(first, part), getattr(second, part))
-                      for part in ('rms', 'peak')])
+            pairs = (
+                [(name, first, second)]
+                if not hasattr(first, 'rms')
+                else [
+                    (f'{name}.{part}', getattr(first, part), getattr(second, part))
+                    for part in ('rms', 'peak')
+                ]
+            )
             for label, x, y in pairs:
                 if math.isnan(x) and math.isnan(y):
                     continue
@@ -56,13 +61,14 @@ def test_halving_the_sub_step_changes_no_metric_by_its_resolution(rig_name):
     fine = simulate(replace(rig, plant=finer), scenario)
     assert coarse.result.ok and fine.result.ok
     assert len(coarse.result.moves) == len(fine.result.moves) == len(scenario.moves)
-    assert _differences(coarse.result.moves, fine.result.moves,
-                        metric_resolution(rig)) == []
+    assert _differences(coarse.result.moves, fine.result.moves, metric_resolution(rig)) == []
     plants = WagonPlant(rig.plant), WagonPlant(finer)
     lines = [ReferenceLine(rig.plant.output_delay_periods) for _ in plants]
     largest = 0.0
     for cycle in coarse.servo_records:
-        a, b = (plant.update(*line.send(cycle.current_command, cycle.amplifier_enable))
-                for plant, line in zip(plants, lines))
+        a, b = (
+            plant.update(*line.send(cycle.current_command, cycle.amplifier_enable))
+            for plant, line in zip(plants, lines)
+        )
         largest = max(largest, abs(a.position - b.position))
     assert largest < 1e-9

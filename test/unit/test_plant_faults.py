@@ -15,7 +15,7 @@ from plant_support import FREE, KF, PERIOD
 from ywagon_plant.config import ATMOSPHERIC_PRESSURE, GRAVITY
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 
-RESOLUTION = 0.5e-6       # m
+RESOLUTION = 0.5e-6  # m
 
 
 def _coasting_plant(config=FREE) -> WagonPlant:
@@ -25,8 +25,9 @@ def _coasting_plant(config=FREE) -> WagonPlant:
     return plant
 
 
-@pytest.mark.parametrize('kind, signal_ok', [(FaultKind.ENCODER_SIGNAL_LOST, False),
-                                             (FaultKind.ENCODER_FROZEN, True)])
+@pytest.mark.parametrize(
+    'kind, signal_ok', [(FaultKind.ENCODER_SIGNAL_LOST, False), (FaultKind.ENCODER_FROZEN, True)]
+)
 def test_encoder_fault_stops_the_counter_and_the_counts_stay_lost(kind, signal_ok):
     """While the fault lasts the count holds; then it counts on from there, off by the gap."""
     plant = _coasting_plant()
@@ -43,8 +44,9 @@ def test_encoder_fault_stops_the_counter_and_the_counts_stay_lost(kind, signal_o
     assert all(readings[k].signal_ok is signal_ok for k in range(10, 30))
     lost = true_count[30] - true_count[10]
     assert lost == pytest.approx(20 * 0.84, abs=1.0)  # 20 periods at 0.84 counts each
-    assert all(readings[k].ticks == true_count[k] - lost and readings[k].signal_ok
-               for k in range(30, 40))
+    assert all(
+        readings[k].ticks == true_count[k] - lost and readings[k].signal_ok for k in range(30, 40)
+    )
     assert plant.faults == frozenset()
 
 
@@ -81,7 +83,8 @@ def test_air_pressure_falls_with_its_time_constant_and_recovers():
     for k in range(1, 301):
         plant.update(0.0)
         expected = ATMOSPHERIC_PRESSURE + (supply - ATMOSPHERIC_PRESSURE) * math.exp(
-            -k * PERIOD / tau)
+            -k * PERIOD / tau
+        )
         assert plant.air_pressure == pytest.approx(expected, rel=1e-9)
     plant.schedule_fault(plant.step, FaultKind.AIR_PRESSURE_LOSS, inject=False)
     low = plant.air_pressure

@@ -19,9 +19,15 @@ from tpsys_host.scenario import parse_scenario
 from tpsys_host.simulation import simulate
 from ywagon_plant.plant_model import WagonPlant
 
-BALL_NO_COGGING = replace(FREE, mass=40.0, friction_model='stick_slip', friction_breakaway=40.0,
-                          friction_coulomb_positive=27.92, friction_coulomb_negative=26.34,
-                          air_bearings=False)
+BALL_NO_COGGING = replace(
+    FREE,
+    mass=40.0,
+    friction_model='stick_slip',
+    friction_breakaway=40.0,
+    friction_coulomb_positive=27.92,
+    friction_coulomb_negative=26.34,
+    air_bearings=False,
+)
 
 
 def _crossings(signal: np.ndarray) -> np.ndarray:
@@ -42,8 +48,13 @@ def _peaks(signal: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize('frequency, damping_ratio', [(40.0, 0.03), (25.0, 0.08)])
 def test_flexible_payload_mode_shows_in_the_step_response(frequency, damping_ratio):
     """A force step excites the wagon-payload mode: its measured f_d and zeta are the set ones."""
-    config = replace(FREE, mass=30.0, payload_mass=20.0, payload_frequency=frequency,
-                     payload_damping_ratio=damping_ratio)
+    config = replace(
+        FREE,
+        mass=30.0,
+        payload_mass=20.0,
+        payload_frequency=frequency,
+        payload_damping_ratio=damping_ratio,
+    )
     plant = WagonPlant(config)
     force = KF * 5.0
     samples = [plant.update(5.0) for _ in range(int(0.5 / PERIOD))]
@@ -51,18 +62,24 @@ def test_flexible_payload_mode_shows_in_the_step_response(frequency, damping_rat
     ringing = np.array([s.acceleration for s in samples]) - force / config.mass
     crossings = _crossings(ringing)
     measured_frequency = 1.0 / (2.0 * np.mean(np.diff(crossings[:20])) * PERIOD)
-    expected_frequency = frequency * math.sqrt(1.0 - damping_ratio ** 2)
+    expected_frequency = frequency * math.sqrt(1.0 - damping_ratio**2)
     assert measured_frequency == pytest.approx(expected_frequency, rel=2e-3)
     peaks = _peaks(ringing)[1:21]  # successive half-waves
     decrement = np.log(peaks[0] / peaks[-1]) / ((len(peaks) - 1) / 2.0)  # per full cycle
-    measured_ratio = decrement / math.sqrt(4.0 * math.pi ** 2 + decrement ** 2)
+    measured_ratio = decrement / math.sqrt(4.0 * math.pi**2 + decrement**2)
     assert measured_ratio == pytest.approx(damping_ratio, rel=0.03)
 
 
 def test_payload_and_frame_settle_to_their_static_deflections():
     """Constant motor force: the frame yields F / k_f back, the payload lags m_p a / k_p."""
-    config = replace(FREE, payload_mass=20.0, payload_frequency=40.0, payload_damping_ratio=0.3,
-                     frame_mass=100.0, frame_damping_ratio=0.5)
+    config = replace(
+        FREE,
+        payload_mass=20.0,
+        payload_frequency=40.0,
+        payload_damping_ratio=0.3,
+        frame_mass=100.0,
+        frame_damping_ratio=0.5,
+    )
     plant = WagonPlant(config)
     force = KF * 3.0
     for _ in range(int(0.3 / PERIOD)):
@@ -74,7 +91,8 @@ def test_payload_and_frame_settle_to_their_static_deflections():
     acceleration = force / config.mass
     assert sample.acceleration == pytest.approx(acceleration, rel=1e-4)
     assert sample.payload_displacement == pytest.approx(
-        -config.payload_mass * acceleration / payload_stiffness, rel=1e-4)
+        -config.payload_mass * acceleration / payload_stiffness, rel=1e-4
+    )
 
 
 def test_frame_moves_at_most_a_tenth_of_a_millimetre_on_a_full_stroke_move():
@@ -92,53 +110,71 @@ def test_prescribed_frame_motion_moves_the_scale_under_a_free_wagon():
     """Shaking the frame 100 um at 3 Hz: a frictionless wagon stays put, the scale moves below."""
     # phase pi/2: the frame starts at rest (at +100 um), like the wagon on it
     amplitude = 100e-6
-    shake = {'frame_motion_amplitudes': (amplitude,), 'frame_motion_frequencies': (3.0,),
-             'frame_motion_phases': (0.5 * math.pi,)}
+    shake = {
+        'frame_motion_amplitudes': (amplitude,),
+        'frame_motion_frequencies': (3.0,),
+        'frame_motion_phases': (0.5 * math.pi,),
+    }
     plant = WagonPlant(replace(FREE, **shake))
     x0 = FREE.initial_position
     samples = [plant.update(0.0) for _ in range(int(0.5 / PERIOD))]
     for sample in samples:
         t = sample.step * PERIOD
-        assert sample.scale_displacement == pytest.approx(amplitude * math.cos(6.0 * math.pi * t),
-                                                          abs=1e-15)
+        assert sample.scale_displacement == pytest.approx(
+            amplitude * math.cos(6.0 * math.pi * t), abs=1e-15
+        )
         # the wagon stands still: its reading is minus the scale's motion since step 0
         assert sample.position + sample.scale_displacement - amplitude == pytest.approx(
-            x0, abs=1e-12)
+            x0, abs=1e-12
+        )
     assert max(abs(s.position - x0) for s in samples) > 1.99 * amplitude
 
 
 def test_prescribed_frame_motion_carries_a_stuck_ball_wagon_along():
     """The same shake needs 40 kg (6 pi)^2 100 um = 1.4 N: the ball wagon stays stuck on it."""
-    shake = {'frame_motion_amplitudes': (100e-6,), 'frame_motion_frequencies': (3.0,),
-             'frame_motion_phases': (0.5 * math.pi,)}
+    shake = {
+        'frame_motion_amplitudes': (100e-6,),
+        'frame_motion_frequencies': (3.0,),
+        'frame_motion_phases': (0.5 * math.pi,),
+    }
     plant = WagonPlant(replace(BALL_NO_COGGING, **shake))
     samples = [plant.update(0.0) for _ in range(int(0.5 / PERIOD))]
     assert all(s.stuck and s.position == BALL_NO_COGGING.initial_position for s in samples)
     assert max(abs(s.friction_force) for s in samples) == pytest.approx(
-        40.0 * (6.0 * math.pi) ** 2 * 100e-6, rel=1e-3)
+        40.0 * (6.0 * math.pi) ** 2 * 100e-6, rel=1e-3
+    )
 
 
 def test_sinusoidal_disturbance_force_acts_as_f_dis_of_eq_4_9():
     """F_dis = A sin(w t) on a free wagon: v = -A (1 - cos w t) / (m w); reported per instant."""
     amplitude, frequency = 20.0, 35.0
     omega = 2.0 * math.pi * frequency
-    plant = WagonPlant(replace(FREE, disturbance_force_amplitudes=(amplitude,),
-                               disturbance_force_frequencies=(frequency,),
-                               disturbance_force_phases=(0.0,)))
+    plant = WagonPlant(
+        replace(
+            FREE,
+            disturbance_force_amplitudes=(amplitude,),
+            disturbance_force_frequencies=(frequency,),
+            disturbance_force_phases=(0.0,),
+        )
+    )
     for _ in range(500):
         sample = plant.update(0.0)
         t = sample.step * PERIOD
         expected = -amplitude * (1.0 - math.cos(omega * t)) / (FREE.mass * omega)
         assert sample.velocity == pytest.approx(expected, rel=1e-6, abs=1e-12)
-        assert sample.disturbance_force == pytest.approx(amplitude * math.sin(omega * t),
-                                                         abs=1e-9)
+        assert sample.disturbance_force == pytest.approx(amplitude * math.sin(omega * t), abs=1e-9)
 
 
 def test_half_sine_impulse_changes_the_momentum_by_its_integral():
     """A 100 N, 2 ms half-sine pulse at 10 ms: v changes by -100 * 2 * 2 ms / (pi m), only then."""
-    plant = WagonPlant(replace(FREE, disturbance_impulse_times=(0.01,),
-                               disturbance_impulse_forces=(100.0,),
-                               disturbance_impulse_duration=2e-3))
+    plant = WagonPlant(
+        replace(
+            FREE,
+            disturbance_impulse_times=(0.01,),
+            disturbance_impulse_forces=(100.0,),
+            disturbance_impulse_duration=2e-3,
+        )
+    )
     samples = [plant.update(0.0) for _ in range(100)]
     before = [s for s in samples if s.step * PERIOD <= 0.01]
     after = [s for s in samples if s.step * PERIOD >= 0.012]

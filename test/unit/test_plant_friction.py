@@ -14,18 +14,36 @@ import pytest
 
 from plant_support import KF, PERIOD
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import CableChain, chain_level, friction_coefficients, \
-    sliding_friction, sliding_law
+from ywagon_plant.forces import (
+    CableChain,
+    chain_level,
+    friction_coefficients,
+    sliding_friction,
+    sliding_law,
+)
 from ywagon_plant.plant_model import WagonPlant
 
 NO_COGGING = {'cogging_amplitudes': (), 'cogging_harmonics': (), 'cogging_phases': ()}
-NO_CABLE_CHAIN = {'cable_chain_forces_positive': (), 'cable_chain_positions_positive': (),
-                  'cable_chain_forces_negative': (), 'cable_chain_positions_negative': ()}
+NO_CABLE_CHAIN = {
+    'cable_chain_forces_positive': (),
+    'cable_chain_positions_positive': (),
+    'cable_chain_forces_negative': (),
+    'cable_chain_positions_negative': (),
+}
 #: Ball rig friction (Sec. 4.3.1), no cogging.
-BALL = replace(PlantConfig(), mass=40.0, friction_model='stick_slip', friction_breakaway=40.0,
-               friction_coulomb_positive=27.92, friction_coulomb_negative=26.34,
-               friction_viscous_positive=10.91, friction_viscous_negative=9.87,
-               air_bearings=False, **NO_COGGING, **NO_CABLE_CHAIN)
+BALL = replace(
+    PlantConfig(),
+    mass=40.0,
+    friction_model='stick_slip',
+    friction_breakaway=40.0,
+    friction_coulomb_positive=27.92,
+    friction_coulomb_negative=26.34,
+    friction_viscous_positive=10.91,
+    friction_viscous_negative=9.87,
+    air_bearings=False,
+    **NO_COGGING,
+    **NO_CABLE_CHAIN,
+)
 #: Air rig with the cable chain's bumps but without cogging.
 AIR_CHAIN = replace(PlantConfig(), **NO_COGGING)
 
@@ -73,8 +91,9 @@ def test_stick_slip_transitions_follow_the_force_without_chattering():
     breakaways = [(k, force) for k, becomes_stuck, force in transitions if not becomes_stuck]
     assert len(breakaways) == int(2 * frequency * duration)  # one in each half cycle
     assert all(40.0 < abs(force) <= 40.0 + increment for _, force in breakaways)
-    assert [s for _, s, _ in transitions] == [False, True] * (len(transitions) // 2) \
-        + [False] * (len(transitions) % 2)  # slip, stick, slip, ...: never twice the same
+    assert [s for _, s, _ in transitions] == [False, True] * (len(transitions) // 2) + [False] * (
+        len(transitions) % 2
+    )  # slip, stick, slip, ...: never twice the same
     gaps = [b[0] - a[0] for a, b in zip(transitions, transitions[1:])]
     assert min(gaps) > 10  # no stick-slip flicker within a few periods
 
@@ -132,8 +151,13 @@ def test_cable_chain_levels_are_gaussian_bumps_per_direction():
         down = chain_level(float(x), chain.negative, chain.inverse_width)
         assert up == pytest.approx(_bump(1.5, 0.8, x) + _bump(2.0, 1.3, x), rel=1e-12, abs=1e-15)
         assert down == pytest.approx(_bump(2.5, 0.5, x), rel=1e-12, abs=1e-15)
-    assert not CableChain(replace(PlantConfig(), cable_chain_forces_positive=(0.0, 0.0),
-                                  cable_chain_forces_negative=(0.0,)))
+    assert not CableChain(
+        replace(
+            PlantConfig(),
+            cable_chain_forces_positive=(0.0, 0.0),
+            cable_chain_forces_negative=(0.0,),
+        )
+    )
 
 
 def test_cable_chain_adds_to_eq_4_13_and_vanishes_at_standstill():
@@ -143,9 +167,11 @@ def test_cable_chain_adds_to_eq_4_13_and_vanishes_at_standstill():
     assert sliding_friction(0.0, 1.0, law) == 0.0 and sliding_friction(0.0, -1.0, law) == 0.0
     for v in (0.001, 0.01, 0.5, 2.0):
         assert sliding_friction(v, 1.0, law) == pytest.approx(
-            (7.39 + 1.5) * math.tanh(v / 0.005) + 2.56 * v)
+            (7.39 + 1.5) * math.tanh(v / 0.005) + 2.56 * v
+        )
         assert sliding_friction(-v, -1.0, law) == pytest.approx(
-            (9.74 + 2.5) * math.tanh(-v / 0.005) - 4.54 * v)
+            (9.74 + 2.5) * math.tanh(-v / 0.005) - 4.54 * v
+        )
 
 
 @pytest.mark.parametrize('direction', [1.0, -1.0])
@@ -167,8 +193,10 @@ def test_cable_chain_force_varies_slowly_along_the_axis(direction):
     cruising = [s for s in seen if abs(s.velocity - speed) < 1e-3]
     assert len(cruising) > 1000
     for sample in cruising:
-        bearing = direction * coulomb * math.tanh(abs(sample.velocity) / 0.005) \
+        bearing = (
+            direction * coulomb * math.tanh(abs(sample.velocity) / 0.005)
             + viscous * sample.velocity
+        )
         chain = direction * sum(_bump(f, c, sample.position) for f, c in centres)
         # the law is evaluated at the period's start position: at 0.2 m/s, 84 um earlier
         assert sample.friction_force - bearing == pytest.approx(chain, abs=0.01)

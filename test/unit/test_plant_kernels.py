@@ -19,28 +19,48 @@ from hypothesis import strategies as st
 from tpsys_host.rigs import RIGS, load_rig, rig_file
 from ywagon_plant import forces, kernels, plant_model
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import HarmonicSeries, chain_level, friction_coefficients, \
-    harmonic_series, sliding_friction, sliding_law
+from ywagon_plant.forces import (
+    HarmonicSeries,
+    chain_level,
+    friction_coefficients,
+    harmonic_series,
+    sliding_friction,
+    sliding_law,
+)
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 
 #: The compiled functions of each module, by name.
-COMPILED = {module: [name for name, value in vars(module).items()
-                     if hasattr(value, 'py_func') and value.__module__ == module.__name__]
-            for module in (forces, kernels)}
+COMPILED = {
+    module: [
+        name
+        for name, value in vars(module).items()
+        if hasattr(value, 'py_func') and value.__module__ == module.__name__
+    ]
+    for module in (forces, kernels)
+}
 
 SUB_MODELS = {
     'payload': {'payload_mass': 10.0},
     'frame': {'frame_mass': 100.0},
-    'frame_motion': {'frame_motion_amplitudes': (100e-6,), 'frame_motion_frequencies': (3.0,),
-                     'frame_motion_phases': (1.0,)},
+    'frame_motion': {
+        'frame_motion_amplitudes': (100e-6,),
+        'frame_motion_frequencies': (3.0,),
+        'frame_motion_phases': (1.0,),
+    },
     'delay_rl_pi': {'output_delay': 100e-6, 'dac_bits': 16, 'current_loop': 'rl_pi'},
-    'ripple_disturbance': {'force_ripple_amplitudes': (0.02,), 'force_ripple_harmonics': (1.0,),
-                           'force_ripple_phases': (0.0,), 'disturbance_force_amplitudes': (2.0,),
-                           'disturbance_force_frequencies': (35.0,),
-                           'disturbance_force_phases': (0.0,)},
-    'three_cogging_terms': {'cogging_amplitudes': (5.0, 6.0, 1.0),
-                            'cogging_harmonics': (1.0, 2.0, 3.0),
-                            'cogging_phases': (0.5, 1.8, 2.0)},
+    'ripple_disturbance': {
+        'force_ripple_amplitudes': (0.02,),
+        'force_ripple_harmonics': (1.0,),
+        'force_ripple_phases': (0.0,),
+        'disturbance_force_amplitudes': (2.0,),
+        'disturbance_force_frequencies': (35.0,),
+        'disturbance_force_phases': (0.0,),
+    },
+    'three_cogging_terms': {
+        'cogging_amplitudes': (5.0, 6.0, 1.0),
+        'cogging_harmonics': (1.0, 2.0, 3.0),
+        'cogging_phases': (0.5, 1.8, 2.0),
+    },
 }
 
 
@@ -97,30 +117,44 @@ velocities = st.one_of(st.floats(-5.0, 5.0), st.floats(-1e-4, 1e-4), st.sampled_
 levels = st.one_of(st.just(0.0), st.floats(0.0, 5.0))
 
 
-@given(velocity=velocities, direction=st.sampled_from([1.0, -1.0]),
-       chain_positive=levels, chain_negative=levels, contact=levels,
-       model=st.sampled_from(['smooth', 'stick_slip']))
-def test_friction_laws_equal_their_python_source(velocity, direction, chain_positive,
-                                                 chain_negative, contact, model):
+@given(
+    velocity=velocities,
+    direction=st.sampled_from([1.0, -1.0]),
+    chain_positive=levels,
+    chain_negative=levels,
+    contact=levels,
+    model=st.sampled_from(['smooth', 'stick_slip']),
+)
+def test_friction_laws_equal_their_python_source(
+    velocity, direction, chain_positive, chain_negative, contact, model
+):
     """sliding_law and sliding_friction: compiled == Python, to the bit."""
     coefficients = friction_coefficients(replace(PlantConfig(), friction_model=model))
     law = sliding_law(coefficients, chain_positive, chain_negative, contact)
-    assert bits(law) == bits(sliding_law.py_func(coefficients, chain_positive, chain_negative,
-                                                 contact))
-    assert bits(sliding_friction(velocity, direction, law)) \
-        == bits(sliding_friction.py_func(velocity, direction, law))
+    assert bits(law) == bits(
+        sliding_law.py_func(coefficients, chain_positive, chain_negative, contact)
+    )
+    assert bits(sliding_friction(velocity, direction, law)) == bits(
+        sliding_friction.py_func(velocity, direction, law)
+    )
 
 
 @given(position=st.floats(-2.0, 2.0), terms=st.integers(0, 4))
 def test_series_and_chain_equal_their_python_source(position, terms):
     """harmonic_series and chain_level: compiled == Python, to the bit."""
-    series = HarmonicSeries((5.0, 6.0, 1.0, 0.5)[:terms], (1.0, 2.0, 3.0, 7.0)[:terms],
-                            (1.8, 2.0, -0.3, 0.0)[:terms], 0.06)
-    assert bits(harmonic_series(position, series.terms)) \
-        == bits(harmonic_series.py_func(position, series.terms))
+    series = HarmonicSeries(
+        (5.0, 6.0, 1.0, 0.5)[:terms],
+        (1.0, 2.0, 3.0, 7.0)[:terms],
+        (1.8, 2.0, -0.3, 0.0)[:terms],
+        0.06,
+    )
+    assert bits(harmonic_series(position, series.terms)) == bits(
+        harmonic_series.py_func(position, series.terms)
+    )
     bumps = np.array([(1.5, 0.8), (2.0, 1.3), (2.5, 0.5)])[:terms]
-    assert bits(chain_level(position, bumps, 10.0)) \
-        == bits(chain_level.py_func(position, bumps, 10.0))
+    assert bits(chain_level(position, bumps, 10.0)) == bits(
+        chain_level.py_func(position, bumps, 10.0)
+    )
 
 
 def test_series_is_the_sum_of_its_terms():

@@ -19,40 +19,79 @@ from scipy.optimize import brentq
 
 from tpsys_host.rigs import load_rig, rig_file
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import HarmonicSeries, MotorForce, cogging, \
-    friction_coefficients, sliding_friction, sliding_law
+from ywagon_plant.forces import (
+    HarmonicSeries,
+    MotorForce,
+    cogging,
+    friction_coefficients,
+    sliding_friction,
+    sliding_law,
+)
 from ywagon_plant.plant_model import LatchedInputs, WagonPlant
 
-KF = 38.3                 # N/A
-I_CONTINUOUS = 7.9        # A
-I_PEAK = 25.0             # A
-F_PEAK = 738.0            # N
-RESOLUTION = 0.5e-6       # m per count
-EC = 0.06                 # m
-PERIOD = 420e-6           # s
+KF = 38.3  # N/A
+I_CONTINUOUS = 7.9  # A
+I_PEAK = 25.0  # A
+F_PEAK = 738.0  # N
+RESOLUTION = 0.5e-6  # m per count
+EC = 0.06  # m
+PERIOD = 420e-6  # s
 
 NO_COGGING = {'cogging_amplitudes': (), 'cogging_harmonics': (), 'cogging_phases': ()}
-NO_CABLE_CHAIN = {'cable_chain_forces_positive': (), 'cable_chain_positions_positive': (),
-                  'cable_chain_forces_negative': (), 'cable_chain_positions_negative': ()}
-NO_FRICTION = {'friction_model': 'smooth', 'friction_coulomb_positive': 0.0,
-               'friction_coulomb_negative': 0.0, 'friction_viscous_positive': 0.0,
-               'friction_viscous_negative': 0.0, **NO_CABLE_CHAIN}
-MOTOR = {'force_constant': KF, 'continuous_current': I_CONTINUOUS,
-         'peak_current': I_PEAK, 'peak_force': F_PEAK}
+NO_CABLE_CHAIN = {
+    'cable_chain_forces_positive': (),
+    'cable_chain_positions_positive': (),
+    'cable_chain_forces_negative': (),
+    'cable_chain_positions_negative': (),
+}
+NO_FRICTION = {
+    'friction_model': 'smooth',
+    'friction_coulomb_positive': 0.0,
+    'friction_coulomb_negative': 0.0,
+    'friction_viscous_positive': 0.0,
+    'friction_viscous_negative': 0.0,
+    **NO_CABLE_CHAIN,
+}
+MOTOR = {
+    'force_constant': KF,
+    'continuous_current': I_CONTINUOUS,
+    'peak_current': I_PEAK,
+    'peak_force': F_PEAK,
+}
 
 #: Air rig motor and mass, no friction, no cogging.
-FRICTIONLESS = replace(PlantConfig(), mass=30.0, sample_period=PERIOD,
-                       encoder_resolution=RESOLUTION, **MOTOR, **NO_COGGING, **NO_FRICTION)
+FRICTIONLESS = replace(
+    PlantConfig(),
+    mass=30.0,
+    sample_period=PERIOD,
+    encoder_resolution=RESOLUTION,
+    **MOTOR,
+    **NO_COGGING,
+    **NO_FRICTION,
+)
 #: Air rig friction (Eq. 4.13) without cogging.
-AIR_FRICTION = {'friction_model': 'smooth', 'friction_coulomb_positive': 7.39,
-                'friction_coulomb_negative': 9.74, 'friction_viscous_positive': 2.56,
-                'friction_viscous_negative': 4.54, 'friction_smoothing_velocity': 0.005}
+AIR_FRICTION = {
+    'friction_model': 'smooth',
+    'friction_coulomb_positive': 7.39,
+    'friction_coulomb_negative': 9.74,
+    'friction_viscous_positive': 2.56,
+    'friction_viscous_negative': 4.54,
+    'friction_smoothing_velocity': 0.005,
+}
 AIR_NO_COGGING = replace(FRICTIONLESS, **AIR_FRICTION)
 #: Ball rig (Sec. 4.3.1) without cogging.
-BALL = replace(FRICTIONLESS, mass=40.0, friction_model='stick_slip', friction_breakaway=40.0,
-               friction_coulomb_positive=27.92, friction_coulomb_negative=26.34,
-               friction_viscous_positive=10.91, friction_viscous_negative=9.87,
-               friction_stribeck_velocity=0.01, friction_stick_velocity=1e-5)
+BALL = replace(
+    FRICTIONLESS,
+    mass=40.0,
+    friction_model='stick_slip',
+    friction_breakaway=40.0,
+    friction_coulomb_positive=27.92,
+    friction_coulomb_negative=26.34,
+    friction_viscous_positive=10.91,
+    friction_viscous_negative=9.87,
+    friction_stribeck_velocity=0.01,
+    friction_stick_velocity=1e-5,
+)
 
 
 def run(plant: WagonPlant, current: float, periods: int) -> list:
@@ -61,6 +100,7 @@ def run(plant: WagonPlant, current: float, periods: int) -> list:
 
 
 # --- integrator --------------------------------------------------------------------------
+
 
 def test_constant_current_gives_exact_constant_acceleration():
     """Without friction and cogging RK4 reproduces x0 + a t^2/2 and a t exactly."""
@@ -81,8 +121,13 @@ def test_constant_current_gives_exact_constant_acceleration():
 def _viscous_errors(substeps: int) -> tuple[float, float]:
     """Velocity and position error after one period of m v' = F - D v against exp."""
     mass, viscous, current = 1.0, 1000.0, 2.0
-    config = replace(FRICTIONLESS, mass=mass, substeps=substeps,
-                     friction_viscous_positive=viscous, friction_viscous_negative=viscous)
+    config = replace(
+        FRICTIONLESS,
+        mass=mass,
+        substeps=substeps,
+        friction_viscous_positive=viscous,
+        friction_viscous_negative=viscous,
+    )
     sample = WagonPlant(config).update(current)
     force, rate = KF * current, viscous / mass
     decay = 1.0 - math.exp(-rate * PERIOD)
@@ -119,7 +164,8 @@ def test_sample_fields_satisfy_force_balance():
         for _ in range(40):
             sample = plant.update(base + float(rng.uniform(-0.5, 0.5)))
             residual = config.mass * sample.acceleration - (
-                sample.motor_force - sample.friction_force - sample.cogging_force)
+                sample.motor_force - sample.friction_force - sample.cogging_force
+            )
             worst = max(worst, abs(residual))
             # friction opposes the motion (Eq. 4.9 sign convention)
             assert sample.friction_force * sample.velocity > 0.0
@@ -127,6 +173,7 @@ def test_sample_fields_satisfy_force_balance():
 
 
 # --- motor -------------------------------------------------------------------------------
+
 
 def test_motor_force_at_knee_and_peak():
     """Kf * i up to the continuous current; 738 N at the 25 A peak."""
@@ -186,8 +233,11 @@ def test_amplifier_disabled_gives_no_force():
 
 # --- encoder -----------------------------------------------------------------------------
 
-@given(count=st.integers(min_value=-19_999, max_value=2_619_998),
-       fraction=st.floats(min_value=0.05, max_value=0.95))
+
+@given(
+    count=st.integers(min_value=-19_999, max_value=2_619_998),
+    fraction=st.floats(min_value=0.05, max_value=0.95),
+)
 def test_encoder_counts_whole_half_micrometres(count, fraction):
     """A wagon at (k + f) * 0.5 um reads k counts (floor, also for negative positions)."""
     position = (count + fraction) * RESOLUTION
@@ -195,9 +245,17 @@ def test_encoder_counts_whole_half_micrometres(count, fraction):
     assert plant.latch() == LatchedInputs(0, count, True, True, 0.0)
 
 
-@pytest.mark.parametrize('position, ticks', [
-    (-0.25e-6, -1), (-1.25e-6, -3), (-0.75e-6, -2), (0.25e-6, 0), (1.25e-6, 2),
-    (-0.005 - 0.25e-6, -10_001)])
+@pytest.mark.parametrize(
+    'position, ticks',
+    [
+        (-0.25e-6, -1),
+        (-1.25e-6, -3),
+        (-0.75e-6, -2),
+        (0.25e-6, 0),
+        (1.25e-6, 2),
+        (-0.005 - 0.25e-6, -10_001),
+    ],
+)
 def test_encoder_floors_negative_positions(position, ticks):
     """Negative positions round down (floor), not toward zero."""
     plant = WagonPlant(replace(FRICTIONLESS, initial_position=position))
@@ -232,6 +290,7 @@ def test_encoder_counts_consecutively_when_moving_slowly():
 
 
 # --- stick-slip (ball bearings) ----------------------------------------------------------
+
 
 @pytest.mark.parametrize('sign', [1.0, -1.0])
 def test_stick_slip_below_breakaway_stays_stuck(sign):
@@ -308,6 +367,7 @@ def test_stick_slip_breakaway_on_a_force_ramp(sign):
 
 # --- smooth friction (air bearings) ------------------------------------------------------
 
+
 def test_smooth_friction_never_sticks():
     """The air rig (with cogging) never reports stuck, whatever the current."""
     plant = WagonPlant(PlantConfig())
@@ -357,6 +417,7 @@ def test_smooth_friction_steady_state_velocity(force):
 
 # --- cogging -----------------------------------------------------------------------------
 
+
 @pytest.fixture(scope='module')
 def rig_plants():
     """The plant configurations of the installed air and ball rig files."""
@@ -376,8 +437,15 @@ def _harmonic(series: HarmonicSeries, n: int, samples: int = 240) -> tuple[float
 @given(x=st.floats(min_value=-2.0, max_value=2.0))
 def test_cogging_is_periodic_in_the_electrical_cycle(x):
     """F_cog(x) == F_cog(x + Ec) for both rigs' cogging laws."""
-    for config in (PlantConfig(), replace(PlantConfig(), cogging_amplitudes=(10.0,),
-                                          cogging_harmonics=(1.0,), cogging_phases=(0.5,))):
+    for config in (
+        PlantConfig(),
+        replace(
+            PlantConfig(),
+            cogging_amplitudes=(10.0,),
+            cogging_harmonics=(1.0,),
+            cogging_phases=(0.5,),
+        ),
+    ):
         series = cogging(config)
         assert series.value(x) == pytest.approx(series.value(x + EC), abs=1e-9)
 
@@ -414,8 +482,14 @@ def test_cogging_force_pushes_against_its_sign():
     x0 = 0.2
     f_cog = 10.0 * math.sin(2.0 * math.pi * x0 / EC + 0.5)
     assert abs(f_cog) > 1.0
-    config = replace(FRICTIONLESS, mass=40.0, initial_position=x0, cogging_amplitudes=(10.0,),
-                     cogging_harmonics=(1.0,), cogging_phases=(0.5,))
+    config = replace(
+        FRICTIONLESS,
+        mass=40.0,
+        initial_position=x0,
+        cogging_amplitudes=(10.0,),
+        cogging_harmonics=(1.0,),
+        cogging_phases=(0.5,),
+    )
     plant = WagonPlant(config)
     assert plant.truth().cogging_force == pytest.approx(f_cog, rel=1e-12)
     sample = plant.update(0.0)
@@ -424,8 +498,10 @@ def test_cogging_force_pushes_against_its_sign():
 
 # --- end stops ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize('config', [AIR_NO_COGGING, PlantConfig(), BALL],
-                         ids=['air_no_cogging', 'air', 'ball'])
+
+@pytest.mark.parametrize(
+    'config', [AIR_NO_COGGING, PlantConfig(), BALL], ids=['air_no_cogging', 'air', 'ball']
+)
 def test_lower_end_stop_is_inelastic(config):
     """Driven into the lower stop the wagon rests at end_stop_min with v >= 0."""
     plant = WagonPlant(replace(config, initial_position=0.0))
@@ -447,6 +523,7 @@ def test_upper_end_stop_is_inelastic():
 
 
 # --- determinism -------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize('rig', ['air_y', 'ball_y'])
 def test_same_commands_give_identical_samples(rig, rig_plants):

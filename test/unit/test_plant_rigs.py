@@ -38,8 +38,12 @@ def test_shipped_belief_equals_the_truth(name):
     assert servo.force_constant == plant.force_constant
     assert servo.current_limit == plant.peak_current
     assert servo.encoder_resolution == plant.encoder_resolution
-    for field in ('friction_coulomb_positive', 'friction_coulomb_negative',
-                  'friction_viscous_positive', 'friction_viscous_negative'):
+    for field in (
+        'friction_coulomb_positive',
+        'friction_coulomb_negative',
+        'friction_viscous_positive',
+        'friction_viscous_negative',
+    ):
         assert getattr(servo, field) == getattr(plant, field)
 
 

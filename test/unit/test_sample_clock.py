@@ -27,6 +27,7 @@ def answered_lockstep(step: int, wait_for_host: bool = False) -> Lockstep:
 
 # --- Lockstep ----------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize('wait_for_host', [False, True])
 def test_no_sample_before_the_first_sample(wait_for_host):
     """Without a sample there is nothing to run, whatever the clock says."""
@@ -195,6 +196,7 @@ def test_a_step_before_its_instant_does_not_count_as_a_host_wait():
 
 
 # --- WallSampleClock ---------------------------------------------------------------------
+
 
 def test_wall_clock_ticks_count_nothing_before_the_first_sample():
     """Before the first sample a tick reports 0 quiet ticks and counts nothing late."""

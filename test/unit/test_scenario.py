@@ -9,52 +9,102 @@ import pytest
 
 from test_metrics import PERIOD, UM
 from tpsys_host.rigs import scenario_file
-from tpsys_host.scenario import FAULTS, PlannedCommand, PlannedFault, ScenarioError, \
-    ScenarioFault, ScenarioMove, ScenarioRunner, load_scenario, parse_scenario
+from tpsys_host.scenario import (
+    FAULTS,
+    PlannedCommand,
+    PlannedFault,
+    ScenarioError,
+    ScenarioFault,
+    ScenarioMove,
+    ScenarioRunner,
+    load_scenario,
+    parse_scenario,
+)
 from ywagon_servo.servo_core import Reason
 
 STANDSTILL, MOVING, SETTLING, FAULT = 0, 1, 2, 3  # ServoStatus.STATE_*
 
 #: The float fields of ywagon_msgs/ServoState (packed by servo_record_bytes).
 SERVO_FLOAT_FIELDS = (
-    'reference_position', 'reference_velocity', 'reference_acceleration', 'reference_jerk',
-    'measured_position', 'estimated_position', 'estimated_velocity', 'estimated_disturbance',
-    'position_error', 'velocity_error', 'integral_error', 'current_feedforward_acceleration',
-    'current_feedforward_friction', 'current_feedforward_cogging',
-    'current_disturbance_compensation', 'current_feedback', 'current_command')
+    'reference_position',
+    'reference_velocity',
+    'reference_acceleration',
+    'reference_jerk',
+    'measured_position',
+    'estimated_position',
+    'estimated_velocity',
+    'estimated_disturbance',
+    'position_error',
+    'velocity_error',
+    'integral_error',
+    'current_feedforward_acceleration',
+    'current_feedforward_friction',
+    'current_feedforward_cogging',
+    'current_disturbance_compensation',
+    'current_feedback',
+    'current_command',
+)
 
 
 # --- ScenarioRunner ----------------------------------------------------------------------
 
-def servo_record(step, move_id=0, state=STANDSTILL, reference_position=0.2,
-                 measured_position=None, **extra):
+
+def servo_record(
+    step, move_id=0, state=STANDSTILL, reference_position=0.2, measured_position=None, **extra
+):
     """A servo cycle record with every field servo_record_bytes packs."""
     values = dict.fromkeys(SERVO_FLOAT_FIELDS, 0.0)
-    values.update(reference_position=reference_position,
-                  measured_position=(reference_position if measured_position is None
-                                     else measured_position))
+    values.update(
+        reference_position=reference_position,
+        measured_position=(reference_position if measured_position is None else measured_position),
+    )
     values.update(extra)
-    return SimpleNamespace(step=step, move_id=move_id, state=state, saturated=False,
-                           amplifier_enable=True, encoder_ticks=round(
-                               values['measured_position'] / 0.5e-6), encoder_ok=True,
-                           amplifier_ready=True, current_monitor=0.0, applied_step=step - 2,
-                           **values)
+    return SimpleNamespace(
+        step=step,
+        move_id=move_id,
+        state=state,
+        saturated=False,
+        amplifier_enable=True,
+        encoder_ticks=round(values['measured_position'] / 0.5e-6),
+        encoder_ok=True,
+        amplifier_ready=True,
+        current_monitor=0.0,
+        applied_step=step - 2,
+        **values,
+    )
 
 
 def truth_record(step, **fields):
     """A plant truth record with every field truth_record_bytes packs (zeros by default)."""
-    values = dict.fromkeys(('velocity', 'acceleration', 'position', 'current', 'motor_force',
-                            'friction_force', 'cogging_force', 'disturbance_force',
-                            'payload_displacement', 'scale_displacement', 'encoder_offset'),
-                           0.0)
+    values = dict.fromkeys(
+        (
+            'velocity',
+            'acceleration',
+            'position',
+            'current',
+            'motor_force',
+            'friction_force',
+            'cogging_force',
+            'disturbance_force',
+            'payload_displacement',
+            'scale_displacement',
+            'encoder_offset',
+        ),
+        0.0,
+    )
     values.update(stuck=False, reference_late=False, **fields)
     return SimpleNamespace(step=step, **values)
 
 
 def two_move_scenario(start_time=0.1, hold=0.3):
     """+10 mm then back to 0.2 m absolute."""
-    return parse_scenario({'name': 'synthetic', 'start_time': start_time, 'moves': [
-        {'by': 0.01, 'hold': hold}, {'target': 0.2, 'hold': 0.0502}]})
+    return parse_scenario(
+        {
+            'name': 'synthetic',
+            'start_time': start_time,
+            'moves': [{'by': 0.01, 'hold': hold}, {'target': 0.2, 'hold': 0.0502}],
+        }
+    )
 
 
 @pytest.mark.parametrize('start_time, start_step', [(0.1, 238), (0.1002, 239), (0.05, 119)])
@@ -62,8 +112,9 @@ def test_first_command_starts_at_rounded_start_time(start_time, start_step):
     """The first move starts at round(start_time / period): 0.1 s -> 238, 0.1002 s -> 239."""
     runner = ScenarioRunner(two_move_scenario(start_time), PERIOD, use_truth=False)
     commands = runner.on_servo_record(servo_record(0))
-    assert commands == [PlannedCommand(1, pytest.approx(0.21), start_step,
-                                       runner.scenario.moves[0])]
+    assert commands == [
+        PlannedCommand(1, pytest.approx(0.21), start_step, runner.scenario.moves[0])
+    ]
     assert runner.on_servo_record(servo_record(1)) == []
     assert not runner.finished
 
@@ -86,11 +137,13 @@ def feed_move(runner, first_step, steps, move_id, start, target, hold_until, aft
     for k in range(steps):
         position = start + (target - start) * k / steps
         sent[first_step + k] = runner.on_servo_record(
-            servo_record(first_step + k, move_id, MOVING, position))
+            servo_record(first_step + k, move_id, MOVING, position)
+        )
     for j, step in enumerate(range(first_step + steps, hold_until + 1)):
         deviation = after[j] if j < len(after) else 0.0
         sent[step] = runner.on_servo_record(
-            servo_record(step, move_id, SETTLING, target, target + deviation))
+            servo_record(step, move_id, SETTLING, target, target + deviation)
+        )
     return sent
 
 
@@ -102,8 +155,9 @@ def test_runner_sequences_moves_and_evaluates_them():
     for step in range(1, 238):
         assert runner.on_servo_record(servo_record(step)) == []
     # move 1: 100 cycles moving (238..337), reference ends at 338, hold 0.3 s = 714 steps
-    sent = feed_move(runner, 238, 100, 1, 0.2, 0.21, 1051,
-                     after=[-2 * UM, 3 * UM, -1.5 * UM, 0.5 * UM])
+    sent = feed_move(
+        runner, 238, 100, 1, 0.2, 0.21, 1051, after=[-2 * UM, 3 * UM, -1.5 * UM, 0.5 * UM]
+    )
     planned = {step: commands for step, commands in sent.items() if commands}
     assert list(planned) == [338]
     assert planned[338] == [PlannedCommand(2, 0.2, 338 + 714, runner.scenario.moves[1])]
@@ -181,6 +235,7 @@ def test_digests_cover_the_records_up_to_the_final_step():
             runner.on_truth_record(truth_record(step))
         assert runner.finished and runner.final_step == 247
         return runner.result().servo_digest
+
     assert servo_digest(5) == servo_digest(0)
 
 
@@ -195,9 +250,15 @@ def test_runner_reports_a_servo_fault():
 
 def fault_scenario(at=0.2, observe=0.1):
     """One 10 mm move from 0.1 s, an air-pressure loss at `at`."""
-    return parse_scenario({'name': 'fault', 'start_time': 0.1, 'observe': observe,
-                           'moves': [{'by': 0.01, 'hold': 0.3}],
-                           'faults': [{'at': at, 'fault': 'air_pressure_loss'}]})
+    return parse_scenario(
+        {
+            'name': 'fault',
+            'start_time': 0.1,
+            'observe': observe,
+            'moves': [{'by': 0.01, 'hold': 0.3}],
+            'faults': [{'at': at, 'fault': 'air_pressure_loss'}],
+        }
+    )
 
 
 def test_a_servo_fault_after_the_injection_ends_the_scenario_after_observe():
@@ -234,9 +295,14 @@ def test_a_servo_fault_before_the_injection_still_fails():
 
 def test_a_move_evaluated_before_the_fault_keeps_its_metrics():
     """The fault comes in the second move: the first, evaluated before, keeps its metrics."""
-    scenario = parse_scenario({'start_time': 0.05, 'observe': 0.05,
-                               'moves': [{'by': 0.01, 'hold': 0.05}, {'by': 0.01, 'hold': 0.05}],
-                               'faults': [{'at': 0.2, 'fault': 'encoder_signal_lost'}]})
+    scenario = parse_scenario(
+        {
+            'start_time': 0.05,
+            'observe': 0.05,
+            'moves': [{'by': 0.01, 'hold': 0.05}, {'by': 0.01, 'hold': 0.05}],
+            'faults': [{'at': 0.2, 'fault': 'encoder_signal_lost'}],
+        }
+    )
     runner = ScenarioRunner(scenario, PERIOD, use_truth=False)
     for step in range(119):
         runner.on_servo_record(servo_record(step))
@@ -255,10 +321,12 @@ def test_a_command_refused_for_an_injected_fault_is_no_error_once_the_fault_show
     for fault_seen in (True, False):
         runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False)
         for step in range(500):
-            runner.on_servo_record(servo_record(step, 1 if step >= 238 else 0,
-                                                MOVING if step >= 238 else STANDSTILL))
-        runner.on_command_rejected(2, 'servo in fault (ENCODER); send STOP to clear it',
-                                   Reason.FAULT_ACTIVE)
+            runner.on_servo_record(
+                servo_record(step, 1 if step >= 238 else 0, MOVING if step >= 238 else STANDSTILL)
+            )
+        runner.on_command_rejected(
+            2, 'servo in fault (ENCODER); send STOP to clear it', Reason.FAULT_ACTIVE
+        )
         assert not runner.finished
         if fault_seen:
             for step in range(500, 739):
@@ -279,8 +347,13 @@ def test_other_refusals_still_fail_a_fault_scenario():
 def test_a_servo_fault_after_the_final_step_does_not_move_the_end():
     """Servo records run ahead of the truth; a fault record past the final step (the
     scenario is over once the truth catches up) is not observed."""
-    scenario = parse_scenario({'start_time': 0.05, 'moves': [{'by': 0.01, 'hold': 0.05}],
-                               'faults': [{'at': 0.5, 'fault': 'encoder_signal_lost'}]})
+    scenario = parse_scenario(
+        {
+            'start_time': 0.05,
+            'moves': [{'by': 0.01, 'hold': 0.05}],
+            'faults': [{'at': 0.5, 'fault': 'encoder_signal_lost'}],
+        }
+    )
     runner = ScenarioRunner(scenario, PERIOD, use_truth=True)
     for step in range(119):
         runner.on_servo_record(servo_record(step))
@@ -295,8 +368,9 @@ def test_a_servo_fault_after_the_final_step_does_not_move_the_end():
 
 def test_only_clearing_faults_leaves_a_servo_fault_an_error():
     """A fault list that only clears injects nothing: a servo fault still fails."""
-    scenario = parse_scenario({'moves': [GOOD], 'faults': [
-        {'at': 0.2, 'fault': 'encoder_frozen', 'inject': False}]})
+    scenario = parse_scenario(
+        {'moves': [GOOD], 'faults': [{'at': 0.2, 'fault': 'encoder_frozen', 'inject': False}]}
+    )
     runner = ScenarioRunner(scenario, PERIOD, use_truth=False)
     for step in range(500):
         runner.on_servo_record(servo_record(step))
@@ -310,17 +384,22 @@ def test_a_late_start_shifts_the_faults_with_the_first_move():
     runner = ScenarioRunner(fault_scenario(), PERIOD, use_truth=False, wall_clock=True)
     (command,) = runner.on_servo_record(servo_record(300))
     assert command.start_step == 300 + runner.lead_steps
-    assert runner.faults == [PlannedFault(FAULTS['air_pressure_loss'], True,
-                                          476 + command.start_step - 238)]
+    assert runner.faults == [
+        PlannedFault(FAULTS['air_pressure_loss'], True, 476 + command.start_step - 238)
+    ]
 
 
-@pytest.mark.parametrize('faults, words', [
-    ('air', ['faults', 'list']),
-    ([{'at': 0.2, 'fault': 'vacuum_loss'}], ['fault 1', 'air_pressure_loss']),
-    ([{'at': 0.05, 'fault': 'encoder_frozen'}], ['fault 1', 'at', '0.1']),
-    ([{'at': 0.2, 'fault': 'encoder_frozen', 'inject': 'yes'}], ['inject']),
-    ([{'at': 0.2, 'fault': 'encoder_frozen', 'when': 1}], ['fault 1', 'mapping']),
-], ids=['not_a_list', 'unknown_fault', 'too_early', 'inject_not_bool', 'unknown_key'])
+@pytest.mark.parametrize(
+    'faults, words',
+    [
+        ('air', ['faults', 'list']),
+        ([{'at': 0.2, 'fault': 'vacuum_loss'}], ['fault 1', 'air_pressure_loss']),
+        ([{'at': 0.05, 'fault': 'encoder_frozen'}], ['fault 1', 'at', '0.1']),
+        ([{'at': 0.2, 'fault': 'encoder_frozen', 'inject': 'yes'}], ['inject']),
+        ([{'at': 0.2, 'fault': 'encoder_frozen', 'when': 1}], ['fault 1', 'mapping']),
+    ],
+    ids=['not_a_list', 'unknown_fault', 'too_early', 'inject_not_bool', 'unknown_key'],
+)
 def test_parse_scenario_rejects_bad_faults(faults, words):
     """Each invalid fault entry is rejected with a message naming it and the problem."""
     with pytest.raises(ScenarioError) as caught:
@@ -331,11 +410,20 @@ def test_parse_scenario_rejects_bad_faults(faults, words):
 
 def test_parse_scenario_reads_faults_and_observe():
     """faults and observe as given; a clear is inject: false."""
-    scenario = parse_scenario({'moves': [GOOD], 'observe': 0.4, 'faults': [
-        {'at': 0.3, 'fault': 'air_pressure_loss'},
-        {'at': 0.9, 'fault': 'air_pressure_loss', 'inject': False}]})
-    assert scenario.faults == (ScenarioFault(0.3, 'air_pressure_loss'),
-                               ScenarioFault(0.9, 'air_pressure_loss', False))
+    scenario = parse_scenario(
+        {
+            'moves': [GOOD],
+            'observe': 0.4,
+            'faults': [
+                {'at': 0.3, 'fault': 'air_pressure_loss'},
+                {'at': 0.9, 'fault': 'air_pressure_loss', 'inject': False},
+            ],
+        }
+    )
+    assert scenario.faults == (
+        ScenarioFault(0.3, 'air_pressure_loss'),
+        ScenarioFault(0.9, 'air_pressure_loss', False),
+    )
     assert scenario.observe == 0.4
 
 
@@ -347,12 +435,14 @@ def test_parse_scenario_rejects_unknown_top_level_keys():
 
 def test_servo_digest_depends_on_every_packed_field():
     """Same records give the same digest; a change in one packed field changes it."""
+
     def digest(change=None):
         runner = ScenarioRunner(two_move_scenario(), PERIOD, use_truth=False)
         for step in range(20):
             extra = dict(change) if change and step == 10 else {}
             runner.on_servo_record(servo_record(step, **extra))
         return runner.result().servo_digest
+
     reference = digest()
     assert digest() == reference
     assert digest({'current_feedback': 1e-9}) != reference
@@ -360,6 +450,7 @@ def test_servo_digest_depends_on_every_packed_field():
 
 
 # --- parse_scenario ----------------------------------------------------------------------
+
 
 def test_parse_scenario_defaults():
     """A minimal scenario gets the defaults."""
@@ -386,20 +477,35 @@ def test_parse_scenario_rejects_empty_moves(document):
 GOOD = {'by': 0.1, 'hold': 0.3}
 
 
-@pytest.mark.parametrize('entry, words', [
-    ({'by': 0.1, 'target': 0.3, 'hold': 0.3}, ['target', 'by']),
-    ({'hold': 0.3}, ['target', 'by']),
-    ({'by': 0.1, 'hold': 0.049}, ['hold', '0.05']),
-    ({'by': 0.1}, ['hold']),
-    ({'by': 0.1, 'hold': 0.3, 'speed': 1.0}, ['unknown', 'speed']),
-    ({'by': 'far', 'hold': 0.3}, ['by', 'far']),
-    ({'by': 0.1, 'hold': '0.3'}, ['hold']),
-    ({'by': True, 'hold': 0.3}, ['by']),
-    ({'by': 0.1, 'hold': 0.3, 'max_velocity': math.nan}, ['max_velocity']),
-    ({'by': 0.1, 'hold': 0.3, 'profile': 'trapezoid'}, ['profile']),
-    ('by 0.1', ['mapping']),
-], ids=['both', 'neither', 'short_hold', 'no_hold', 'unknown_key', 'string', 'string_hold',
-        'bool', 'nan', 'profile', 'not_mapping'])
+@pytest.mark.parametrize(
+    'entry, words',
+    [
+        ({'by': 0.1, 'target': 0.3, 'hold': 0.3}, ['target', 'by']),
+        ({'hold': 0.3}, ['target', 'by']),
+        ({'by': 0.1, 'hold': 0.049}, ['hold', '0.05']),
+        ({'by': 0.1}, ['hold']),
+        ({'by': 0.1, 'hold': 0.3, 'speed': 1.0}, ['unknown', 'speed']),
+        ({'by': 'far', 'hold': 0.3}, ['by', 'far']),
+        ({'by': 0.1, 'hold': '0.3'}, ['hold']),
+        ({'by': True, 'hold': 0.3}, ['by']),
+        ({'by': 0.1, 'hold': 0.3, 'max_velocity': math.nan}, ['max_velocity']),
+        ({'by': 0.1, 'hold': 0.3, 'profile': 'trapezoid'}, ['profile']),
+        ('by 0.1', ['mapping']),
+    ],
+    ids=[
+        'both',
+        'neither',
+        'short_hold',
+        'no_hold',
+        'unknown_key',
+        'string',
+        'string_hold',
+        'bool',
+        'nan',
+        'profile',
+        'not_mapping',
+    ],
+)
 def test_parse_scenario_rejects_bad_move(entry, words):
     """Each invalid move is rejected with a message naming the move and the problem."""
     with pytest.raises(ScenarioError) as caught:

@@ -14,15 +14,15 @@ from ywagon_servo.servo_core import ServoController
 
 @pytest.mark.parametrize('scenario', ['default', 'seed_steps', 'smoke'])
 def test_every_command_starts_at_least_lead_steps_after_the_record_that_planned_it(
-        scenario, monkeypatch):
+    scenario, monkeypatch
+):
     """A command planned from the record of step s starts at s + lead_steps or later."""
     planned = []
     original = ScenarioRunner.on_servo_record
 
     def recording(self, record):
         commands = original(self, record)
-        planned.extend((record.step, command.start_step, self.lead_steps)
-                       for command in commands)
+        planned.extend((record.step, command.start_step, self.lead_steps) for command in commands)
         return commands
 
     monkeypatch.setattr(ScenarioRunner, 'on_servo_record', recording)
@@ -38,8 +38,12 @@ def _first_commands(late_start: bool, first_seen: int):
     """The runner's answer to servo records that it sees only from step first_seen on."""
     rig = load_rig(rig_file('air_y'))
     plant, servo = WagonPlant(rig.plant), ServoController(rig.servo)
-    runner = ScenarioRunner(load_scenario(scenario_file('smoke')), rig.servo.sample_period,
-                            use_truth=False, wall_clock=late_start)
+    runner = ScenarioRunner(
+        load_scenario(scenario_file('smoke')),
+        rig.servo.sample_period,
+        use_truth=False,
+        wall_clock=late_start,
+    )
     for step in range(first_seen + 1):
         reading = plant.latch()
         cycle = servo.update(step, reading.ticks, reading.signal_ok)

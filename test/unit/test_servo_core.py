@@ -17,8 +17,15 @@ import pytest
 from ywagon_common.parameters import ParameterError
 from ywagon_servo import servo_core
 from ywagon_servo.config import ServoConfig
-from ywagon_servo.servo_core import (CommandResult, Fault, MotionState, MoveRequest, Profile,
-                                     Reason, ServoController)
+from ywagon_servo.servo_core import (
+    CommandResult,
+    Fault,
+    MotionState,
+    MoveRequest,
+    Profile,
+    Reason,
+    ServoController,
+)
 
 DEFAULT = ServoConfig()
 NO_FRICTION = dataclasses.replace(DEFAULT, feedforward_friction=False)
@@ -27,8 +34,14 @@ NO_FRICTION = dataclasses.replace(DEFAULT, feedforward_friction=False)
 class DoubleIntegrator:
     """m x'' = Kf i + F, advanced exactly over one period with i and F held constant."""
 
-    def __init__(self, config: ServoConfig, position: float = 0.0, velocity: float = 0.0,
-                 mass: float | None = None, force_constant: float | None = None) -> None:
+    def __init__(
+        self,
+        config: ServoConfig,
+        position: float = 0.0,
+        velocity: float = 0.0,
+        mass: float | None = None,
+        force_constant: float | None = None,
+    ) -> None:
         self.h = config.sample_period
         self.mass = config.mass if mass is None else mass
         self.kf = config.force_constant if force_constant is None else force_constant
@@ -74,13 +87,17 @@ def dedup(states):
 
 
 # ----------------------------------------------------------------------------- validation
-@pytest.mark.parametrize('request_', [
-    move(math.nan),
-    move(0.5, max_velocity=math.inf),
-    move(0.5, max_jerk=-math.inf),
-    move(0.5, window_end=math.nan),
-    move(0.5, profile=Profile.CONSTANT_VELOCITY, cruise_velocity=math.nan),
-], ids=['nan-target', 'inf-velocity', 'minus-inf-jerk', 'nan-window', 'nan-cruise'])
+@pytest.mark.parametrize(
+    'request_',
+    [
+        move(math.nan),
+        move(0.5, max_velocity=math.inf),
+        move(0.5, max_jerk=-math.inf),
+        move(0.5, window_end=math.nan),
+        move(0.5, profile=Profile.CONSTANT_VELOCITY, cruise_velocity=math.nan),
+    ],
+    ids=['nan-target', 'inf-velocity', 'minus-inf-jerk', 'nan-window', 'nan-cruise'],
+)
 def test_non_finite_rejected(request_):
     """Any NaN/inf field is REJECTED with NOT_FINITE."""
     response = ServoController(DEFAULT).submit(request_)
@@ -101,8 +118,9 @@ def test_out_of_travel_rejected_with_travel_in_message(target):
 
 def test_out_of_travel_uses_configured_travel():
     """The travel check and its message follow travel_min/travel_max of the config."""
-    controller, _ = running(dataclasses.replace(DEFAULT, travel_min=0.1, travel_max=0.9),
-                            position=0.5)
+    controller, _ = running(
+        dataclasses.replace(DEFAULT, travel_min=0.1, travel_max=0.9), position=0.5
+    )
     response = controller.submit(move(0.05))
     assert response.reason is Reason.OUT_OF_TRAVEL
     assert '[0.1, 0.9]' in response.message
@@ -139,19 +157,22 @@ def test_constant_velocity_checks():
     controller, _ = running()
     response = controller.submit(move(0.5, profile=Profile.CONSTANT_VELOCITY))
     assert (response.result, response.reason) == (CommandResult.REJECTED, Reason.INVALID_LIMIT)
-    response = controller.submit(move(0.01, profile=Profile.CONSTANT_VELOCITY,
-                                      cruise_velocity=1.5))
+    response = controller.submit(
+        move(0.01, profile=Profile.CONSTANT_VELOCITY, cruise_velocity=1.5)
+    )
     assert (response.result, response.reason) == (CommandResult.REJECTED, Reason.INFEASIBLE)
-    response = controller.submit(move(1.0, profile=Profile.CONSTANT_VELOCITY,
-                                      cruise_velocity=1.5))
+    response = controller.submit(move(1.0, profile=Profile.CONSTANT_VELOCITY, cruise_velocity=1.5))
     assert response.accepted and response.reason is Reason.NONE
 
 
-@pytest.mark.parametrize('field, value, text', [
-    ('max_velocity', 5.0, 'velocity 5 -> 2'),
-    ('max_acceleration', 50.0, 'acceleration 50 -> 10'),
-    ('max_jerk', 1e7, 'jerk 1e+07 -> 666.667'),
-])
+@pytest.mark.parametrize(
+    'field, value, text',
+    [
+        ('max_velocity', 5.0, 'velocity 5 -> 2'),
+        ('max_acceleration', 50.0, 'acceleration 50 -> 10'),
+        ('max_jerk', 1e7, 'jerk 1e+07 -> 666.667'),
+    ],
+)
 def test_limits_above_rig_maximum_are_capped(field, value, text):
     """Limits above the rig maximum: ACCEPTED with LIMIT_CAPPED, the message names the limit."""
     response = running()[0].submit(move(0.5, **{field: value}))
@@ -164,8 +185,10 @@ def test_limits_above_rig_maximum_are_capped(field, value, text):
 def test_capped_move_respects_rig_limits():
     """A move asking 5 m/s and 50 m/s^2 runs at exactly the rig's 2 m/s and 10 m/s^2."""
     controller, plant = running(NO_FRICTION)
-    assert controller.submit(move(0.6, max_velocity=5.0, max_acceleration=50.0)).reason \
+    assert (
+        controller.submit(move(0.6, max_velocity=5.0, max_acceleration=50.0)).reason
         is Reason.LIMIT_CAPPED
+    )
     cycles = run(controller, plant, 1200, first=1)
     v = np.array([c.reference_velocity for c in cycles])
     a = np.array([c.reference_acceleration for c in cycles])
@@ -182,11 +205,23 @@ def test_rejected_commands_change_nothing():
         move(2.0, move_id=91),
         move(0.3, move_id=92, max_acceleration=-2.0),
         move(0.3, move_id=93, profile=9),
-        move(0.3, move_id=94, profile=Profile.CAT_EAR),           # no cruise velocity
-        move(0.3, move_id=95, profile=Profile.CAT_EAR, cruise_velocity=1.0,
-             window_start=0.01, window_end=0.02),                # no room to speed up
-        move(0.3, move_id=96, profile=Profile.CAT_EAR, cruise_velocity=1.0,
-             window_start=0.2, window_end=1.4),                  # window outside travel
+        move(0.3, move_id=94, profile=Profile.CAT_EAR),  # no cruise velocity
+        move(
+            0.3,
+            move_id=95,
+            profile=Profile.CAT_EAR,
+            cruise_velocity=1.0,
+            window_start=0.01,
+            window_end=0.02,
+        ),  # no room to speed up
+        move(
+            0.3,
+            move_id=96,
+            profile=Profile.CAT_EAR,
+            cruise_velocity=1.0,
+            window_start=0.2,
+            window_end=1.4,
+        ),  # window outside travel
         move(0.0201, move_id=97, profile=Profile.CONSTANT_VELOCITY, cruise_velocity=2.0),
         move(0.3, move_id=98, profile=Profile.CONSTANT_VELOCITY),
     ]
@@ -219,8 +254,12 @@ def test_ten_millimetre_move_closed_loop():
     assert dedup(states) == [MotionState.MOVING, MotionState.SETTLING, MotionState.STANDSTILL]
     first_settling = states.index(MotionState.SETTLING)
     for c in cycles[first_settling:]:
-        assert (c.reference_position, c.reference_velocity, c.reference_acceleration,
-                c.reference_jerk) == (0.010, 0.0, 0.0, 0.0)
+        assert (
+            c.reference_position,
+            c.reference_velocity,
+            c.reference_acceleration,
+            c.reference_jerk,
+        ) == (0.010, 0.0, 0.0, 0.0)
     last = cycles[-1]
     assert last.in_position and last.amplifier_enable and last.fault is Fault.NONE
     assert last.move_id == 7 and last.target_position == 0.010
@@ -229,7 +268,7 @@ def test_ten_millimetre_move_closed_loop():
     assert max(abs(c.position_error) for c in cycles) <= 2 * NO_FRICTION.encoder_resolution
     # in_position only after the window time of consecutive in-window samples.
     standstill = states.index(MotionState.STANDSTILL)
-    assert all(c.in_position is False for c in cycles[:first_settling - 20])
+    assert all(c.in_position is False for c in cycles[: first_settling - 20])
     assert cycles[standstill].in_position
 
 
@@ -262,7 +301,7 @@ def _mode_fit_residual(response, h, controller_hz, observer_hz):
     n = np.arange(len(response))
     z = np.exp(2.0 * np.pi * np.asarray(controller_hz) * h)
     zo = math.exp(2.0 * math.pi * observer_hz * h)
-    basis = np.column_stack([z[0] ** n, z[1] ** n, z[2] ** n, zo ** n, n * zo ** n])
+    basis = np.column_stack([z[0] ** n, z[1] ** n, z[2] ** n, zo**n, n * zo**n])
     coef, *_ = np.linalg.lstsq(basis, response, rcond=None)
     return np.max(np.abs(basis @ coef - response))
 
@@ -276,7 +315,7 @@ def test_offset_response_has_the_designed_poles():
     h = config.sample_period
     # Controller poles (-70, -50, -40) Hz and the double observer pole -100 Hz (z^n, n z^n).
     residual = _mode_fit_residual(e, h, (-70.0, -50.0, -40.0), -100.0)
-    assert residual < 1e-10            # 2e-5 m signal, 1e-12 m quantisation
+    assert residual < 1e-10  # 2e-5 m signal, 1e-12 m quantisation
     # The fit discriminates: a pole 1 Hz off leaves a residual two orders larger.
     assert _mode_fit_residual(e, h, (-70.0, -50.0, -41.0), -100.0) > 1e-8
     assert _mode_fit_residual(e, h, (-70.0, -50.0, -40.0), -105.0) > 1e-8
@@ -312,8 +351,12 @@ def test_saturation_clips_at_current_limit():
     saturated = [c for c in cycles if c.saturated]
     assert len(saturated) > 10
     for c in cycles:
-        total = (c.current_feedforward_acceleration + c.current_feedforward_friction
-                 + c.current_feedforward_cogging + c.current_feedback)
+        total = (
+            c.current_feedforward_acceleration
+            + c.current_feedforward_friction
+            + c.current_feedforward_cogging
+            + c.current_feedback
+        )
         assert abs(c.current_command) <= limit
         if c.saturated:
             assert abs(total) > limit
@@ -416,7 +459,7 @@ def test_stop_while_moving_comes_to_rest_as_fast_as_the_limits_allow():
 
 
 AIR = dataclasses.replace(NO_FRICTION, air_pressure_min=6.0e5)
-LOW, NORMAL = 5.9e5, 7.0e5   # Pa, below and above AIR's limit
+LOW, NORMAL = 5.9e5, 7.0e5  # Pa, below and above AIR's limit
 
 
 def test_air_pressure_loss_stops_the_wagon_under_control_and_holds_it():
@@ -515,8 +558,9 @@ def test_lost_air_pressure_readings_stop_the_wagon_like_a_low_pressure():
     assert run(controller, plant, 5, first=1, air_pressure=math.nan)[-1].fault is Fault.NONE
 
 
-@pytest.mark.parametrize('config, pressure', [(NO_FRICTION, 0.0), (AIR, None)],
-                         ids=['no_limit', 'no_reading'])
+@pytest.mark.parametrize(
+    'config, pressure', [(NO_FRICTION, 0.0), (AIR, None)], ids=['no_limit', 'no_reading']
+)
 def test_no_air_pressure_fault_without_a_limit_or_a_reading(config, pressure):
     """air_pressure_min 0 (the default, ball rigs) never faults, nor does a missing reading."""
     controller, plant = running(config, position=0.1)
@@ -530,8 +574,10 @@ def _check_continuous(before, after, config):
     a_max, j_max = config.max_acceleration, config.max_jerk
     assert abs(after.reference_acceleration - before.reference_acceleration) <= j_max * h * 1.001
     assert abs(after.reference_velocity - before.reference_velocity) <= a_max * h * 1.001
-    assert abs(after.reference_position - before.reference_position) \
+    assert (
+        abs(after.reference_position - before.reference_position)
         <= config.max_velocity * h * 1.001
+    )
 
 
 def test_command_while_moving_replans_from_the_reference_state():
@@ -539,7 +585,7 @@ def test_command_while_moving_replans_from_the_reference_state():
     no jump in position, velocity or acceleration, exact stop at the new target."""
     controller, plant = running(NO_FRICTION, position=0.1)
     assert controller.submit(move(0.9, move_id=1)).accepted
-    cycles = run(controller, plant, 150, first=1)     # accelerating at 10 m/s^2
+    cycles = run(controller, plant, 150, first=1)  # accelerating at 10 m/s^2
     assert cycles[-1].reference_acceleration == pytest.approx(10.0)
     response = controller.submit(move(0.12, move_id=2, start_step=160))
     assert response.accepted and 'replanned from' in response.message
@@ -550,7 +596,7 @@ def test_command_while_moving_replans_from_the_reference_state():
         _check_continuous(before, after, NO_FRICTION)
     assert 0.115 < cycles[replan].reference_position < 0.12
     peak = max(c.reference_position for c in cycles)
-    assert peak > 0.125                               # too fast: it brakes past 0.12 m
+    assert peak > 0.125  # too fast: it brakes past 0.12 m
     assert cycles[-1].reference_position == 0.12 and cycles[-1].target_position == 0.12
     assert cycles[-1].state is MotionState.STANDSTILL
     assert max(abs(c.reference_velocity) for c in cycles) <= 2.0
@@ -588,8 +634,9 @@ def test_stop_when_at_rest_only_clears_the_queue():
     response = controller.submit(move(0.0, move_id=2, profile=Profile.STOP))
     assert response.accepted and response.message == 'pending moves cleared'
     cycles = run(controller, plant, 200, first=1)
-    assert all(c.move_id == 0 and c.reference_position == cycles[0].reference_position
-               for c in cycles)
+    assert all(
+        c.move_id == 0 and c.reference_position == cycles[0].reference_position for c in cycles
+    )
 
 
 def test_encoder_failure_faults():
@@ -620,22 +667,26 @@ def test_gains_match_the_maple_closed_form():
     h, m, kf = DEFAULT.sample_period, DEFAULT.mass, DEFAULT.force_constant
     p1, p2, p3 = (math.exp(2 * math.pi * p * h) for p in DEFAULT.controller_poles_hz)
     s1, s2, s3 = p1 + p2 + p3, p1 * p2 + p2 * p3 + p1 * p3, p1 * p2 * p3
-    expected = (m * (2 + s3 - s1) / (h * h * kf),
-                -m * (-11 + 2 * s3 + 2 * s1 + s2) / (6 * h * kf),
-                m * (-1 + s3 + s1 - s2) / (h ** 3 * kf))
+    expected = (
+        m * (2 + s3 - s1) / (h * h * kf),
+        -m * (-11 + 2 * s3 + 2 * s1 + s2) / (6 * h * kf),
+        m * (-1 + s3 + s1 - s2) / (h**3 * kf),
+    )
     np.testing.assert_allclose(ServoController(DEFAULT).gains, expected, rtol=1e-9)
 
 
 # ----------------------------------------------------------------------------- profiles
-X_AXIS = dataclasses.replace(NO_FRICTION, mass=20.0, max_velocity=4.5, max_acceleration=35.0,
-                             max_jerk=35.0 / 0.015)
+X_AXIS = dataclasses.replace(
+    NO_FRICTION, mass=20.0, max_velocity=4.5, max_acceleration=35.0, max_jerk=35.0 / 0.015
+)
 
 
 def test_cat_ear_command_holds_the_slow_velocity_over_the_window():
     """CAT_EAR through submit(): 1.8 m/s reference over the window, fast elsewhere."""
     controller, plant = running(X_AXIS, position=0.1)
-    response = controller.submit(move(1.2, profile=Profile.CAT_EAR, cruise_velocity=1.8,
-                                      window_start=0.5, window_end=0.7))
+    response = controller.submit(
+        move(1.2, profile=Profile.CAT_EAR, cruise_velocity=1.8, window_start=0.5, window_end=0.7)
+    )
     assert response.accepted, response
     cycles = run(controller, plant, 1600, first=1)
     window = [c for c in cycles if 0.5 <= c.reference_position <= 0.7]
@@ -645,15 +696,25 @@ def test_cat_ear_command_holds_the_slow_velocity_over_the_window():
     assert cycles[-1].state is MotionState.STANDSTILL and cycles[-1].reference_position == 1.2
 
 
-@pytest.mark.parametrize('window, text', [
-    ((0.12, 0.7), 'cannot be at 1.8 m/s when the window begins'),
-    ((0.5, 1.19), 'cannot stop from 1.8 m/s'),
-])
+@pytest.mark.parametrize(
+    'window, text',
+    [
+        ((0.12, 0.7), 'cannot be at 1.8 m/s when the window begins'),
+        ((0.5, 1.19), 'cannot stop from 1.8 m/s'),
+    ],
+)
 def test_cat_ear_that_cannot_fit_is_infeasible_with_the_reason(window, text):
     """A window too close to the start or to the target: REJECTED, INFEASIBLE, why."""
     controller, _ = running(X_AXIS, position=0.1)
-    response = controller.submit(move(1.2, profile=Profile.CAT_EAR, cruise_velocity=1.8,
-                                      window_start=window[0], window_end=window[1]))
+    response = controller.submit(
+        move(
+            1.2,
+            profile=Profile.CAT_EAR,
+            cruise_velocity=1.8,
+            window_start=window[0],
+            window_end=window[1],
+        )
+    )
     assert (response.result, response.reason) == (CommandResult.REJECTED, Reason.INFEASIBLE)
     assert text in response.message
 
@@ -661,16 +722,18 @@ def test_cat_ear_that_cannot_fit_is_infeasible_with_the_reason(window, text):
 def test_cat_ear_window_outside_travel_is_out_of_travel():
     """A window end outside the travel is OUT_OF_TRAVEL."""
     controller, _ = running(X_AXIS, position=0.1)
-    response = controller.submit(move(1.2, profile=Profile.CAT_EAR, cruise_velocity=1.8,
-                                      window_start=0.5, window_end=1.5))
+    response = controller.submit(
+        move(1.2, profile=Profile.CAT_EAR, cruise_velocity=1.8, window_start=0.5, window_end=1.5)
+    )
     assert response.reason is Reason.OUT_OF_TRAVEL and 'window' in response.message
 
 
 def test_constant_velocity_20_mm_per_s_closed_loop():
     """20 mm/s over 50 mm: the reference cruises at 20 mm/s, the wagon follows it."""
     controller, plant = running(NO_FRICTION, position=0.2)
-    assert controller.submit(move(0.25, profile=Profile.CONSTANT_VELOCITY,
-                                  cruise_velocity=0.02)).accepted
+    assert controller.submit(
+        move(0.25, profile=Profile.CONSTANT_VELOCITY, cruise_velocity=0.02)
+    ).accepted
     cycles = run(controller, plant, 6500, first=1)
     cruise = [c for c in cycles if c.reference_acceleration == 0.0 and c.reference_velocity]
     assert len(cruise) * NO_FRICTION.sample_period > 2.4
@@ -689,11 +752,16 @@ def test_cogging_feedforward_is_the_table_at_the_reference_position():
     ec, kf = config.electrical_cycle, config.force_constant
     for c in cycles[::7]:
         x = c.reference_position
-        force = (2.0 * math.sin(2 * math.pi * x / ec + 1.8)
-                 + 4.0 * math.sin(4 * math.pi * x / ec + 2.0))
+        force = 2.0 * math.sin(2 * math.pi * x / ec + 1.8) + 4.0 * math.sin(
+            4 * math.pi * x / ec + 2.0
+        )
         assert c.current_feedforward_cogging == pytest.approx(force / kf, abs=1e-4 / kf)
-        total = (c.current_feedforward_acceleration + c.current_feedforward_friction
-                 + c.current_feedforward_cogging + c.current_feedback)
+        total = (
+            c.current_feedforward_acceleration
+            + c.current_feedforward_friction
+            + c.current_feedforward_cogging
+            + c.current_feedback
+        )
         assert c.current_command == pytest.approx(total, abs=1e-12)
 
 
@@ -701,8 +769,13 @@ def test_feedforward_switches_change_at_run_time():
     """reconfigure() switches feedforward terms and the cogging table between periods."""
     controller, plant = running(NO_FRICTION, position=0.1)
     assert run(controller, plant, 1, first=1)[0].current_feedforward_cogging == 0.0
-    on = dataclasses.replace(NO_FRICTION, feedforward_cogging=True, cogging_amplitudes=(3.0,),
-                             cogging_harmonics=(1.0,), cogging_phases=(0.0,))
+    on = dataclasses.replace(
+        NO_FRICTION,
+        feedforward_cogging=True,
+        cogging_amplitudes=(3.0,),
+        cogging_harmonics=(1.0,),
+        cogging_phases=(0.0,),
+    )
     controller.reconfigure(on)
     c = run(controller, plant, 1, first=2)[0]
     expected = 3.0 * math.sin(2 * math.pi * c.reference_position / 0.06) / 38.3
@@ -718,30 +791,37 @@ def test_dual_observer_compensates_its_disturbance_estimate():
     sign) and 20 N / Kf is added to the current; switched off, the term is zero."""
     config = dataclasses.replace(NO_FRICTION, velocity_estimator='dual_observer')
     for compensate in (True, False):
-        controller, plant = running(dataclasses.replace(
-            config, disturbance_compensation=compensate), position=0.1)
+        controller, plant = running(
+            dataclasses.replace(config, disturbance_compensation=compensate), position=0.1
+        )
         cycles = run(controller, plant, 1500, first=1, force=-20.0)
         last = cycles[-1]
         assert last.estimated_disturbance == pytest.approx(20.0, rel=0.02)
         if compensate:
             assert last.current_disturbance_compensation == pytest.approx(
-                last.estimated_disturbance / config.force_constant)
+                last.estimated_disturbance / config.force_constant
+            )
             assert last.integral_error == pytest.approx(0.0, abs=1e-9)
         else:
             assert last.current_disturbance_compensation == 0.0
         assert last.current_command == pytest.approx(20.0 / config.force_constant, rel=0.02)
         assert last.current_command == pytest.approx(
-            last.current_feedforward_acceleration + last.current_feedforward_friction
-            + last.current_feedforward_cogging + last.current_feedback, abs=1e-12)
+            last.current_feedforward_acceleration
+            + last.current_feedforward_friction
+            + last.current_feedforward_cogging
+            + last.current_feedback,
+            abs=1e-12,
+        )
 
 
-@pytest.mark.parametrize('estimator', ['luenberger', 'dual_observer', 'integral_observer',
-                                       'raw_difference', 'filtered_difference'])
+@pytest.mark.parametrize(
+    'estimator',
+    ['luenberger', 'dual_observer', 'integral_observer', 'raw_difference', 'filtered_difference'],
+)
 def test_every_estimator_runs_a_move_with_every_term_filled(estimator):
     """Each estimator (with cogging feedforward) runs a 10 mm move to standstill; every
     field of every cycle is finite (but the current monitor: not wired here, NaN)."""
-    config = dataclasses.replace(DEFAULT, velocity_estimator=estimator,
-                                 feedforward_cogging=True)
+    config = dataclasses.replace(DEFAULT, velocity_estimator=estimator, feedforward_cogging=True)
     controller, plant = running(config, position=0.1)
     assert controller.submit(move(0.11)).accepted
     cycles = run(controller, plant, 1200, first=1)
@@ -762,20 +842,29 @@ def test_sample_period_210_us_recomputes_the_gains():
     h, m, kf = 210e-6, config.mass, config.force_constant
     p1, p2, p3 = (math.exp(2 * math.pi * p * h) for p in config.controller_poles_hz)
     s1, s2, s3 = p1 + p2 + p3, p1 * p2 + p2 * p3 + p1 * p3, p1 * p2 * p3
-    expected = (m * (2 + s3 - s1) / (h * h * kf),
-                -m * (-11 + 2 * s3 + 2 * s1 + s2) / (6 * h * kf),
-                m * (-1 + s3 + s1 - s2) / (h ** 3 * kf))
+    expected = (
+        m * (2 + s3 - s1) / (h * h * kf),
+        -m * (-11 + 2 * s3 + 2 * s1 + s2) / (6 * h * kf),
+        m * (-1 + s3 + s1 - s2) / (h**3 * kf),
+    )
     gains = ServoController(config).gains
     np.testing.assert_allclose(gains, expected, rtol=1e-9)
     assert gains[2] != pytest.approx(ServoController(DEFAULT).gains[2], rel=0.1)
 
 
-@pytest.mark.parametrize('changes, name', [
-    ({'velocity_estimator': 'integral_observer', 'integral_observer_gains': (1.0, 100.0)},
-     'integral_observer_gains'),
-    ({'velocity_estimator': 'dual_observer', 'disturbance_observer_cutoff': 400.0},
-     'disturbance_observer_cutoff'),
-])
+@pytest.mark.parametrize(
+    'changes, name',
+    [
+        (
+            {'velocity_estimator': 'integral_observer', 'integral_observer_gains': (1.0, 100.0)},
+            'integral_observer_gains',
+        ),
+        (
+            {'velocity_estimator': 'dual_observer', 'disturbance_observer_cutoff': 400.0},
+            'disturbance_observer_cutoff',
+        ),
+    ],
+)
 def test_unstable_estimator_is_a_parameter_error(changes, name):
     """An estimator whose error dynamics diverge is refused, naming the parameter."""
     with pytest.raises(ParameterError, match=f"parameter '{name}'.*unstable"):
@@ -785,8 +874,10 @@ def test_unstable_estimator_is_a_parameter_error(changes, name):
 def test_pole_placement_failure_is_a_parameter_error(monkeypatch):
     """A ValueError of the pole placement reaches the caller as a ParameterError naming
     controller_poles_hz (the node turns it into a one-line configuration error)."""
+
     def unreachable(*_args):
         raise ValueError('the model is not reachable: its poles cannot be placed')
+
     monkeypatch.setattr(servo_core, 'state_feedback_gains', unreachable)
     with pytest.raises(ParameterError, match="'controller_poles_hz'.*not reachable"):
         ServoController(DEFAULT)
@@ -808,8 +899,12 @@ def test_describe_reports_the_active_configuration_and_faults():
     assert values['fault'] == 'none' and values['faults_since_start'] == 0
     controller.update(1, 0, encoder_ok=False)
     values = controller.describe()
-    assert (values['fault'], values['last_fault'], values['last_fault_step'],
-            values['faults_since_start']) == ('encoder', 'encoder', 1, 1)
+    assert (
+        values['fault'],
+        values['last_fault'],
+        values['last_fault_step'],
+        values['faults_since_start'],
+    ) == ('encoder', 'encoder', 1, 1)
 
 
 @pytest.mark.parametrize('distance', [1e-6, 1e-3, 0.01, 0.1, 1.1])
@@ -819,7 +914,7 @@ def test_move_lasts_the_time_optimal_duration_to_within_one_period(distance):
     v, a, j = DEFAULT.max_velocity, DEFAULT.max_acceleration, DEFAULT.max_jerk
     if distance >= v * (v / a + a / j):
         optimal = distance / v + v / a + a / j
-    elif distance >= 2.0 * a ** 3 / j ** 2:
+    elif distance >= 2.0 * a**3 / j**2:
         optimal = a / j + math.sqrt((a / j) ** 2 + 4.0 * distance / a)
     else:
         optimal = 4.0 * (distance / (2.0 * j)) ** (1.0 / 3.0)

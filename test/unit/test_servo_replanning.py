@@ -16,24 +16,33 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, RuckigError, Trajectory
 
-from ywagon_servo.planner import (InfeasibleMove, JerkProfile, KinematicState, MotionLimits,
-                                  Segment, cat_ear, constant_velocity, rest_to_rest, stop,
-                                  to_rest)
+from ywagon_servo.planner import (
+    InfeasibleMove,
+    JerkProfile,
+    KinematicState,
+    MotionLimits,
+    Segment,
+    cat_ear,
+    constant_velocity,
+    rest_to_rest,
+    stop,
+    to_rest,
+)
 
 H = 420e-6
-RIG = MotionLimits(2.0, 10.0, 10.0 / 0.015)       # air Y rig (v, a, j)
-X_AXIS = MotionLimits(4.5, 35.0, 35.0 / 0.015)    # X axis, same smoothing time
+RIG = MotionLimits(2.0, 10.0, 10.0 / 0.015)  # air Y rig (v, a, j)
+X_AXIS = MotionLimits(4.5, 35.0, 35.0 / 0.015)  # X axis, same smoothing time
 REL = 1e-9
 EPS = np.finfo(float).eps
 
 
 def _log_uniform(low: float, high: float):
-    return st.floats(math.log10(low), math.log10(high)).map(
-        lambda e: min(high, max(low, 10.0 ** e)))
+    return st.floats(math.log10(low), math.log10(high)).map(lambda e: min(high, max(low, 10.0**e)))
 
 
-limits_strategy = st.builds(MotionLimits, _log_uniform(0.01, 4.5), _log_uniform(0.1, 35.0),
-                            _log_uniform(10.0, 1e5))
+limits_strategy = st.builds(
+    MotionLimits, _log_uniform(0.01, 4.5), _log_uniform(0.1, 35.0), _log_uniform(10.0, 1e5)
+)
 
 
 @st.composite
@@ -55,8 +64,11 @@ def dense_times(profile: JerkProfile, points: int = 1500) -> np.ndarray:
     """A uniform grid, every segment boundary and times just either side of each."""
     bounds = np.concatenate(([0.0], np.cumsum([s.duration for s in profile.segments])))
     tiny = 1e-9 * max(profile.duration, 1e-3)
-    return np.unique(np.concatenate((np.linspace(0.0, profile.duration, points), bounds,
-                                     bounds - tiny, bounds + tiny))).clip(0.0)
+    return np.unique(
+        np.concatenate(
+            (np.linspace(0.0, profile.duration, points), bounds, bounds - tiny, bounds + tiny)
+        )
+    ).clip(0.0)
 
 
 def sample_all(profile: JerkProfile, times) -> np.ndarray:
@@ -170,7 +182,7 @@ def test_replan_passes_a_target_too_close_to_stop_before():
     profile = to_rest(KinematicState(p, v, a), p + 1e-3, RIG)
     low, high = profile.position_range()
     assert low == pytest.approx(p)
-    assert high > p + 0.2            # stopping from 2 m/s takes 0.2 m + the jerk phases
+    assert high > p + 0.2  # stopping from 2 m/s takes 0.2 m + the jerk phases
     assert profile.final_position == p + 1e-3
     check_within_limits(sample_all(profile, dense_times(profile)), RIG)
 
@@ -179,7 +191,7 @@ def test_replan_with_lower_limits_returns_inside_them():
     """Replanned at 2 m/s and 10 m/s^2 with 1 m/s and 5 m/s^2: after the jerk-limited
     return, velocity and acceleration stay inside the new limits."""
     first = rest_to_rest(0.1, 1.2, RIG)
-    p, v, a, _ = first.sample(0.15)   # accelerating at the limit
+    p, v, a, _ = first.sample(0.15)  # accelerating at the limit
     assert a == pytest.approx(10.0) and v > 1.0
     slow = MotionLimits(1.0, 5.0, RIG.jerk)
     profile = to_rest(KinematicState(p, v, a), 1.0, slow)
@@ -235,20 +247,22 @@ def test_constant_velocity_cruises_exactly(velocity):
     samples = sample_all(profile, times)
     cruising = (samples[:, 2] == 0.0) & (samples[:, 1] != 0.0)
     _, a_max, j_max = limits
-    ramps = velocity / a_max + a_max / j_max if velocity * j_max >= a_max ** 2 \
+    ramps = (
+        velocity / a_max + a_max / j_max
+        if velocity * j_max >= a_max**2
         else 2.0 * math.sqrt(velocity / j_max)
+    )
     assert cruising.sum() * H == pytest.approx(0.4 / velocity - ramps, abs=2 * H)
     np.testing.assert_allclose(samples[cruising, 1], velocity, rtol=1e-12)
     check_within_limits(samples, limits)
-    assert profile.duration == pytest.approx(rest_to_rest(0.3, 0.7, limits).duration,
-                                             rel=1e-12)
+    assert profile.duration == pytest.approx(rest_to_rest(0.3, 0.7, limits).duration, rel=1e-12)
 
 
 def test_constant_velocity_20_mm_per_s_covers_the_distance_at_that_speed():
     """20 mm/s over 50 mm: 2.5 s of which all but the tiny ramps at exactly 20 mm/s."""
     limits = RIG._replace(velocity=0.02)
     profile = constant_velocity(KinematicState(0.5), 0.45, limits)
-    ramp = 2.0 * math.sqrt(0.02 / RIG.jerk)          # a_max not reached
+    ramp = 2.0 * math.sqrt(0.02 / RIG.jerk)  # a_max not reached
     assert profile.duration == pytest.approx(0.05 / 0.02 + ramp, rel=1e-12)
     assert profile.sample(1.0).velocity == pytest.approx(-0.02, rel=1e-12)
 
@@ -265,7 +279,7 @@ def test_constant_velocity_from_a_moving_state():
     p, v, a, _ = first.sample(0.4)
     profile = constant_velocity(KinematicState(p, v, a), 1.2, RIG._replace(velocity=0.5))
     samples = sample_all(profile, dense_times(profile))
-    assert np.max(samples[:, 1]) == pytest.approx(v)           # only falls from v
+    assert np.max(samples[:, 1]) == pytest.approx(v)  # only falls from v
     braked = dense_times(profile) > profile.segments[0].duration
     cruise = samples[braked & (samples[:, 2] == 0.0) & (samples[:, 1] > 0.0)]
     assert len(cruise) > 100
@@ -284,8 +298,9 @@ def rest_ramp_distance(velocity: float, limits: MotionLimits) -> float:
 @st.composite
 def cat_ears(draw):
     """X-axis moves either way with a window, roomy enough to slow down and stop."""
-    limits = MotionLimits(draw(st.floats(2.0, 4.5)), draw(st.floats(10.0, 35.0)),
-                          draw(_log_uniform(500.0, 1e4)))
+    limits = MotionLimits(
+        draw(st.floats(2.0, 4.5)), draw(st.floats(10.0, 35.0)), draw(_log_uniform(500.0, 1e4))
+    )
     slow = draw(st.floats(0.5, 1.9))
     ramp = rest_ramp_distance(slow, limits)
     approach = ramp + draw(st.floats(0.0, 0.3))
@@ -344,13 +359,16 @@ def test_cat_ear_from_a_moving_state():
     check_within_limits(samples, X_AXIS)
 
 
-@pytest.mark.parametrize('window, target, message', [
-    ((0.12, 0.7), 1.2, 'cannot be at 1.8 m/s when the window begins at 0.120000 m'),
-    ((0.5, 1.19), 1.2, 'cannot stop from 1.8 m/s between the window end 1.190000 m'),
-    ((0.5, 1.3), 1.2, 'must lie between the start'),
-    ((0.5, 0.5), 1.2, 'no length'),
-    ((0.5, 0.7), 0.1, 'nothing to pass'),
-])
+@pytest.mark.parametrize(
+    'window, target, message',
+    [
+        ((0.12, 0.7), 1.2, 'cannot be at 1.8 m/s when the window begins at 0.120000 m'),
+        ((0.5, 1.19), 1.2, 'cannot stop from 1.8 m/s between the window end 1.190000 m'),
+        ((0.5, 1.3), 1.2, 'must lie between the start'),
+        ((0.5, 0.5), 1.2, 'no length'),
+        ((0.5, 0.7), 0.1, 'nothing to pass'),
+    ],
+)
 def test_cat_ear_infeasible_says_why(window, target, message):
     """A cat ear that cannot fit raises InfeasibleMove with the reason."""
     with pytest.raises(InfeasibleMove, match=message):

@@ -26,7 +26,7 @@ from ywagon_servo.estimators import make_estimator
 from ywagon_servo.servo_core import MotionState, MoveRequest, Profile, ServoController
 
 H = 420e-6
-START = 0.2                                     # m, where the wagon rests at step 0
+START = 0.2  # m, where the wagon rests at step 0
 #: The air-bearing physics and the seed's first controller: the configs' defaults (air_y.yaml
 #: adds a one-period output delay, the dual observer and cogging feedforward; the tests
 #: choose the estimator, the feedforward and the delay themselves).
@@ -59,9 +59,14 @@ class Run:
         return slice(round(first / self.period), None)
 
 
-def closed_loop(plant_config: PlantConfig, servo_config: ServoConfig, duration: float,
-                command: MoveRequest | None = None, disturbance_current: float = 0.0,
-                delay_periods: int = 0) -> Run:
+def closed_loop(
+    plant_config: PlantConfig,
+    servo_config: ServoConfig,
+    duration: float,
+    command: MoveRequest | None = None,
+    disturbance_current: float = 0.0,
+    delay_periods: int = 0,
+) -> Run:
     """Run the loop for duration (s); the command is submitted after step 0.
 
     disturbance_current (A) is added to the motor current from 0.1 s on: an external
@@ -72,10 +77,21 @@ def closed_loop(plant_config: PlantConfig, servo_config: ServoConfig, duration: 
     plant_config = dataclasses.replace(plant_config, sample_period=h)
     plant, servo = WagonPlant(plant_config), ServoController(servo_config)
     pending = [0.0] * delay_periods
-    columns: dict[str, list] = {name: [] for name in (
-        'reference_position', 'reference_velocity', 'reference_acceleration',
-        'measured_position', 'estimated_velocity', 'estimated_disturbance', 'current',
-        'state', 'true_position', 'true_velocity')}
+    columns: dict[str, list] = {
+        name: []
+        for name in (
+            'reference_position',
+            'reference_velocity',
+            'reference_acceleration',
+            'measured_position',
+            'estimated_velocity',
+            'estimated_disturbance',
+            'current',
+            'state',
+            'true_position',
+            'true_velocity',
+        )
+    }
     for k in range(round(duration / h)):
         reading = plant.latch()
         truth = plant.truth()
@@ -99,24 +115,39 @@ def closed_loop(plant_config: PlantConfig, servo_config: ServoConfig, duration: 
     return Run(**{name: np.array(values) for name, values in columns.items()}, period=h)
 
 
-def step(servo_config: ServoConfig, distance: float, delay_periods: int = 0,
-         plant_config: PlantConfig = AIR_PLANT) -> tuple[float, float, Run]:
+def step(
+    servo_config: ServoConfig,
+    distance: float,
+    delay_periods: int = 0,
+    plant_config: PlantConfig = AIR_PLANT,
+) -> tuple[float, float, Run]:
     """Undershoot and overshoot (um) after the reference of a step ends (Sec. 6.1)."""
-    run = closed_loop(plant_config, servo_config, 0.45,
-                      MoveRequest(1, int(Profile.POINT_TO_POINT), START + distance,
-                                  start_step=round(0.02 / servo_config.sample_period)),
-                      delay_periods=delay_periods)
-    ended = np.flatnonzero((run.state != int(MotionState.MOVING))
-                           & (np.arange(run.state.size) > round(0.02 / run.period)))[0]
+    run = closed_loop(
+        plant_config,
+        servo_config,
+        0.45,
+        MoveRequest(
+            1,
+            int(Profile.POINT_TO_POINT),
+            START + distance,
+            start_step=round(0.02 / servo_config.sample_period),
+        ),
+        delay_periods=delay_periods,
+    )
+    ended = np.flatnonzero(
+        (run.state != int(MotionState.MOVING))
+        & (np.arange(run.state.size) > round(0.02 / run.period))
+    )[0]
     after = math.copysign(1.0, distance) * (run.measured_position[ended:] - START - distance)
     return max(0.0, -after.min()) * 1e6, max(0.0, after.max()) * 1e6, run
 
 
 def cruise(run: Run, velocity: float, skip: float = 0.1) -> np.ndarray:
     """Indices where the reference cruises at velocity, after skip (s) of cruising."""
-    indices = np.flatnonzero((run.reference_acceleration == 0.0)
-                             & (np.abs(run.reference_velocity - velocity) < 1e-9))
-    return indices[round(skip / run.period):]
+    indices = np.flatnonzero(
+        (run.reference_acceleration == 0.0) & (np.abs(run.reference_velocity - velocity) < 1e-9)
+    )
+    return indices[round(skip / run.period) :]
 
 
 def rms(values: np.ndarray) -> float:
@@ -133,8 +164,9 @@ def test_raw_velocity_removes_the_observer_undershoot():
     current spread at standstill 0.016 A vs 0.098 A."""
     wrong_kf = dataclasses.replace(AIR_SERVO, force_constant=38.3 * math.sqrt(2.0))
     under_observer, _, observer_run = step(wrong_kf, 0.01)
-    under_raw, _, raw_run = step(dataclasses.replace(wrong_kf,
-                                                     velocity_estimator='raw_difference'), 0.01)
+    under_raw, _, raw_run = step(
+        dataclasses.replace(wrong_kf, velocity_estimator='raw_difference'), 0.01
+    )
     assert under_observer > 20.0
     assert under_raw < under_observer / 3.0
     standstill = observer_run.window(0.35)
@@ -147,10 +179,10 @@ def test_filtered_velocity_settles_without_the_undershoot_and_quieter_than_raw()
     current spread at standstill 0.048 A vs 0.098 A raw."""
     wrong_kf = dataclasses.replace(AIR_SERVO, force_constant=38.3 * math.sqrt(2.0))
     under_observer, _, _ = step(wrong_kf, 0.01)
-    under, over, run = step(dataclasses.replace(
-        wrong_kf, velocity_estimator='filtered_difference'), 0.01)
-    _, _, raw_run = step(dataclasses.replace(wrong_kf, velocity_estimator='raw_difference'),
-                         0.01)
+    under, over, run = step(
+        dataclasses.replace(wrong_kf, velocity_estimator='filtered_difference'), 0.01
+    )
+    _, _, raw_run = step(dataclasses.replace(wrong_kf, velocity_estimator='raw_difference'), 0.01)
     assert under < under_observer / 3.0 and over < 10.0
     standstill = run.window(0.35)
     assert np.std(run.current[standstill]) < 0.7 * np.std(raw_run.current[standstill])
@@ -163,20 +195,22 @@ def test_dual_observer_removes_the_velocity_bias_of_a_wrong_friction():
     the dual observer's is not, and it estimates the excess as a -12 N disturbance.
     Measured: bias -1.01 vs +0.01 mm/s; RMS position error 0.65 vs 0.35 um (thesis: 0.59
     vs 0.47 um)."""
-    too_high = dataclasses.replace(BALL_SERVO, friction_coulomb_positive=40.0,
-                                   friction_coulomb_negative=40.0)
+    too_high = dataclasses.replace(
+        BALL_SERVO, friction_coulomb_positive=40.0, friction_coulomb_negative=40.0
+    )
     command = MoveRequest(1, int(Profile.CONSTANT_VELOCITY), 0.8, cruise_velocity=0.3)
     results = {}
     for estimator in ('luenberger', 'dual_observer'):
-        run = closed_loop(BALL_PLANT, dataclasses.replace(too_high,
-                                                          velocity_estimator=estimator),
-                          2.2, command)
+        run = closed_loop(
+            BALL_PLANT, dataclasses.replace(too_high, velocity_estimator=estimator), 2.2, command
+        )
         steady = cruise(run, 0.3)
         assert steady.size * H > 1.5
         results[estimator] = (
             np.mean(run.estimated_velocity[steady] - run.true_velocity[steady]),
             rms(run.reference_position[steady] - run.measured_position[steady]),
-            np.mean(run.estimated_disturbance[steady]))
+            np.mean(run.estimated_disturbance[steady]),
+        )
     bias_state, error_state, _ = results['luenberger']
     bias_dual, error_dual, disturbance = results['dual_observer']
     assert bias_state < -0.5e-3
@@ -193,9 +227,9 @@ def test_cogging_feedforward_lowers_the_tracking_error_at_half_a_metre_per_secon
     command = MoveRequest(1, int(Profile.CONSTANT_VELOCITY), 1.25, cruise_velocity=0.5)
     errors = {}
     for cogging in (False, True):
-        run = closed_loop(AIR_PLANT, dataclasses.replace(AIR_SERVO,
-                                                         feedforward_cogging=cogging),
-                          2.7, command)
+        run = closed_loop(
+            AIR_PLANT, dataclasses.replace(AIR_SERVO, feedforward_cogging=cogging), 2.7, command
+        )
         steady = cruise(run, 0.5)
         assert steady.size * H > 1.5
         error = run.reference_position[steady] - run.measured_position[steady]
@@ -211,9 +245,12 @@ def test_integral_observer_lowers_the_standstill_error():
     thesis 0.69 vs 0.37 um."""
     errors = {}
     for estimator in ('luenberger', 'integral_observer'):
-        run = closed_loop(AIR_PLANT, dataclasses.replace(AIR_SERVO,
-                                                         velocity_estimator=estimator),
-                          1.6, disturbance_current=5.0 / 38.3)
+        run = closed_loop(
+            AIR_PLANT,
+            dataclasses.replace(AIR_SERVO, velocity_estimator=estimator),
+            1.6,
+            disturbance_current=5.0 / 38.3,
+        )
         still = run.window(0.2)
         errors[estimator] = rms(run.reference_position[still] - run.measured_position[still])
     assert errors['integral_observer'] < 0.6 * errors['luenberger']
@@ -276,11 +313,17 @@ def test_cat_ear_keeps_the_wagon_within_the_camera_tolerance():
     velocity stays within 1.8 +- 0.1 m/s over the window.  Measured: within 7.4 mm/s, RMS
     2.2 mm/s (Table 6.1, air rig at a constant 1.8 m/s: 6 and 1.4 mm/s)."""
     plant = dataclasses.replace(AIR_PLANT, mass=20.0, initial_position=0.1)
-    servo = dataclasses.replace(AIR_SERVO, mass=20.0, max_velocity=4.5, max_acceleration=35.0,
-                                max_jerk=35.0 / 0.015)
-    run = closed_loop(plant, servo, 0.8, MoveRequest(
-        1, int(Profile.CAT_EAR), 1.2, cruise_velocity=1.8, window_start=0.5,
-        window_end=0.7))
+    servo = dataclasses.replace(
+        AIR_SERVO, mass=20.0, max_velocity=4.5, max_acceleration=35.0, max_jerk=35.0 / 0.015
+    )
+    run = closed_loop(
+        plant,
+        servo,
+        0.8,
+        MoveRequest(
+            1, int(Profile.CAT_EAR), 1.2, cruise_velocity=1.8, window_start=0.5, window_end=0.7
+        ),
+    )
     over_camera = (run.true_position >= 0.5) & (run.true_position <= 0.7)
     assert over_camera.sum() * H > 0.1
     assert np.max(np.abs(run.true_velocity[over_camera] - 1.8)) < 0.1
@@ -291,8 +334,12 @@ def test_cat_ear_keeps_the_wagon_within_the_camera_tolerance():
 def test_constant_velocity_at_20_mm_per_s_on_the_rig():
     """Sec. 2.5.2: 20 mm/s, fewer than 17 encoder counts per period.  Measured on the air
     rig: true velocity error RMS 0.023 mm/s, mean 1e-4 mm/s; position error RMS 0.22 um."""
-    run = closed_loop(AIR_PLANT, AIR_SERVO, 2.8, MoveRequest(
-        1, int(Profile.CONSTANT_VELOCITY), START + 0.05, cruise_velocity=0.02))
+    run = closed_loop(
+        AIR_PLANT,
+        AIR_SERVO,
+        2.8,
+        MoveRequest(1, int(Profile.CONSTANT_VELOCITY), START + 0.05, cruise_velocity=0.02),
+    )
     steady = cruise(run, 0.02)
     assert steady.size * H > 2.0
     velocity_error = run.true_velocity[steady] - 0.02

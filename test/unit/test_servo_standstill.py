@@ -20,12 +20,22 @@ from ywagon_servo.servo_core import MotionState, ServoController, blend_poles
 
 H = 210e-6
 KALMAN = dataclasses.replace(
-    ServoConfig(), sample_period=H, velocity_estimator='kalman', output_delay_periods=1,
-    controller_poles_hz=(-80.0, -60.0, -45.0), kalman_force_noise=0.5,
-    kalman_disturbance_noise=5.0, feedforward_friction=False)
+    ServoConfig(),
+    sample_period=H,
+    velocity_estimator='kalman',
+    output_delay_periods=1,
+    controller_poles_hz=(-80.0, -60.0, -45.0),
+    kalman_force_noise=0.5,
+    kalman_disturbance_noise=5.0,
+    feedforward_friction=False,
+)
 SCHEDULED = dataclasses.replace(
-    KALMAN, standstill_poles_hz=(-20.0, -15.0, -12.0), standstill_delay=0.02,
-    standstill_blend_time=0.03, standstill_kalman_disturbance_noise=0.5)
+    KALMAN,
+    standstill_poles_hz=(-20.0, -15.0, -12.0),
+    standstill_delay=0.02,
+    standstill_blend_time=0.03,
+    standstill_kalman_disturbance_noise=0.5,
+)
 FORCE = -6.0  # N, held by the loop (integral and disturbance estimate)
 
 
@@ -36,11 +46,14 @@ def test_family_poles_are_geometric_and_gains_placed():
     assert poles[-1] == pytest.approx(sorted(SCHEDULED.standstill_poles_hz))
     middle = poles[(BLEND_POINTS - 1) // 2]
     a = ((BLEND_POINTS - 1) // 2) / (BLEND_POINTS - 1)
-    assert middle[0] == pytest.approx(-(80.0 ** (1 - a)) * 20.0 ** a)
+    assert middle[0] == pytest.approx(-(80.0 ** (1 - a)) * 20.0**a)
     controller = ServoController(SCHEDULED)
     for index in (0, 7, BLEND_POINTS - 1):
-        np.testing.assert_allclose(controller._gain_table[index], state_feedback_gains(
-            poles[index], H, SCHEDULED.force_constant, SCHEDULED.mass), rtol=1e-12)
+        np.testing.assert_allclose(
+            controller._gain_table[index],
+            state_feedback_gains(poles[index], H, SCHEDULED.force_constant, SCHEDULED.mass),
+            rtol=1e-12,
+        )
 
 
 def _hold_then_move(config: ServoConfig):
@@ -51,6 +64,7 @@ def _hold_then_move(config: ServoConfig):
 
     def note(_k):
         gains.append(controller.gains)
+
     cycles += run(controller, plant, 900, first=1, force=FORCE, on_step=note)
     assert controller.submit(move(0.1001), 900).accepted
     cycles += run(controller, plant, 300, first=901, force=FORCE, on_step=note)
@@ -60,8 +74,9 @@ def _hold_then_move(config: ServoConfig):
 def test_walks_to_the_standstill_set_in_position_and_back_at_a_move():
     controller, cycles, gains = _hold_then_move(SCHEDULED)
     moving = ServoController(KALMAN).gains
-    still = state_feedback_gains(SCHEDULED.standstill_poles_hz, H, SCHEDULED.force_constant,
-                                 SCHEDULED.mass)
+    still = state_feedback_gains(
+        SCHEDULED.standstill_poles_hz, H, SCHEDULED.force_constant, SCHEDULED.mass
+    )
     delay = round(SCHEDULED.standstill_delay / H)
     blend = round(SCHEDULED.standstill_blend_time / H)
     # the gains note() saw before step k+1's update: those step k used
@@ -79,7 +94,7 @@ def test_the_change_keeps_the_integral_current():
     controller._integral = 2.0e-7
     before = controller.gains[2] * controller._integral
     controller._state = MotionState.STANDSTILL
-    controller._standstill_steps = 10 ** 6  # long in position: the last point next
+    controller._standstill_steps = 10**6  # long in position: the last point next
     controller._schedule(True)
     assert controller._schedule_index == BLEND_POINTS - 1
     assert controller.gains[2] * controller._integral == pytest.approx(before, rel=1e-12)
@@ -91,14 +106,17 @@ def test_holds_the_force_across_the_walk_without_a_bump():
     _, cycles, gains = _hold_then_move(SCHEDULED)
     current = np.array([c.current_command for c in cycles[:900]])
     position = np.array([c.measured_position for c in cycles[:900]])
-    assert np.mean(current[500:900]) == pytest.approx(-FORCE / SCHEDULED.force_constant,
-                                                      rel=0.02)
+    assert np.mean(current[500:900]) == pytest.approx(-FORCE / SCHEDULED.force_constant, rel=0.02)
     assert np.max(np.abs(position[200:900] - 0.1)) <= 1.0e-6 + 1e-12
 
 
 def test_without_the_option_nothing_changes():
-    a, b = ServoController(KALMAN), ServoController(dataclasses.replace(
-        KALMAN, standstill_delay=0.5, standstill_blend_time=0.2))
+    a, b = (
+        ServoController(KALMAN),
+        ServoController(
+            dataclasses.replace(KALMAN, standstill_delay=0.5, standstill_blend_time=0.2)
+        ),
+    )
     plants = [DoubleIntegrator(KALMAN, position=0.1) for _ in range(2)]
     first = run(a, plants[0], 400, force=FORCE)
     second = run(b, plants[1], 400, force=FORCE)

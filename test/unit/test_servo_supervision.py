@@ -24,19 +24,28 @@ FAULT_AT = 0.25  # s: the wagon cruises at 2 m/s in the scenario below
 
 def fault_run(fault: str, rig=AIR):
     """A 1 m move on the rig with the fault injected at FAULT_AT (at full speed)."""
-    scenario = parse_scenario({'name': fault, 'start_time': 0.05, 'observe': 0.1,
-                               'moves': [{'by': 1.0, 'hold': 0.2}],
-                               'faults': [{'at': FAULT_AT, 'fault': fault}]})
+    scenario = parse_scenario(
+        {
+            'name': fault,
+            'start_time': 0.05,
+            'observe': 0.1,
+            'moves': [{'by': 1.0, 'hold': 0.2}],
+            'faults': [{'at': FAULT_AT, 'fault': fault}],
+        }
+    )
     run = simulate(rig, scenario, keep_records=True)
     injected = round(FAULT_AT / PERIOD)
     return run, injected
 
 
-@pytest.mark.parametrize('fault, latched, latency', [
-    ('encoder_signal_lost', Fault.ENCODER, 0),   # the sample itself says so
-    ('encoder_frozen', Fault.ENCODER, 1),        # the reference moves 0.84 mm a period
-    ('amplifier_disabled', Fault.AMPLIFIER, 1),  # ready line low, amplifier_fault_periods 2
-])
+@pytest.mark.parametrize(
+    'fault, latched, latency',
+    [
+        ('encoder_signal_lost', Fault.ENCODER, 0),  # the sample itself says so
+        ('encoder_frozen', Fault.ENCODER, 1),  # the reference moves 0.84 mm a period
+        ('amplifier_disabled', Fault.AMPLIFIER, 1),  # ready line low, amplifier_fault_periods 2
+    ],
+)
 def test_an_injected_fault_latches_its_own_fault_within_its_latency(fault, latched, latency):
     """Each input fault is named for what it is, not a following error, within its
     latency; the output is off from then on, and the plant's truth shows no current
@@ -46,10 +55,11 @@ def test_an_injected_fault_latches_its_own_fault_within_its_latency(fault, latch
     assert detected == injected + latency
     cycle = run.servo_records[detected]
     assert cycle.fault is latched and not cycle.amplifier_enable
-    assert all(c.current_command == 0.0 and not c.amplifier_enable
-               for c in run.servo_records[detected:])
+    assert all(
+        c.current_command == 0.0 and not c.amplifier_enable for c in run.servo_records[detected:]
+    )
     delay = AIR.plant.output_delay_periods
-    truths = run.truth_records[detected + 1 + delay:]
+    truths = run.truth_records[detected + 1 + delay :]
     assert truths and all(t.current == 0.0 for t in truths)
 
 
@@ -69,8 +79,9 @@ def test_a_counter_frozen_at_standstill_is_caught_when_the_current_pushes():
     config = dataclasses.replace(NO_FRICTION, encoder_frozen_time=0.02)
     controller, plant = running(config, position=0.1)
     frozen = plant.ticks() + 2
-    threshold = 1.5 * (config.static_friction + sum(config.cogging_amplitudes)) \
-        / config.force_constant
+    threshold = (
+        1.5 * (config.static_friction + sum(config.cogging_amplitudes)) / config.force_constant
+    )
     pushing, fault_step = [], None
     for k in range(1, 4000):
         cycle = controller.update(k, frozen)
@@ -79,8 +90,7 @@ def test_a_counter_frozen_at_standstill_is_caught_when_the_current_pushes():
         if cycle.fault is not Fault.NONE:
             fault_step = k
             break
-    assert fault_step is not None and controller.fault_message.startswith(
-        'encoder counter frozen')
+    assert fault_step is not None and controller.fault_message.startswith('encoder counter frozen')
     frozen_steps = math.ceil(config.encoder_frozen_time / config.sample_period)
     assert fault_step == pushing[0] + frozen_steps
 
@@ -122,8 +132,9 @@ def test_a_gap_in_the_steps_coasts_the_estimator_and_a_long_one_is_an_encoder_fa
     """Missed samples (wall clock): the observer predicts through them with the current
     held, exactly as its model says; a gap of encoder_timeout latches ENCODER."""
     controller, plant = running(DEFAULT, position=0.1)
-    observer = LuenbergerObserver(DEFAULT.sample_period, DEFAULT.force_constant, DEFAULT.mass,
-                                  DEFAULT.observer_poles_hz)
+    observer = LuenbergerObserver(
+        DEFAULT.sample_period, DEFAULT.force_constant, DEFAULT.mass, DEFAULT.observer_poles_hz
+    )
     controller.update(1, plant.ticks())
     assert controller.missed_periods == 0
     cycle = controller.update(5, plant.ticks())
@@ -134,9 +145,13 @@ def test_a_gap_in_the_steps_coasts_the_estimator_and_a_long_one_is_an_encoder_fa
     # the coasting itself: x^ = Phi x^ + Gamma u, periods times
     observer.reset(0.1, 0.2)
     expected = observer.estimate(0.0)
-    h, g1, g2 = DEFAULT.sample_period, *(DEFAULT.force_constant / DEFAULT.mass
-                                         * q for q in (DEFAULT.sample_period ** 2 / 2,
-                                                       DEFAULT.sample_period))
+    h, g1, g2 = (
+        DEFAULT.sample_period,
+        *(
+            DEFAULT.force_constant / DEFAULT.mass * q
+            for q in (DEFAULT.sample_period**2 / 2, DEFAULT.sample_period)
+        ),
+    )
     position, velocity = expected.position, expected.velocity
     for _ in range(7):
         position, velocity = position + h * velocity + g1 * 1.5, velocity + g2 * 1.5
@@ -162,8 +177,9 @@ def test_with_one_period_of_output_delay_the_estimator_is_fed_the_current_of_its
     config = dataclasses.replace(DEFAULT, output_delay_periods=1, velocity_estimator='luenberger')
     controller, plant = running(config, position=0.1)
     assert controller.submit(move(0.2)).accepted
-    observer = LuenbergerObserver(config.sample_period, config.force_constant, config.mass,
-                                  config.observer_poles_hz)
+    observer = LuenbergerObserver(
+        config.sample_period, config.force_constant, config.mass, config.observer_poles_hz
+    )
     cycles = []
     for k in range(1, 200):
         cycles.append(controller.update(k, plant.ticks()))
@@ -171,19 +187,36 @@ def test_with_one_period_of_output_delay_the_estimator_is_fed_the_current_of_its
     # replay the observer on the records: its input at k is the model current of k-1
     observer.reset(cycles[0].estimated_position, cycles[0].estimated_velocity)
     for previous, cycle, following in zip(cycles, cycles[1:], cycles[2:]):
-        model_current = (previous.current_command - previous.current_feedforward_friction
-                         - previous.current_feedforward_cogging)
+        model_current = (
+            previous.current_command
+            - previous.current_feedforward_friction
+            - previous.current_feedforward_cogging
+        )
         observer.advance(cycle.measured_position, model_current)
-        assert observer.estimate(0.0).velocity == pytest.approx(following.estimated_velocity,
-                                                                rel=1e-12, abs=1e-15)
+        assert observer.estimate(0.0).velocity == pytest.approx(
+            following.estimated_velocity, rel=1e-12, abs=1e-15
+        )
 
 
-@pytest.mark.parametrize('request_, reason, words', [
-    (move(0.2, move_id=1), Reason.DUPLICATE_ID, 'move_id 1 is already'),
-    (move(0.5, move_id=2, max_velocity=1e-9), Reason.INFEASIBLE, 'max_move_duration'),
-    (move(0.5, move_id=3, profile=Profile.CAT_EAR, cruise_velocity=0.5, window_start=0.4,
-          window_end=0.3), Reason.INFEASIBLE, 'must come before'),
-])
+@pytest.mark.parametrize(
+    'request_, reason, words',
+    [
+        (move(0.2, move_id=1), Reason.DUPLICATE_ID, 'move_id 1 is already'),
+        (move(0.5, move_id=2, max_velocity=1e-9), Reason.INFEASIBLE, 'max_move_duration'),
+        (
+            move(
+                0.5,
+                move_id=3,
+                profile=Profile.CAT_EAR,
+                cruise_velocity=0.5,
+                window_start=0.4,
+                window_end=0.3,
+            ),
+            Reason.INFEASIBLE,
+            'must come before',
+        ),
+    ],
+)
 def test_commands_the_servo_refuses(request_, reason, words):
     """A duplicate id of a queued move, limits that make a move last longer than
     max_move_duration, a cat-ear window given backwards: refused, with the reason."""

@@ -25,8 +25,9 @@ def test_products_and_solve_match_numpy(size):
         np.testing.assert_allclose(small_matrix.matmul(a, b), a @ b, rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(small_matrix.matvec(a, x), a @ x, rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(small_matrix.vecmat(x, a), x @ a, rtol=1e-13, atol=1e-13)
-        np.testing.assert_allclose(small_matrix.solve(a, x), np.linalg.solve(a, x),
-                                   rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(
+            small_matrix.solve(a, x), np.linalg.solve(a, x), rtol=1e-9, atol=1e-12
+        )
 
 
 def test_solve_rejects_a_singular_matrix():
@@ -47,8 +48,12 @@ def test_expm_matches_scipy(scale):
     """The exponential equals scipy's Pade result to 1e-13 relative, also for large norms."""
     for a in random_matrices(20, 4):
         expected = scipy_expm(a * scale)
-        np.testing.assert_allclose(small_matrix.expm(a * scale), expected, rtol=1e-11,
-                                   atol=1e-13 * np.max(np.abs(expected)))
+        np.testing.assert_allclose(
+            small_matrix.expm(a * scale),
+            expected,
+            rtol=1e-11,
+            atol=1e-13 * np.max(np.abs(expected)),
+        )
 
 
 def test_expm_of_a_nilpotent_matrix_is_exact():
@@ -60,15 +65,17 @@ def test_expm_of_a_nilpotent_matrix_is_exact():
 def test_characteristic_polynomial_matches_numpy(size):
     """Faddeev-LeVerrier gives numpy.poly's coefficients."""
     for a in random_matrices(20, size):
-        np.testing.assert_allclose(small_matrix.characteristic_polynomial(a), np.poly(a),
-                                   rtol=1e-9, atol=1e-11)
+        np.testing.assert_allclose(
+            small_matrix.characteristic_polynomial(a), np.poly(a), rtol=1e-9, atol=1e-11
+        )
 
 
 def test_polynomial_from_roots_matches_numpy():
     """prod (z - r) for real roots, highest power first."""
     roots = [0.9, 0.8, -0.3]
-    np.testing.assert_allclose(small_matrix.polynomial_from_roots(roots), np.poly(roots),
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        small_matrix.polynomial_from_roots(roots), np.poly(roots), rtol=1e-15
+    )
 
 
 @given(st.lists(st.floats(-1.5, 1.5), min_size=1, max_size=4))

@@ -20,14 +20,16 @@ setup(
     maintainer_email='ywagon@example.com',
     description='TPSys host: scenarios, metrics, recorder, in-process loop, orchestrator.',
     license='Apache-2.0',
-    entry_points={'console_scripts': [
-        'host = tpsys_host.host_node:main',
-        'recorder = tpsys_host.recorder_node:main',
-        'orchestrate = tpsys_host.orchestrator:main',
-        'simulate = tpsys_host.simulation:main',
-        'bag = tpsys_host.bag_tool:main',
-        'fit = tpsys_host.calibration:main',
-        'report = tpsys_host.report:main',
-        'identify = tpsys_host.identify_tool:main',
-    ]},
+    entry_points={
+        'console_scripts': [
+            'host = tpsys_host.host_node:main',
+            'recorder = tpsys_host.recorder_node:main',
+            'orchestrate = tpsys_host.orchestrator:main',
+            'simulate = tpsys_host.simulation:main',
+            'bag = tpsys_host.bag_tool:main',
+            'fit = tpsys_host.calibration:main',
+            'report = tpsys_host.report:main',
+            'identify = tpsys_host.identify_tool:main',
+        ]
+    },
 )

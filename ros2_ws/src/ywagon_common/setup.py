@@ -16,6 +16,6 @@ setup(
     maintainer='ywagon emulator developers',
     maintainer_email='ywagon@example.com',
     description='Shared parameter specifications, time base and node runtime of the '
-                'ywagon emulator.',
+    'ywagon emulator.',
     license='Apache-2.0',
 )

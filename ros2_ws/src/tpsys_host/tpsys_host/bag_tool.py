@@ -28,15 +28,27 @@ from typing import Any
 import numpy as np
 import yaml
 
-from tpsys_host.bags import RECORD_DEFAULTS, BagError, Recording, StepCheck, check_steps, \
-    message_fields
+from tpsys_host.bags import (
+    RECORD_DEFAULTS,
+    BagError,
+    Recording,
+    StepCheck,
+    check_steps,
+    message_fields,
+)
 from tpsys_host.metrics import format_table
 from tpsys_host.scenario import ScenarioError, ScenarioResult, ScenarioRunner, parse_scenario
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND
 
 #: Topics whose messages carry one step index (per-cycle) or an array of them (batch).
-STEP_TOPICS = ('servo_state', 'plant_truth', 'encoder', 'current_reference',
-               'servo_state_batch', 'plant_truth_batch')
+STEP_TOPICS = (
+    'servo_state',
+    'plant_truth',
+    'encoder',
+    'current_reference',
+    'servo_state_batch',
+    'plant_truth_batch',
+)
 
 
 def step_check(recording: Recording, topic: str) -> StepCheck | None:
@@ -55,8 +67,9 @@ def _describe_steps(check: StepCheck) -> str:
     if check.complete:
         return text + ', complete'
     if check.gaps:
-        shown = ', '.join(f'{first}' if first == last else f'{first}-{last}'
-                          for first, last in check.gaps[:5])
+        shown = ', '.join(
+            f'{first}' if first == last else f'{first}-{last}' for first, last in check.gaps[:5]
+        )
         more = f' (+{len(check.gaps) - 5} more)' if len(check.gaps) > 5 else ''
         text += f', {check.missing} missing in {len(check.gaps)} gaps: {shown}{more}'
     if check.duplicates:
@@ -70,18 +83,23 @@ def info_text(recording: Recording) -> str:
     if recording.finalised:
         state = 'finalised'
     else:
-        state = ('NOT finalised: the recorder did not close it (killed?); the messages of '
-                 'every chunk written before are readable')
+        state = (
+            'NOT finalised: the recorder did not close it (killed?); the messages of '
+            'every chunk written before are readable'
+        )
     meta = recording.run_metadata
-    lines = [f'bag       {recording.directory}',
-             f'file      {recording.path.name} (MCAP, {recording.path.stat().st_size} bytes), '
-             f'{state}',
-             f'duration  {recording.duration:.6f} s, {messages} messages']
+    lines = [
+        f'bag       {recording.directory}',
+        f'file      {recording.path.name} (MCAP, {recording.path.stat().st_size} bytes), '
+        f'{state}',
+        f'duration  {recording.duration:.6f} s, {messages} messages',
+    ]
     if meta:
         rig = Path(meta.get('rig_file', '')).stem or '-'
         scenario = Path(meta.get('scenario_file', '')).stem or '-'
-        lines.append(f"run       clock {meta.get('clock_mode', '?')}, rig {rig}, "
-                     f'scenario {scenario}')
+        lines.append(
+            f"run       clock {meta.get('clock_mode', '?')}, rig {rig}, " f'scenario {scenario}'
+        )
     width = max((len(name) for name in recording.topics), default=5)
     type_width = max((len(t.msgtype) for t in recording.topics.values()), default=4)
     lines.append(f"{'topic':<{width}}  {'type':<{type_width}}  {'count':>6}")
@@ -102,11 +120,14 @@ def recorded_result(recording: Recording) -> ScenarioResult:
     """
     meta = recording.run_metadata
     if 'scenario' not in meta or 'rig' not in meta:
-        raise BagError(f'{recording.directory} holds no scenario and rig file (it was not '
-                       'recorded by the orchestrator): its moves cannot be told apart')
+        raise BagError(
+            f'{recording.directory} holds no scenario and rig file (it was not '
+            'recorded by the orchestrator): its moves cannot be told apart'
+        )
     try:
-        scenario = parse_scenario(yaml.safe_load(meta['scenario']),
-                                  Path(meta.get('scenario_file', 'scenario')).stem)
+        scenario = parse_scenario(
+            yaml.safe_load(meta['scenario']), Path(meta.get('scenario_file', 'scenario')).stem
+        )
     except ScenarioError as err:
         raise BagError(f'the scenario stored in {recording.directory} is invalid: {err}') from err
     rig = yaml.safe_load(meta['rig'])
@@ -130,8 +151,9 @@ def recorded_result(recording: Recording) -> ScenarioResult:
     if status is not None:
         for _, message in recording.messages(status):
             if message.command_result == 2:  # ServoStatus.COMMAND_REJECTED
-                runner.on_command_rejected(message.command_move_id, message.command_message,
-                                           message.command_reason)
+                runner.on_command_rejected(
+                    message.command_move_id, message.command_message, message.command_reason
+                )
     return runner.result()
 
 
@@ -139,6 +161,7 @@ def recorded_result(recording: Recording) -> ScenarioResult:
 def plot(recording: Recording, output: Path) -> None:
     """Position and reference, tracking error and current against time, as a PNG."""
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
@@ -154,8 +177,12 @@ def plot(recording: Recording, output: Path) -> None:
     bottom.plot(time, servo['current_command'], label='commanded')
     try:
         truth = recording.records('truth').columns
-        bottom.plot((truth['stamp'] - servo['stamp'][0]) / NANOSECONDS_PER_SECOND,
-                    truth['current'], label='actual (plant)', alpha=0.7)
+        bottom.plot(
+            (truth['stamp'] - servo['stamp'][0]) / NANOSECONDS_PER_SECOND,
+            truth['current'],
+            label='actual (plant)',
+            alpha=0.7,
+        )
     except BagError:
         pass
     bottom.set_ylabel('current [A]')
@@ -198,13 +225,18 @@ def _rows(log_time: int, message: Any) -> Iterator[dict[str, Any]]:
     _flatten('', message, flat)
     arrays = {k: v for k, v in flat.items() if isinstance(v, np.ndarray)}
     lengths = {len(v) for v in arrays.values()}
-    base = {'time': log_time / NANOSECONDS_PER_SECOND,
-            **{k: v for k, v in flat.items() if k not in arrays}}
+    base = {
+        'time': log_time / NANOSECONDS_PER_SECOND,
+        **{k: v for k, v in flat.items() if k not in arrays},
+    }
     if len(lengths) == 1 and 'stamp' in arrays:  # a ywagon batch: a row per record
         base = {k: v for k, v in base.items() if not k.startswith('header.')}
         for index in range(lengths.pop()):
-            yield {**base, **{k: v[index].item() for k, v in arrays.items()},
-                   'time': arrays['stamp'][index].item() / NANOSECONDS_PER_SECOND}
+            yield {
+                **base,
+                **{k: v[index].item() for k, v in arrays.items()},
+                'time': arrays['stamp'][index].item() / NANOSECONDS_PER_SECOND,
+            }
     else:
         yield {**base, **{k: json.dumps(v.tolist()) for k, v in arrays.items()}}
 
@@ -233,9 +265,14 @@ def export(recording: Recording, directory: Path) -> list[Path]:
 def diff_text(old: ScenarioResult, new: ScenarioResult) -> str:
     """The main metrics of two runs of a scenario, move by move, and what changed."""
     lines = [f"{'move':>4} {'metric':<22} {'before':>12} {'after':>12}"]
-    shown = (('undershoot', 1e6, 'um'), ('overshoot', 1e6, 'um'), ('settling_time', 1e3, 'ms'),
-             ('position_error.rms', 1e6, 'um'), ('position_error.peak', 1e6, 'um'),
-             ('peak_current', 1.0, 'A'))
+    shown = (
+        ('undershoot', 1e6, 'um'),
+        ('overshoot', 1e6, 'um'),
+        ('settling_time', 1e3, 'ms'),
+        ('position_error.rms', 1e6, 'um'),
+        ('position_error.peak', 1e6, 'um'),
+        ('peak_current', 1.0, 'A'),
+    )
     changed = 0
     for before, after in zip(old.moves, new.moves):
         for name, scale, unit in shown:
@@ -247,8 +284,10 @@ def diff_text(old: ScenarioResult, new: ScenarioResult) -> str:
                 values.append(value * scale)
             same = values[0] == values[1] or (math.isnan(values[0]) and math.isnan(values[1]))
             changed += not same
-            lines.append(f'{before.move_id:>4} {name + " [" + unit + "]":<22} {values[0]:>12.3f} '
-                         f'{values[1]:>12.3f}{"" if same else "   changed"}')
+            lines.append(
+                f'{before.move_id:>4} {name + " [" + unit + "]":<22} {values[0]:>12.3f} '
+                f'{values[1]:>12.3f}{"" if same else "   changed"}'
+            )
     if len(old.moves) != len(new.moves):
         lines.append(f'moves evaluated: {len(old.moves)} before, {len(new.moves)} after')
         changed += 1
@@ -264,12 +303,19 @@ def _json_value(value: Any) -> Any:
 def _check(bags: list[Path]) -> int:
     """bag check: 0 when every bag holds, 1 when one diverges."""
     from tpsys_host.regression import check_bag
+
     failed = 0
     for bag in bags:
         divergences = check_bag(bag)
         failed += bool(divergences)
-        print(f'{bag}: ' + ('holds (servo replay, plant replay, closed loop)' if not divergences
-                            else 'DIVERGES'))
+        print(
+            f'{bag}: '
+            + (
+                'holds (servo replay, plant replay, closed loop)'
+                if not divergences
+                else 'DIVERGES'
+            )
+        )
         for divergence in divergences:
             print(f'  {divergence}')
     return 1 if failed else 0
@@ -279,12 +325,14 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run tpsys_host bag``."""
     parser = argparse.ArgumentParser(prog='bag', description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest='command', required=True)
-    for name, text in (('info', 'topics, counts, duration, step gaps'),
-                       ('metrics', "the thesis's metrics from the recording"),
-                       ('plot', 'position, tracking error and current against time'),
-                       ('export', 'one CSV per topic'),
-                       ('check', "a recorded sim-clock run against today's cores"),
-                       ('diff', 'the metrics of two recordings side by side')):
+    for name, text in (
+        ('info', 'topics, counts, duration, step gaps'),
+        ('metrics', "the thesis's metrics from the recording"),
+        ('plot', 'position, tracking error and current against time'),
+        ('export', 'one CSV per topic'),
+        ('check', "a recorded sim-clock run against today's cores"),
+        ('diff', 'the metrics of two recordings side by side'),
+    ):
         command = commands.add_parser(name, help=text)
         if name == 'check':
             command.add_argument('bags', type=Path, nargs='+', help='bag directories')
@@ -305,8 +353,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == 'check':
             return _check(args.bags)
         if args.command == 'diff':
-            print(diff_text(recorded_result(Recording(args.old)),
-                            recorded_result(Recording(args.new))))
+            print(
+                diff_text(
+                    recorded_result(Recording(args.old)), recorded_result(Recording(args.new))
+                )
+            )
             return 0
         recording = Recording(args.bag)
         if args.command == 'info':
@@ -317,8 +368,7 @@ def main(argv: list[str] | None = None) -> int:
             for error in result.errors:
                 print(f'error: {error}', file=sys.stderr)
             if args.json:
-                args.json.write_text(json.dumps(result.as_dict(), indent=2,
-                                                default=_json_value))
+                args.json.write_text(json.dumps(result.as_dict(), indent=2, default=_json_value))
         elif args.command == 'plot':
             plot(recording, args.output)
             print(f'wrote {args.output}')

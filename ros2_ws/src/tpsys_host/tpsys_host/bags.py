@@ -46,21 +46,38 @@ ROSBAG2_VERSION = 9
 RUN_METADATA = 'ywagon'
 #: What a recording holds by default: the batch logs (delivered reliably with a deep
 #: history, so they keep up in both clock modes) and the low-rate topics.
-DEFAULT_TOPICS = ('servo_state_batch', 'plant_truth_batch', 'servo_status', 'move_command',
-                  'air_pressure', 'fault_command', '/diagnostics')
+DEFAULT_TOPICS = (
+    'servo_state_batch',
+    'plant_truth_batch',
+    'servo_status',
+    'move_command',
+    'air_pressure',
+    'fault_command',
+    '/diagnostics',
+)
 #: Values of the record fields that bags recorded before a field existed do not carry.
-RECORD_DEFAULTS = {'servo': {'amplifier_enable': True, 'encoder_ticks': 0, 'encoder_ok': True,
-                             'amplifier_ready': True, 'current_monitor': float('nan'),
-                             'applied_step': -1},
-                   'truth': {'reference_late': False}}
+RECORD_DEFAULTS = {
+    'servo': {
+        'amplifier_enable': True,
+        'encoder_ticks': 0,
+        'encoder_ok': True,
+        'amplifier_ready': True,
+        'current_monitor': float('nan'),
+        'applied_step': -1,
+    },
+    'truth': {'reference_late': False},
+}
 #: The per-cycle record streams: name -> (batch topic, per-cycle topic), relative names.
-RECORD_STREAMS = {'servo': ('servo_state_batch', 'servo_state'),
-                  'truth': ('plant_truth_batch', 'plant_truth')}
+RECORD_STREAMS = {
+    'servo': ('servo_state_batch', 'servo_state'),
+    'truth': ('plant_truth_batch', 'plant_truth'),
+}
 
 
 def ywagon_msgs_directory() -> Path:
     """The installed share/ywagon_msgs/msg directory."""
     from ament_index_python.packages import get_package_share_directory
+
     return Path(get_package_share_directory('ywagon_msgs')) / 'msg'
 
 
@@ -70,8 +87,9 @@ def ywagon_typestore(msg_directory: Path | None = None) -> Typestore:
     store = get_typestore(Stores.ROS2_JAZZY)
     types: dict[str, Any] = {}
     for path in sorted(directory.glob('*.msg')):
-        types.update(get_types_from_msg(path.read_text(encoding='utf-8'),
-                                        f'ywagon_msgs/msg/{path.stem}'))
+        types.update(
+            get_types_from_msg(path.read_text(encoding='utf-8'), f'ywagon_msgs/msg/{path.stem}')
+        )
     store.register(types)
     return store
 
@@ -99,17 +117,24 @@ class BagWriter:
         Monotonic clock (s), for the chunk period.
     """
 
-    def __init__(self, directory: str | Path, store: Typestore, *,
-                 run_metadata: dict[str, str] | None = None, chunk_period: float = 0.5,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        directory: str | Path,
+        store: Typestore,
+        *,
+        run_metadata: dict[str, str] | None = None,
+        chunk_period: float = 0.5,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.directory = Path(directory)
         if self.directory.exists():
             raise BagError(f'bag directory {self.directory} already exists')
         self.directory.mkdir(parents=True)
         self.path = self.directory / f'{self.directory.name}.mcap'
         self._stream = open(self.path, 'wb')
-        self._writer = Writer(self._stream, compression=CompressionType.ZSTD,
-                              chunk_size=4 * 1024 * 1024)
+        self._writer = Writer(
+            self._stream, compression=CompressionType.ZSTD, chunk_size=4 * 1024 * 1024
+        )
         self._writer.start(profile='ros2', library='ywagon recorder')
         self._store = store
         self._run_metadata = dict(run_metadata or {})
@@ -132,20 +157,33 @@ class BagWriter:
         if msgtype not in self._schemas:
             definition, _ = self._store.generate_msgdef(msgtype, ros_version=2)
             self._schemas[msgtype] = self._writer.register_schema(
-                msgtype, 'ros2msg', definition.encode())
-        self._channels.append(self._writer.register_channel(
-            topic, 'cdr', self._schemas[msgtype],
-            {'offered_qos_profiles': offered_qos_profiles}))
-        self._topics.append({'name': topic, 'type': msgtype, 'serialization_format': 'cdr',
-                             'offered_qos_profiles': offered_qos_profiles,
-                             'type_description_hash': self._store.hash_rihs01(msgtype)})
+                msgtype, 'ros2msg', definition.encode()
+            )
+        self._channels.append(
+            self._writer.register_channel(
+                topic,
+                'cdr',
+                self._schemas[msgtype],
+                {'offered_qos_profiles': offered_qos_profiles},
+            )
+        )
+        self._topics.append(
+            {
+                'name': topic,
+                'type': msgtype,
+                'serialization_format': 'cdr',
+                'offered_qos_profiles': offered_qos_profiles,
+                'type_description_hash': self._store.hash_rihs01(msgtype),
+            }
+        )
         self._counts.append(0)
         return len(self._topics) - 1
 
     def write(self, channel: int, log_time: int, data: bytes) -> None:
         """Write one serialized (CDR) message of a channel (from add_topic) at a log time (ns)."""
-        self._writer.add_message(self._channels[channel], log_time=log_time, data=data,
-                                 publish_time=log_time)
+        self._writer.add_message(
+            self._channels[channel], log_time=log_time, data=data, publish_time=log_time
+        )
         self._counts[channel] += 1
         if self._first_time is None or log_time < self._first_time:
             self._first_time = log_time
@@ -169,25 +207,36 @@ class BagWriter:
         start = self._first_time or 0
         duration = max(0, self._last_time - start)
         information = {
-            'version': ROSBAG2_VERSION, 'storage_identifier': 'mcap',
+            'version': ROSBAG2_VERSION,
+            'storage_identifier': 'mcap',
             'relative_file_paths': [self.path.name],
             'duration': {'nanoseconds': duration},
             'starting_time': {'nanoseconds_since_epoch': start},
             'message_count': self.message_count,
-            'topics_with_message_count': [{'topic_metadata': topic, 'message_count': count}
-                                          for topic, count in zip(self._topics, self._counts)],
-            'compression_format': '', 'compression_mode': '',
-            'files': [{'path': self.path.name, 'starting_time': {'nanoseconds_since_epoch': start},
-                       'duration': {'nanoseconds': duration},
-                       'message_count': self.message_count}],
+            'topics_with_message_count': [
+                {'topic_metadata': topic, 'message_count': count}
+                for topic, count in zip(self._topics, self._counts)
+            ],
+            'compression_format': '',
+            'compression_mode': '',
+            'files': [
+                {
+                    'path': self.path.name,
+                    'starting_time': {'nanoseconds_since_epoch': start},
+                    'duration': {'nanoseconds': duration},
+                    'message_count': self.message_count,
+                }
+            ],
             'custom_data': self._run_metadata or None,
-            'ros_distro': 'jazzy'}
+            'ros_distro': 'jazzy',
+        }
         self._writer.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(information)})
         self._writer.finish()
         self._stream.close()
         temporary = self.directory / 'metadata.yaml.tmp'
-        temporary.write_text(yaml.safe_dump({'rosbag2_bagfile_information': information}),
-                             encoding='utf-8')
+        temporary.write_text(
+            yaml.safe_dump({'rosbag2_bagfile_information': information}), encoding='utf-8'
+        )
         temporary.replace(self.directory / 'metadata.yaml')
 
 
@@ -209,9 +258,13 @@ def typestore_of_schemas(schemas: Iterable[tuple[str, str, bytes]]) -> Typestore
     types: dict[str, Any] = {}
     for name, encoding, data in schemas:
         if encoding == 'ros2msg' and name not in store.types:
-            types.update({key: value for key, value in
-                          get_types_from_msg(data.decode(), name).items()
-                          if key not in store.types})
+            types.update(
+                {
+                    key: value
+                    for key, value in get_types_from_msg(data.decode(), name).items()
+                    if key not in store.types
+                }
+            )
     store.register(types)
     return store
 
@@ -263,17 +316,23 @@ class Recording:
             self.truncated = True  # the writer stopped inside a record (see above)
         self.finalised = has_footer and (self.directory / 'metadata.yaml').is_file()
         self.store = store or typestore_of_schemas(
-            (schema.name, schema.encoding, schema.data) for schema in schemas.values())
+            (schema.name, schema.encoding, schema.data) for schema in schemas.values()
+        )
         counts: dict[str, int] = {}
         for topic, _, _ in self._messages:
             counts[topic] = counts.get(topic, 0) + 1
-        self.topics = {topic: TopicSummary(topic, msgtype, counts.get(topic, 0))
-                       for topic, msgtype in channels.values()}
+        self.topics = {
+            topic: TopicSummary(topic, msgtype, counts.get(topic, 0))
+            for topic, msgtype in channels.values()
+        }
 
     def topic_named(self, relative: str) -> str | None:
         """The full name of the topic ending in /relative (e.g. 'servo_state'), if any."""
-        matches = [name for name in self.topics if name == relative
-                   or name.endswith('/' + relative.lstrip('/'))]
+        matches = [
+            name
+            for name in self.topics
+            if name == relative or name.endswith('/' + relative.lstrip('/'))
+        ]
         return matches[0] if matches else None
 
     def raw(self, topic: str) -> Iterator[tuple[int, bytes]]:
@@ -285,8 +344,9 @@ class Recording:
     def messages(self, topic: str) -> Iterator[tuple[int, Any]]:
         """(log time in ns, deserialized message) of each message of a topic, in file order."""
         if topic not in self.topics:
-            raise BagError(f'no topic {topic!r} in {self.directory}; it has '
-                           f'{sorted(self.topics)}')
+            raise BagError(
+                f'no topic {topic!r} in {self.directory}; it has ' f'{sorted(self.topics)}'
+            )
         msgtype = self.topics[topic].msgtype
         for log_time, data in self.raw(topic):
             yield log_time, self.store.deserialize_cdr(data, msgtype)
@@ -359,8 +419,10 @@ class RecordTable:
         """The records as named tuples (attributes named as the fields); defaults: values
         for fields a bag of an older message version does not have."""
         from collections import namedtuple
-        missing = {name: value for name, value in (defaults or {}).items()
-                   if name not in self.columns}
+
+        missing = {
+            name: value for name, value in (defaults or {}).items() if name not in self.columns
+        }
         row_type = namedtuple('Record', self.fields + tuple(missing))
         columns = [column.tolist() for column in self.columns.values()]
         columns += [[value] * len(self) for value in missing.values()]
@@ -375,7 +437,7 @@ class StepCheck:
     count: int
     first: int | None
     last: int | None
-    gaps: list[tuple[int, int]]      # (first missing, last missing) of each gap
+    gaps: list[tuple[int, int]]  # (first missing, last missing) of each gap
     duplicates: int
 
     @property

@@ -30,8 +30,13 @@ SPEC_UM, SPEC_MS = 8.0, 25.0
 #: Table 6.2's standstill RMS error to reach, um.
 SPEC_6_2_UM = 0.2
 #: The robustness points: the plant's mass and force constant scaled.
-CASES = {'nominal': {}, 'mass+20': {'mass': 1.2}, 'mass-20': {'mass': 0.8},
-         'kf+10': {'force_constant': 1.1}, 'kf-10': {'force_constant': 0.9}}
+CASES = {
+    'nominal': {},
+    'mass+20': {'mass': 1.2},
+    'mass-20': {'mass': 0.8},
+    'kf+10': {'force_constant': 1.1},
+    'kf-10': {'force_constant': 0.9},
+}
 AS_BUILT = {'air': 'air_y_as_built', 'ball': 'ball_y_as_built'}
 #: The sample period of the beyond settings (Sec. 8.2: half the CMOT's).
 BEYOND_PERIOD = 210e-6
@@ -54,28 +59,41 @@ NOISE_SEEDS = (1, 2, 3, 4, 5)
 STANDSTILL_DELAY = 0.05
 #: Start point of `tpsys_host.tuning --standstill` (log10 values of its SPACE_STANDSTILL):
 #: the best of a random search of the standstill settings alone, without the schedule.
-STANDSTILL_START = {'pole_1': 1.2857, 'pole_2': 1.1972, 'pole_3': 1.1183,
-                    'standstill_kalman_force_noise': 0.2135,
-                    'standstill_kalman_disturbance_noise': 0.3275,
-                    'standstill_kalman_measurement_noise': -6.2725,
-                    'standstill_blend_time': -1.097}
+STANDSTILL_START = {
+    'pole_1': 1.2857,
+    'pole_2': 1.1972,
+    'pole_3': 1.1183,
+    'standstill_kalman_force_noise': 0.2135,
+    'standstill_kalman_disturbance_noise': 0.3275,
+    'standstill_kalman_measurement_noise': -6.2725,
+    'standstill_blend_time': -1.097,
+}
 #: The settings chosen (2026-12-18, judged with this module's figures: docs/beyond.md) on
 #: top of settings(): the moving set's Kalman noise and poles (by hand around the tuner's
 #: space), and the standstill set (`tpsys_host.tuning --standstill --noise-seeds 1`, 60
 #: evaluations, objective 0.171, from STANDSTILL_START).
-CHOSEN = {'kalman_force_noise': 0.5, 'kalman_disturbance_noise': 5.0,
-          'controller_poles_hz': [-80.0, -60.0, -45.0],
-          'standstill_delay': STANDSTILL_DELAY,
-          'standstill_poles_hz': [-23.479, -16.02, -12.083],
-          'standstill_kalman_force_noise': 4.951, 'standstill_kalman_disturbance_noise': 2.201,
-          'standstill_kalman_measurement_noise': 6.22e-07, 'standstill_blend_time': 0.1157}
+CHOSEN = {
+    'kalman_force_noise': 0.5,
+    'kalman_disturbance_noise': 5.0,
+    'controller_poles_hz': [-80.0, -60.0, -45.0],
+    'standstill_delay': STANDSTILL_DELAY,
+    'standstill_poles_hz': [-23.479, -16.02, -12.083],
+    'standstill_kalman_force_noise': 4.951,
+    'standstill_kalman_disturbance_noise': 2.201,
+    'standstill_kalman_measurement_noise': 6.22e-07,
+    'standstill_blend_time': 0.1157,
+}
 
 #: Start point of `tpsys_host.tuning --rig ball` (log10 values of its SPACE): the air
 #: rig's moving set.
-BALL_SEARCHED = {'kalman_force_noise': math.log10(0.5), 'kalman_disturbance_noise':
-                 math.log10(5.0), 'kalman_measurement_noise': math.log10(0.5e-6 / 12 ** 0.5),
-                 'pole_1': math.log10(80.0), 'pole_2': math.log10(60.0),
-                 'pole_3': math.log10(45.0)}
+BALL_SEARCHED = {
+    'kalman_force_noise': math.log10(0.5),
+    'kalman_disturbance_noise': math.log10(5.0),
+    'kalman_measurement_noise': math.log10(0.5e-6 / 12**0.5),
+    'pole_1': math.log10(80.0),
+    'pole_2': math.log10(60.0),
+    'pole_3': math.log10(45.0),
+}
 #: Per-rig tuning values on top of CHOSEN (the option set is the same on both rigs).
 OURS_PER_RIG: dict[str, dict] = {'air': {}, 'ball': {}}
 
@@ -84,10 +102,13 @@ _RIGS: dict[str, Rig] = {}
 
 def settings(period: float = BEYOND_PERIOD) -> dict:
     """The beyond servo settings at a sample period (before tuning)."""
-    return {'velocity_estimator': 'kalman', 'sample_period': period,
-            'kalman_input_delay': CMOT_PERIODS * period + AMPLIFIER_DELAY,
-            'amplifier_fault_periods': round(AMPLIFIER_FAULT_TIME / period),
-            'position_feedback': 'estimated'}
+    return {
+        'velocity_estimator': 'kalman',
+        'sample_period': period,
+        'kalman_input_delay': CMOT_PERIODS * period + AMPLIFIER_DELAY,
+        'amplifier_fault_periods': round(AMPLIFIER_FAULT_TIME / period),
+        'position_feedback': 'estimated',
+    }
 
 
 def chosen(period: float = BEYOND_PERIOD) -> dict:
@@ -95,26 +116,31 @@ def chosen(period: float = BEYOND_PERIOD) -> dict:
     return {**settings(period), **CHOSEN}
 
 
-def rig(name: str, servo: dict | None = None, case: str = 'nominal',
-        noise_seed: int | None = None) -> Rig:
+def rig(
+    name: str, servo: dict | None = None, case: str = 'nominal', noise_seed: int | None = None
+) -> Rig:
     """The as-built rig ('air' or 'ball') with servo settings and a robustness point
     (noise_seed: another realisation of the current and encoder noise; None: the rig's)."""
     if name not in _RIGS:
         _RIGS[name] = load_rig(rig_file(AS_BUILT[name]))
     loaded = _RIGS[name]
-    plant_changes = {key: getattr(loaded.plant, key) * factor
-                     for key, factor in CASES[case].items()}
+    plant_changes = {
+        key: getattr(loaded.plant, key) * factor for key, factor in CASES[case].items()
+    }
     if 'force_constant' in plant_changes:
         plant_changes['peak_force'] = loaded.plant.peak_force * CASES[case]['force_constant']
     if noise_seed is not None:
         plant_changes['noise_seed'] = noise_seed
     servo = {key: value for key, value in (servo or {}).items() if key != 'sample_period'}
     if plant_changes:
-        loaded = replace(loaded, plant=build_config(type(loaded.plant), {
-            **asdict(loaded.plant), **plant_changes}))
+        loaded = replace(
+            loaded,
+            plant=build_config(type(loaded.plant), {**asdict(loaded.plant), **plant_changes}),
+        )
     if servo:
-        loaded = replace(loaded, servo=build_config(type(loaded.servo), {
-            **asdict(loaded.servo), **servo}))
+        loaded = replace(
+            loaded, servo=build_config(type(loaded.servo), {**asdict(loaded.servo), **servo})
+        )
     return loaded
 
 
@@ -123,8 +149,11 @@ def _document(document: dict, servo: dict | None) -> dict:
     period = (servo or {}).get('sample_period')
     if period is None:
         return document
-    return dict(document, plant={**document.get('plant', {}), 'sample_period': period},
-                servo={**document.get('servo', {}), 'sample_period': period})
+    return dict(
+        document,
+        plant={**document.get('plant', {}), 'sample_period': period},
+        servo={**document.get('servo', {}), 'sample_period': period},
+    )
 
 
 @dataclass
@@ -139,26 +168,36 @@ class Steps:
         return all(u <= SPEC_UM and o <= SPEC_UM and s <= SPEC_MS for u, o, s in self.rows)
 
 
-def steps(name: str, servo: dict | None = None, case: str = 'nominal',
-          noise_seed: int | None = None) -> Steps:
+def steps(
+    name: str, servo: dict | None = None, case: str = 'nominal', noise_seed: int | None = None
+) -> Steps:
     """The six steps on a rig, and the current ripple in the hold after the last."""
     document = _document(dict(ex._steps_document(), name='beyond_steps'), servo)
-    outcome = ex.run_in_process(ex.Experiment('beyond_steps', name, document),
-                                rig(name, servo, case, noise_seed))
+    outcome = ex.run_in_process(
+        ex.Experiment('beyond_steps', name, document), rig(name, servo, case, noise_seed)
+    )
     index = ex.standstill_indices(outcome, ex.last_move_id(outcome))
     current = outcome.servo['current_command'][index]
     ripple = float(np.std(current)) if current.size else math.nan
     return Steps(ex.step_metrics(outcome), ripple)
 
 
-def hand_disturbance(name: str, servo: dict | None = None,
-                     noise_seed: int | None = None) -> tuple[float, float]:
+def hand_disturbance(
+    name: str, servo: dict | None = None, noise_seed: int | None = None
+) -> tuple[float, float]:
     """Table 6.2: (RMS, peak) standstill error (um) with the rig shaken by hand."""
-    document = _document({'name': 'beyond_hand', 'start_time': 0.05,
-                          'moves': [{'by': 0.0001, 'hold': ex.STANDSTILL_SETTLE + 0.8}],
-                          'plant': ex.HAND_DISTURBANCE}, servo)
-    outcome = ex.run_in_process(ex.Experiment('beyond_hand', name, document),
-                                rig(name, servo, noise_seed=noise_seed))
+    document = _document(
+        {
+            'name': 'beyond_hand',
+            'start_time': 0.05,
+            'moves': [{'by': 0.0001, 'hold': ex.STANDSTILL_SETTLE + 0.8}],
+            'plant': ex.HAND_DISTURBANCE,
+        },
+        servo,
+    )
+    outcome = ex.run_in_process(
+        ex.Experiment('beyond_hand', name, document), rig(name, servo, noise_seed=noise_seed)
+    )
     index = ex.standstill_indices(outcome, ex.last_move_id(outcome))
     rms, peak = ex.rms_peak(ex.position_error(outcome, index))
     return rms * 1e6, peak * 1e6
@@ -166,17 +205,16 @@ def hand_disturbance(name: str, servo: dict | None = None,
 
 def tracking(name: str, servo: dict | None = None) -> dict[str, tuple[float, float]]:
     """Tables 5.1-5.3's constant speeds on a rig: (RMS, peak) um per speed."""
-    experiment = next(e for e in ex.experiments({'air': 'air', 'ball': 'ball'})
-                      if e.name == 'tables5_benchmark')
+    experiment = next(
+        e for e in ex.experiments({'air': 'air', 'ball': 'ball'}) if e.name == 'tables5_benchmark'
+    )
     document = _document(dict(experiment.document, servo={}), servo)
-    outcome = ex.run_in_process(ex.Experiment('beyond_tracking', name, document),
-                                rig(name, servo))
+    outcome = ex.run_in_process(ex.Experiment('beyond_tracking', name, document), rig(name, servo))
     found = {}
     for case, speed in SPEEDS:
         if speed > 0.0:
             index = ex.cruise_indices(outcome, speed, ex.CRUISE_TRANSIENT)
-            found[case] = tuple(v * 1e6 for v in ex.rms_peak(ex.position_error(outcome,
-                                                                               index)))
+            found[case] = tuple(v * 1e6 for v in ex.rms_peak(ex.position_error(outcome, index)))
     return found
 
 
@@ -190,8 +228,8 @@ def move_labels() -> list[str]:
 class Figures:
     """Every figure of the specification for one controller on one rig."""
 
-    steps: dict[str, Steps]                      # per robustness point (CASES)
-    hand_um: tuple[float, float]                 # Table 6.2: RMS, peak
+    steps: dict[str, Steps]  # per robustness point (CASES)
+    hand_um: tuple[float, float]  # Table 6.2: RMS, peak
     tracking_um: dict[str, tuple[float, float]]  # Tables 5.1-5.3: RMS, peak per speed
 
     @property
@@ -207,31 +245,42 @@ def ours(name: str) -> dict:
 
 def figures(name: str, servo: dict, cases: tuple[str, ...] = tuple(CASES)) -> Figures:
     """The six steps at the points, Table 6.2 and the constant-speed tracking on a rig."""
-    return Figures({case: steps(name, servo, case) for case in cases},
-                   hand_disturbance(name, servo), tracking(name, servo))
+    return Figures(
+        {case: steps(name, servo, case) for case in cases},
+        hand_disturbance(name, servo),
+        tracking(name, servo),
+    )
 
 
 def meets(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
     """Which targets of the specification a controller meets (the step spec at every point
     run, the ripple and the tracking no worse than the seed's, Table 6.2 within 0.2 um)."""
-    return {'steps': all(found.meets() for found in ours_figures.steps.values()),
-            'ripple': ours_figures.ripple_a <= seed_figures.ripple_a,
-            'hand_rms': ours_figures.hand_um[0] <= SPEC_6_2_UM,
-            'tracking': all(ours_figures.tracking_um[case][0] <= rms
-                            for case, (rms, _) in seed_figures.tracking_um.items())}
+    return {
+        'steps': all(found.meets() for found in ours_figures.steps.values()),
+        'ripple': ours_figures.ripple_a <= seed_figures.ripple_a,
+        'hand_rms': ours_figures.hand_um[0] <= SPEC_6_2_UM,
+        'tracking': all(
+            ours_figures.tracking_um[case][0] <= rms
+            for case, (rms, _) in seed_figures.tracking_um.items()
+        ),
+    }
 
 
 def no_worse(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
     """At least as good as the seed on every figure at the nominal point: each step's
     under-, overshoot and settling, the ripple, Table 6.2's RMS and the tracking RMS."""
     mine, theirs = ours_figures.steps['nominal'].rows, seed_figures.steps['nominal'].rows
-    return {'undershoot': all(a[0] <= b[0] for a, b in zip(mine, theirs)),
-            'overshoot': all(a[1] <= b[1] for a, b in zip(mine, theirs)),
-            'settling': all(a[2] <= b[2] for a, b in zip(mine, theirs)),
-            'ripple': ours_figures.ripple_a <= seed_figures.ripple_a,
-            'hand_rms': ours_figures.hand_um[0] <= seed_figures.hand_um[0],
-            'tracking': all(ours_figures.tracking_um[case][0] <= rms
-                            for case, (rms, _) in seed_figures.tracking_um.items())}
+    return {
+        'undershoot': all(a[0] <= b[0] for a, b in zip(mine, theirs)),
+        'overshoot': all(a[1] <= b[1] for a, b in zip(mine, theirs)),
+        'settling': all(a[2] <= b[2] for a, b in zip(mine, theirs)),
+        'ripple': ours_figures.ripple_a <= seed_figures.ripple_a,
+        'hand_rms': ours_figures.hand_um[0] <= seed_figures.hand_um[0],
+        'tracking': all(
+            ours_figures.tracking_um[case][0] <= rms
+            for case, (rms, _) in seed_figures.tracking_um.items()
+        ),
+    }
 
 
 def improvements(name: str) -> list[tuple[str, dict]]:
@@ -239,14 +288,15 @@ def improvements(name: str) -> list[tuple[str, dict]]:
     the seed controller, the rig's own settings, to ours())."""
     mine = ours(name)
     measured = dict(mine, position_feedback='measured')
-    moving = {key: value for key, value in measured.items()
-              if not key.startswith('standstill')}
+    moving = {key: value for key, value in measured.items() if not key.startswith('standstill')}
     delay_model = {key: mine[key] for key in ('velocity_estimator', 'kalman_input_delay')}
     return [
         ('seed controller', {}),
         ('+ 210 us sample period', {'sample_period': mine['sample_period']}),
-        ("+ Kalman filter with the delay in its model (default noise, the rig's poles)",
-         {'sample_period': mine['sample_period'], **delay_model}),
+        (
+            "+ Kalman filter with the delay in its model (default noise, the rig's poles)",
+            {'sample_period': mine['sample_period'], **delay_model},
+        ),
         ('+ its noise tuned, poles [-80, -60, -45] Hz', moving),
         ('+ standstill settings (blended to once in position)', measured),
         ('+ position feedback on the estimate (= ours)', mine),
@@ -259,24 +309,34 @@ def ablation(name: str) -> list[dict]:
     rows = []
     for label, servo in improvements(name):
         try:
-            found = Figures({'nominal': steps(name, servo)}, hand_disturbance(name, servo),
-                            tracking(name, servo))
+            found = Figures(
+                {'nominal': steps(name, servo)},
+                hand_disturbance(name, servo),
+                tracking(name, servo),
+            )
         except Exception as err:  # noqa: BLE001 -- a design that fails is a finding
             rows.append({'step': label, 'error': str(err)})
             continue
-        rows.append({'step': label, **_worst(found.steps['nominal']),
-                     'ripple_a': found.ripple_a, 'hand_rms_um': found.hand_um[0],
-                     'tracking_rms_um': max(rms for rms, _ in found.tracking_um.values())})
+        rows.append(
+            {
+                'step': label,
+                **_worst(found.steps['nominal']),
+                'ripple_a': found.ripple_a,
+                'hand_rms_um': found.hand_um[0],
+                'tracking_rms_um': max(rms for rms, _ in found.tracking_um.values()),
+            }
+        )
     return rows
 
 
 def _worst(found: Steps) -> dict:
     """The largest undershoot, overshoot and settling time over the six steps."""
+
     def largest(column: int) -> float:
         values = [row[column] for row in found.rows]
         return math.nan if any(math.isnan(v) for v in values) else max(values)
-    return {'undershoot_um': largest(0), 'overshoot_um': largest(1),
-            'settling_ms': largest(2)}
+
+    return {'undershoot_um': largest(0), 'overshoot_um': largest(1), 'settling_ms': largest(2)}
 
 
 def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT)) -> dict:
@@ -288,38 +348,76 @@ def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT)) -> dict:
         for controller, figs in found.items():
             for case, result in figs.steps.items():
                 for label, (under, over, settle) in zip(move_labels(), result.rows):
-                    entries.append({'rig': name, 'controller': controller, 'case': case,
-                                    'move': label, 'undershoot_um': under,
-                                    'overshoot_um': over, 'settling_ms': settle})
+                    entries.append(
+                        {
+                            'rig': name,
+                            'controller': controller,
+                            'case': case,
+                            'move': label,
+                            'undershoot_um': under,
+                            'overshoot_um': over,
+                            'settling_ms': settle,
+                        }
+                    )
             servo = {} if controller == 'seed' else ours(name)
-            standstill.append({
-                'rig': name, 'controller': controller, 'ripple_a': figs.ripple_a,
-                'hand_rms_um': figs.hand_um[0], 'hand_peak_um': figs.hand_um[1],
-                'ripple_a_per_case': {case: result.ripple_a
-                                      for case, result in figs.steps.items()},
-                'noise_seeds': list(NOISE_SEEDS),
-                'ripple_a_per_noise_seed': [figs.ripple_a if seed == 1 else
-                                            steps(name, servo, 'nominal', seed).ripple_a
-                                            for seed in NOISE_SEEDS],
-                'hand_rms_um_per_noise_seed': [figs.hand_um[0] if seed == 1 else
-                                               hand_disturbance(name, servo, seed)[0]
-                                               for seed in NOISE_SEEDS]})
-            speeds += [{'rig': name, 'controller': controller, 'case': case,
-                        'rms_um': rms, 'peak_um': peak}
-                       for case, (rms, peak) in figs.tracking_um.items()]
+            standstill.append(
+                {
+                    'rig': name,
+                    'controller': controller,
+                    'ripple_a': figs.ripple_a,
+                    'hand_rms_um': figs.hand_um[0],
+                    'hand_peak_um': figs.hand_um[1],
+                    'ripple_a_per_case': {
+                        case: result.ripple_a for case, result in figs.steps.items()
+                    },
+                    'noise_seeds': list(NOISE_SEEDS),
+                    'ripple_a_per_noise_seed': [
+                        figs.ripple_a
+                        if seed == 1
+                        else steps(name, servo, 'nominal', seed).ripple_a
+                        for seed in NOISE_SEEDS
+                    ],
+                    'hand_rms_um_per_noise_seed': [
+                        figs.hand_um[0] if seed == 1 else hand_disturbance(name, servo, seed)[0]
+                        for seed in NOISE_SEEDS
+                    ],
+                }
+            )
+            speeds += [
+                {
+                    'rig': name,
+                    'controller': controller,
+                    'case': case,
+                    'rms_um': rms,
+                    'peak_um': peak,
+                }
+                for case, (rms, peak) in figs.tracking_um.items()
+            ]
         mine, theirs = standstill[-1], standstill[-2]
-        verdicts[name] = {'meets': {
-            **meets(found['ours'], found['seed']),
-            'ripple_every_noise_seed': all(
-                a <= b for a, b in zip(mine['ripple_a_per_noise_seed'],
-                                       theirs['ripple_a_per_noise_seed'])),
-            'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed'])
-            <= SPEC_6_2_UM}, 'no_worse_than_seed': no_worse(found['ours'], found['seed'])}
+        verdicts[name] = {
+            'meets': {
+                **meets(found['ours'], found['seed']),
+                'ripple_every_noise_seed': all(
+                    a <= b
+                    for a, b in zip(
+                        mine['ripple_a_per_noise_seed'], theirs['ripple_a_per_noise_seed']
+                    )
+                ),
+                'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed'])
+                <= SPEC_6_2_UM,
+            },
+            'no_worse_than_seed': no_worse(found['ours'], found['seed']),
+        }
     ablations = {name: ablation(name) for name in rigs}
-    return {'beyond': entries, 'beyond_standstill': standstill, 'beyond_tracking': speeds,
-            'beyond_verdicts': verdicts, 'beyond_ablation': ablations,
-            'beyond_settings': {name: ours(name) for name in rigs},
-            'beyond_wall_time_s': round(time.monotonic() - started, 1)}
+    return {
+        'beyond': entries,
+        'beyond_standstill': standstill,
+        'beyond_tracking': speeds,
+        'beyond_verdicts': verdicts,
+        'beyond_ablation': ablations,
+        'beyond_settings': {name: ours(name) for name in rigs},
+        'beyond_wall_time_s': round(time.monotonic() - started, 1),
+    }
 
 
 def _cell(value: float, digits: int = 1) -> str:
@@ -328,68 +426,108 @@ def _cell(value: float, digits: int = 1) -> str:
 
 def markdown(section: dict) -> list[str]:
     """The report's "Beyond the seed" section from report_section()."""
-    lines = ['## Beyond the seed (issue 15): seed controller vs ours, as-built rigs', '',
-             f"In-process (not through the ROS graph), {section['beyond_wall_time_s']:.0f} s.  "
-             'Ours: `tpsys_host.beyond.ours()` (docs/beyond.md); seed: each rig file\'s '
-             'servo settings.  Steps: undershoot / overshoot um, settling to +-1 um ms '
-             f'(spec: <= {SPEC_UM:g} um, <= {SPEC_MS:g} ms); points: the plant\'s mass and '
-             "force constant away from the servo's belief.", '']
+    lines = [
+        '## Beyond the seed (issue 15): seed controller vs ours, as-built rigs',
+        '',
+        f"In-process (not through the ROS graph), {section['beyond_wall_time_s']:.0f} s.  "
+        'Ours: `tpsys_host.beyond.ours()` (docs/beyond.md); seed: each rig file\'s '
+        'servo settings.  Steps: undershoot / overshoot um, settling to +-1 um ms '
+        f'(spec: <= {SPEC_UM:g} um, <= {SPEC_MS:g} ms); points: the plant\'s mass and '
+        "force constant away from the servo's belief.",
+        '',
+    ]
     by_key = {(e['rig'], e['controller'], e['case'], e['move']): e for e in section['beyond']}
     rigs = list(section['beyond_verdicts'])
     labels = move_labels()
     for name in rigs:
-        lines += [f'### {AS_BUILT[name]}', '', '| point | controller | ' + ' | '.join(labels)
-                  + ' |', '| --- | --- |' + ' ---: |' * len(labels)]
+        lines += [
+            f'### {AS_BUILT[name]}',
+            '',
+            '| point | controller | ' + ' | '.join(labels) + ' |',
+            '| --- | --- |' + ' ---: |' * len(labels),
+        ]
         for case in CASES:
             for controller in ('seed', 'ours'):
                 cells = [by_key.get((name, controller, case, label)) for label in labels]
                 if not all(cells):
                     continue
-                lines.append(f'| {case} | {controller} | ' + ' | '.join(
-                    f"{_cell(c['undershoot_um'])}/{_cell(c['overshoot_um'])}/"
-                    f"{_cell(c['settling_ms'])}" for c in cells if c) + ' |')
+                lines.append(
+                    f'| {case} | {controller} | '
+                    + ' | '.join(
+                        f"{_cell(c['undershoot_um'])}/{_cell(c['overshoot_um'])}/"
+                        f"{_cell(c['settling_ms'])}"
+                        for c in cells
+                        if c
+                    )
+                    + ' |'
+                )
         lines += ['', '| figure | seed | ours |', '| --- | ---: | ---: |']
         still = {s['controller']: s for s in section['beyond_standstill'] if s['rig'] == name}
-        lines += [f"| standstill current ripple, RMS [A] | {_cell(still['seed']['ripple_a'], 3)} "
-                  f"| {_cell(still['ours']['ripple_a'], 3)} |",
-                  f"| Table 6.2 hand disturbance, RMS / peak [um] | "
-                  f"{_cell(still['seed']['hand_rms_um'], 3)} / "
-                  f"{_cell(still['seed']['hand_peak_um'], 2)} | "
-                  f"{_cell(still['ours']['hand_rms_um'], 3)} / "
-                  f"{_cell(still['ours']['hand_peak_um'], 2)} |"]
+        lines += [
+            f"| standstill current ripple, RMS [A] | {_cell(still['seed']['ripple_a'], 3)} "
+            f"| {_cell(still['ours']['ripple_a'], 3)} |",
+            f"| Table 6.2 hand disturbance, RMS / peak [um] | "
+            f"{_cell(still['seed']['hand_rms_um'], 3)} / "
+            f"{_cell(still['seed']['hand_peak_um'], 2)} | "
+            f"{_cell(still['ours']['hand_rms_um'], 3)} / "
+            f"{_cell(still['ours']['hand_peak_um'], 2)} |",
+        ]
         if all('noise_seeds' in still[c] for c in ('seed', 'ours')):
             seeds = ', '.join(str(seed) for seed in still['ours']['noise_seeds'])
-            for key, label, digits in (('ripple_a_per_noise_seed', 'ripple [A]', 3),
-                                       ('hand_rms_um_per_noise_seed', 'Table 6.2 RMS [um]', 3)):
-                lines.append(f'| {label}, noise seeds {seeds}: mean (min-max) | ' + ' | '.join(
-                    f"{_cell(float(np.mean(still[c][key])), digits)} "
-                    f"({_cell(min(still[c][key]), digits)}-{_cell(max(still[c][key]), digits)})"
-                    for c in ('seed', 'ours')) + ' |')
-        speeds = {(t['controller'], t['case']): t for t in section['beyond_tracking']
-                  if t['rig'] == name}
+            for key, label, digits in (
+                ('ripple_a_per_noise_seed', 'ripple [A]', 3),
+                ('hand_rms_um_per_noise_seed', 'Table 6.2 RMS [um]', 3),
+            ):
+                lines.append(
+                    f'| {label}, noise seeds {seeds}: mean (min-max) | '
+                    + ' | '.join(
+                        f"{_cell(float(np.mean(still[c][key])), digits)} "
+                        f"({_cell(min(still[c][key]), digits)}-"
+                        f"{_cell(max(still[c][key]), digits)})"
+                        for c in ('seed', 'ours')
+                    )
+                    + ' |'
+                )
+        speeds = {
+            (t['controller'], t['case']): t for t in section['beyond_tracking'] if t['rig'] == name
+        }
         for case in dict.fromkeys(case for _, case in speeds):
             seed, mine = speeds[('seed', case)], speeds[('ours', case)]
-            lines.append(f"| tracking {case}, RMS / peak [um] | {_cell(seed['rms_um'], 2)} / "
-                         f"{_cell(seed['peak_um'], 2)} | {_cell(mine['rms_um'], 2)} / "
-                         f"{_cell(mine['peak_um'], 2)} |")
+            lines.append(
+                f"| tracking {case}, RMS / peak [um] | {_cell(seed['rms_um'], 2)} / "
+                f"{_cell(seed['peak_um'], 2)} | {_cell(mine['rms_um'], 2)} / "
+                f"{_cell(mine['peak_um'], 2)} |"
+            )
         verdict = section['beyond_verdicts'][name]
-        lines += ['', 'Targets met: ' + ', '.join(
-            f"{key} {'yes' if value else '**no**'}" for key, value in verdict['meets'].items())
-            + '.  No worse than the seed at the nominal point: ' + ', '.join(
-            f"{key} {'yes' if value else '**no**'}"
-            for key, value in verdict['no_worse_than_seed'].items()) + '.', '',
+        lines += [
+            '',
+            'Targets met: '
+            + ', '.join(
+                f"{key} {'yes' if value else '**no**'}" for key, value in verdict['meets'].items()
+            )
+            + '.  No worse than the seed at the nominal point: '
+            + ', '.join(
+                f"{key} {'yes' if value else '**no**'}"
+                for key, value in verdict['no_worse_than_seed'].items()
+            )
+            + '.',
+            '',
             f'Ablation ({AS_BUILT[name]}, nominal point; each row adds one improvement to '
-            'the row above; worst of the six steps):', '',
+            'the row above; worst of the six steps):',
+            '',
             '| step | undershoot [um] | overshoot [um] | settling [ms] | ripple [A] | '
             '6.2 RMS [um] | tracking RMS, worst [um] |',
-            '| --- | ---: | ---: | ---: | ---: | ---: | ---: |']
+            '| --- | ---: | ---: | ---: | ---: | ---: | ---: |',
+        ]
         for row in section['beyond_ablation'][name]:
             if 'error' in row:
                 lines.append(f"| {row['step']} | refused: {row['error']} | | | | | |")
                 continue
-            lines.append(f"| {row['step']} | {_cell(row['undershoot_um'])} | "
-                         f"{_cell(row['overshoot_um'])} | {_cell(row['settling_ms'])} | "
-                         f"{_cell(row['ripple_a'], 3)} | {_cell(row['hand_rms_um'], 3)} | "
-                         f"{_cell(row['tracking_rms_um'], 2)} |")
+            lines.append(
+                f"| {row['step']} | {_cell(row['undershoot_um'])} | "
+                f"{_cell(row['overshoot_um'])} | {_cell(row['settling_ms'])} | "
+                f"{_cell(row['ripple_a'], 3)} | {_cell(row['hand_rms_um'], 3)} | "
+                f"{_cell(row['tracking_rms_um'], 2)} |"
+            )
         lines.append('')
     return lines

@@ -38,8 +38,14 @@ IDEAL_RIGS = {'air': 'air_y', 'ball': 'ball_y'}
 #: The as-built overlays.
 AS_BUILT_RIGS = {'air': 'air_y_as_built', 'ball': 'ball_y_as_built'}
 #: The experiments the fit runs (Table D.1 and Tables 5.1-5.4).
-FITTED = ('steps_air', 'steps_ball', 'tables5_benchmark', 'tables5_cogging_ff',
-          'tables5_dual_observer', 'tables5_integral_observer')
+FITTED = (
+    'steps_air',
+    'steps_ball',
+    'tables5_benchmark',
+    'tables5_cogging_ff',
+    'tables5_dual_observer',
+    'tables5_integral_observer',
+)
 
 
 @dataclass(frozen=True)
@@ -72,64 +78,146 @@ class Unknown:
 
 
 UNKNOWNS = (
-    Unknown('motor_force_factor', ('air', 'ball'), 0.90, 1.10, '1',
-            "the motor's true force constant over the data sheet's 38.3 N/A, which the "
-            'servo uses: Table 2.1 states every figure to +-10 %.  The friction and cogging '
-            'the thesis identified from the current times 38.3 N/A (Sec. 4.3.1, 4.3.2, '
-            '4.4) are in truth this much larger (with the flying-height factor on the air '
-            'rig, where they were measured with the motor raised), so their current stays '
-            'as measured'),
-    Unknown('flying_height_force_factor', ('air',), 0.60, 1.00, '1',
-            'the air rig only: its motor was mounted at a flying height above the '
-            'recommended to cut the magnetic attraction the pads carry (Sec. 4.1, 8.1: '
-            '"this made it harder to estimate the motor force constant"); the force '
-            'constant falls with the field across the gap and the attraction with its '
-            'square.  0.6 is an attraction cut to 36 %'),
-    Unknown('cmot_delay_periods', ('air', 'ball'), 1.0, 4.0, 'periods',
-            "whole sample periods from the encoder sample to the period its current drives; "
-            'the servo assumes 1 (its DAC written at the next interrupt).  The CMOT reads '
-            'the counter, sends and receives over its buses and computes in its interrupts, '
-            'so the true count may be larger: Sec. 5.6.4 suspects "the delay from '
-            'calculating cogging force to outputting it", and Sec. 8.2 saw the overshoot '
-            'fall to a third with half the sample period, which a delay counted in periods '
-            'does and a delay in seconds does not.  Up to 4 (1.7 ms)', integer=True),
-    Unknown('amplifier_delay', ('air', 'ball'), 0.0, 0.5e-3, 's',
-            "delay of the new current after the CMOT's DAC has written it, in seconds: the "
-            "amplifier's sampling of the +-10 V line, its input filter and PWM; up to "
-            '0.5 ms, a slow digital drive'),
-    Unknown('current_loop_bandwidth', ('air', 'ball'), 300.0, 5000.0, 'Hz',
-            "bandwidth of the amplifier's current loop (not given; the winding's own "
-            'corner is 21 Hz, digital servo amplifiers close the loop at 0.3-5 kHz)',
-            log_scale=True),
-    Unknown('current_noise', ('air', 'ball'), 0.0, 0.1, 'A',
-            "RMS of the amplifier's current noise per sample period (its current sensing "
-            'and PWM; the motor was heard at standstill, Sec. 7)'),
-    Unknown('encoder_noise', ('air', 'ball'), 0.0, 0.3e-6, 'm',
-            "RMS of the read head's jitter against the scale before the 0.5 um counter "
-            '(interpolation and vibration; up to 0.6 count)'),
-    Unknown('bearing_mount_stiffness', ('air',), 2.0e4, 5.0e6, 'N/m',
-            'the air wagon was not stiff sideways, for its body and the pads\' mounting, '
-            'and could be moved by millimetres (Sec. 8.1): lateral stiffness per pad '
-            'mounting; 2e4 is 1.25 mm of the wagon under 100 N, 5e6 a stiff mounting.  It '
-            'sets the yaw mode that turns the read head (Eq. 4.4, 4.8)', log_scale=True),
-    Unknown('bearing_mount_damping_ratio', ('air',), 0.01, 0.3, '1',
-            'damping of that mode: a bolted steel frame 0.01-0.05, joints that slip up '
-            'to 0.3', log_scale=True),
-    Unknown('motor_force_offset', ('air',), -0.05, 0.05, 'm',
-            "lateral offset of the motor's force from the centre of mass, which turns the "
-            'wagon (Eq. 4.4): the 20 kg of plates on one bolt and the raised motor put it '
-            'within a few centimetres'),
-    Unknown('friction_stribeck_velocity', ('ball',), 1.0e-5, 1.0e-2, 'm/s',
-            "speed scale of the ball guides' fall from breakaway to Coulomb friction: the "
-            'thesis measured the Stribeck region at 0.01-0.09 mm/s (Sec. 4.3.1); up to '
-            '10 mm/s', log_scale=True),
-    Unknown('friction_presliding_distance', ('ball',), 0.5e-6, 20e-6, 'm',
-            "the ball guides' elastic displacement before they roll (presliding): a stuck "
-            'wagon is not rigid at the micrometre scale; rolling guides presslide some '
-            'micrometres', log_scale=True),
-    Unknown('friction_breakaway', ('ball',), 30.0, 45.0, 'N',
-            'the ball rig\'s breakaway force: "approximately 40 N", varying along the axis '
-            'with the 10 N cogging it was measured with (Sec. 4.3.1)'),
+    Unknown(
+        'motor_force_factor',
+        ('air', 'ball'),
+        0.90,
+        1.10,
+        '1',
+        "the motor's true force constant over the data sheet's 38.3 N/A, which the "
+        'servo uses: Table 2.1 states every figure to +-10 %.  The friction and cogging '
+        'the thesis identified from the current times 38.3 N/A (Sec. 4.3.1, 4.3.2, '
+        '4.4) are in truth this much larger (with the flying-height factor on the air '
+        'rig, where they were measured with the motor raised), so their current stays '
+        'as measured',
+    ),
+    Unknown(
+        'flying_height_force_factor',
+        ('air',),
+        0.60,
+        1.00,
+        '1',
+        'the air rig only: its motor was mounted at a flying height above the '
+        'recommended to cut the magnetic attraction the pads carry (Sec. 4.1, 8.1: '
+        '"this made it harder to estimate the motor force constant"); the force '
+        'constant falls with the field across the gap and the attraction with its '
+        'square.  0.6 is an attraction cut to 36 %',
+    ),
+    Unknown(
+        'cmot_delay_periods',
+        ('air', 'ball'),
+        1.0,
+        4.0,
+        'periods',
+        "whole sample periods from the encoder sample to the period its current drives; "
+        'the servo assumes 1 (its DAC written at the next interrupt).  The CMOT reads '
+        'the counter, sends and receives over its buses and computes in its interrupts, '
+        'so the true count may be larger: Sec. 5.6.4 suspects "the delay from '
+        'calculating cogging force to outputting it", and Sec. 8.2 saw the overshoot '
+        'fall to a third with half the sample period, which a delay counted in periods '
+        'does and a delay in seconds does not.  Up to 4 (1.7 ms)',
+        integer=True,
+    ),
+    Unknown(
+        'amplifier_delay',
+        ('air', 'ball'),
+        0.0,
+        0.5e-3,
+        's',
+        "delay of the new current after the CMOT's DAC has written it, in seconds: the "
+        "amplifier's sampling of the +-10 V line, its input filter and PWM; up to "
+        '0.5 ms, a slow digital drive',
+    ),
+    Unknown(
+        'current_loop_bandwidth',
+        ('air', 'ball'),
+        300.0,
+        5000.0,
+        'Hz',
+        "bandwidth of the amplifier's current loop (not given; the winding's own "
+        'corner is 21 Hz, digital servo amplifiers close the loop at 0.3-5 kHz)',
+        log_scale=True,
+    ),
+    Unknown(
+        'current_noise',
+        ('air', 'ball'),
+        0.0,
+        0.1,
+        'A',
+        "RMS of the amplifier's current noise per sample period (its current sensing "
+        'and PWM; the motor was heard at standstill, Sec. 7)',
+    ),
+    Unknown(
+        'encoder_noise',
+        ('air', 'ball'),
+        0.0,
+        0.3e-6,
+        'm',
+        "RMS of the read head's jitter against the scale before the 0.5 um counter "
+        '(interpolation and vibration; up to 0.6 count)',
+    ),
+    Unknown(
+        'bearing_mount_stiffness',
+        ('air',),
+        2.0e4,
+        5.0e6,
+        'N/m',
+        'the air wagon was not stiff sideways, for its body and the pads\' mounting, '
+        'and could be moved by millimetres (Sec. 8.1): lateral stiffness per pad '
+        'mounting; 2e4 is 1.25 mm of the wagon under 100 N, 5e6 a stiff mounting.  It '
+        'sets the yaw mode that turns the read head (Eq. 4.4, 4.8)',
+        log_scale=True,
+    ),
+    Unknown(
+        'bearing_mount_damping_ratio',
+        ('air',),
+        0.01,
+        0.3,
+        '1',
+        'damping of that mode: a bolted steel frame 0.01-0.05, joints that slip up ' 'to 0.3',
+        log_scale=True,
+    ),
+    Unknown(
+        'motor_force_offset',
+        ('air',),
+        -0.05,
+        0.05,
+        'm',
+        "lateral offset of the motor's force from the centre of mass, which turns the "
+        'wagon (Eq. 4.4): the 20 kg of plates on one bolt and the raised motor put it '
+        'within a few centimetres',
+    ),
+    Unknown(
+        'friction_stribeck_velocity',
+        ('ball',),
+        1.0e-5,
+        1.0e-2,
+        'm/s',
+        "speed scale of the ball guides' fall from breakaway to Coulomb friction: the "
+        'thesis measured the Stribeck region at 0.01-0.09 mm/s (Sec. 4.3.1); up to '
+        '10 mm/s',
+        log_scale=True,
+    ),
+    Unknown(
+        'friction_presliding_distance',
+        ('ball',),
+        0.5e-6,
+        20e-6,
+        'm',
+        "the ball guides' elastic displacement before they roll (presliding): a stuck "
+        'wagon is not rigid at the micrometre scale; rolling guides presslide some '
+        'micrometres',
+        log_scale=True,
+    ),
+    Unknown(
+        'friction_breakaway',
+        ('ball',),
+        30.0,
+        45.0,
+        'N',
+        'the ball rig\'s breakaway force: "approximately 40 N", varying along the axis '
+        'with the 10 N cogging it was measured with (Sec. 4.3.1)',
+    ),
 )
 BY_NAME = {unknown.name: unknown for unknown in UNKNOWNS}
 #: The fit's robustness term: Table D.1 at this many joint draws within +-ROBUST_SPREAD.
@@ -157,8 +245,12 @@ def plant_values(values: dict[str, float], rig: str, ideal: Any) -> dict[str, An
         out['peak_force'] = ideal.peak_force * force
         # identified as current x 38.3 N/A on the rig as it was (the air motor raised):
         # the true forces are the true constant's share of the identified ones
-        for name in ('friction_coulomb_positive', 'friction_coulomb_negative',
-                     'friction_viscous_positive', 'friction_viscous_negative'):
+        for name in (
+            'friction_coulomb_positive',
+            'friction_coulomb_negative',
+            'friction_viscous_positive',
+            'friction_viscous_negative',
+        ):
             out[name] = getattr(ideal, name) * force
         out['cogging_amplitudes'] = [a * force for a in ideal.cogging_amplitudes]
     if gap != 1.0:
@@ -170,10 +262,16 @@ def plant_values(values: dict[str, float], rig: str, ideal: Any) -> dict[str, An
     if 'current_loop_bandwidth' in mine:
         out['current_loop'] = 'first_order'
         out['current_loop_bandwidth'] = mine['current_loop_bandwidth']
-    for name in ('current_noise', 'encoder_noise', 'bearing_mount_stiffness',
-                 'bearing_mount_damping_ratio', 'motor_force_offset',
-                 'friction_stribeck_velocity', 'friction_presliding_distance',
-                 'friction_breakaway'):
+    for name in (
+        'current_noise',
+        'encoder_noise',
+        'bearing_mount_stiffness',
+        'bearing_mount_damping_ratio',
+        'motor_force_offset',
+        'friction_stribeck_velocity',
+        'friction_presliding_distance',
+        'friction_breakaway',
+    ):
         if name in mine:
             out[name] = mine[name]
     return out
@@ -181,8 +279,9 @@ def plant_values(values: dict[str, float], rig: str, ideal: Any) -> dict[str, An
 
 def as_built_rig(ideal: Rig, rig: str, values: dict[str, float]) -> Rig:
     """The ideal rig with the as-built plant for the unknowns' values."""
-    plant = build_config(type(ideal.plant), {**asdict(ideal.plant),
-                                             **plant_values(values, rig, ideal.plant)})
+    plant = build_config(
+        type(ideal.plant), {**asdict(ideal.plant), **plant_values(values, rig, ideal.plant)}
+    )
     return replace(ideal, plant=plant)
 
 
@@ -191,8 +290,9 @@ def ideal_rigs() -> dict[str, Rig]:
     return {rig: load_rig(rig_file(name)) for rig, name in IDEAL_RIGS.items()}
 
 
-def run_experiments(rigs: dict[str, Rig], names: tuple[str, ...] | None = None
-                    ) -> dict[str, ex.Outcome]:
+def run_experiments(
+    rigs: dict[str, Rig], names: tuple[str, ...] | None = None
+) -> dict[str, ex.Outcome]:
     """The report's experiments (or those named) in-process on rigs by 'air' and 'ball'."""
     outcomes = {}
     for experiment in ex.experiments({'air': 'air', 'ball': 'ball'}):
@@ -213,8 +313,10 @@ def cell_loss(seed: float, emulator: float, kind: str) -> float:
 
 def _d1_loss(outcomes: dict[str, ex.Outcome]) -> float:
     cells = table_d1(outcomes)
-    return sum(cell_loss(c.seed, c.emulator, 'D.1 ms' if c.metric == 'settling_ms'
-                         else 'D.1 um') for c in cells) / len(cells)
+    return sum(
+        cell_loss(c.seed, c.emulator, 'D.1 ms' if c.metric == 'settling_ms' else 'D.1 um')
+        for c in cells
+    ) / len(cells)
 
 
 def _as_built(values: dict[str, float], ideal: dict[str, Rig]) -> dict[str, Rig]:
@@ -226,16 +328,20 @@ def clipped(name: str, value: float) -> float:
     return min(BY_NAME[name].high, max(BY_NAME[name].low, value))
 
 
-def perturbed(values: dict[str, float], generator: random.Random,
-              spread: float) -> dict[str, float]:
+def perturbed(
+    values: dict[str, float], generator: random.Random, spread: float
+) -> dict[str, float]:
     """The values each scaled by a uniform draw within 1 +- spread, held within their
     bounds (the plant rounds an integer unknown back to its count)."""
-    return {name: clipped(name, value * (1.0 + generator.uniform(-spread, spread)))
-            for name, value in values.items()}
+    return {
+        name: clipped(name, value * (1.0 + generator.uniform(-spread, spread)))
+        for name, value in values.items()
+    }
 
 
-def objective(values: dict[str, float], ideal: dict[str, Rig] | None = None,
-              draws: int = ROBUST_DRAWS) -> float:
+def objective(
+    values: dict[str, float], ideal: dict[str, Rig] | None = None, draws: int = ROBUST_DRAWS
+) -> float:
     """The fit's objective for the unknowns' values: half the mean cell loss of Table D.1
     and Tables 5.1-5.4 at the values (each table weighted alike), half the mean Table D.1
     loss at ROBUST_DRAWS seeded joint draws within +-5 % (a fit that holds only at one
@@ -245,9 +351,15 @@ def objective(values: dict[str, float], ideal: dict[str, Rig] | None = None,
     t5 = [cell_loss(c.seed, c.emulator, '5.x um') for c in tables_5(outcomes)]
     nominal = 0.5 * (_d1_loss(outcomes) + sum(t5) / len(t5))
     generator = random.Random(ROBUST_SEED)
-    spread = [_d1_loss(run_experiments(_as_built(perturbed(values, generator, ROBUST_SPREAD),
-                                                 ideal), ('steps_air', 'steps_ball')))
-              for _ in range(draws)]
+    spread = [
+        _d1_loss(
+            run_experiments(
+                _as_built(perturbed(values, generator, ROBUST_SPREAD), ideal),
+                ('steps_air', 'steps_ball'),
+            )
+        )
+        for _ in range(draws)
+    ]
     return 0.5 * nominal + 0.5 * sum(spread) / len(spread) if spread else nominal
 
 
@@ -266,8 +378,14 @@ def _evaluate(fractions: tuple[float, ...], draws: int = ROBUST_DRAWS) -> float:
         return math.inf
 
 
-def fit(start: dict[str, float], generations: int, population: int, seed: int,
-        workers: int, draws: int = ROBUST_DRAWS) -> tuple[dict[str, float], float]:
+def fit(
+    start: dict[str, float],
+    generations: int,
+    population: int,
+    seed: int,
+    workers: int,
+    draws: int = ROBUST_DRAWS,
+) -> tuple[dict[str, float], float]:
     """A seeded (1+lambda) evolution strategy in the unknowns' bounds (as fractions):
     each candidate moves a random third of the unknowns from the best point so far by a
     Gaussian step; the step grows by 1.3 when a generation improves and shrinks by 0.85
@@ -282,9 +400,12 @@ def fit(start: dict[str, float], generations: int, population: int, seed: int,
             candidates = []
             for _ in range(population):
                 chosen = set(generator.sample(range(len(UNKNOWNS)), moved))
-                candidates.append(tuple(
-                    min(1.0, max(0.0, f + generator.gauss(0.0, step))) if i in chosen else f
-                    for i, f in enumerate(best)))
+                candidates.append(
+                    tuple(
+                        min(1.0, max(0.0, f + generator.gauss(0.0, step))) if i in chosen else f
+                        for i, f in enumerate(best)
+                    )
+                )
             losses = list(pool.map(evaluate, candidates))
             index = min(range(population), key=losses.__getitem__)
             if losses[index] < best_loss:
@@ -292,8 +413,11 @@ def fit(start: dict[str, float], generations: int, population: int, seed: int,
                 step = min(0.3, step * 1.3)
             else:
                 step = max(0.01, step * 0.85)
-            print(f'generation {generation + 1}/{generations}: objective {best_loss:.4f}, '
-                  f'step {step:.3f}', flush=True)
+            print(
+                f'generation {generation + 1}/{generations}: objective {best_loss:.4f}, '
+                f'step {step:.3f}',
+                flush=True,
+            )
     return _values_at(best), best_loss
 
 
@@ -313,18 +437,22 @@ def overlay_text(rig: str, values: dict[str, float], loss: float) -> str:
     """The as-built overlay file of a rig for the unknowns' values."""
     ideal = ideal_rigs()[rig]
     parameters = plant_values(values, rig, ideal.plant)
-    lines = [f'# {rig.capitalize()}-bearing Y rig as the thesis measured it: an overlay on '
-             f'{IDEAL_RIGS[rig]}.yaml (the nodes read',
-             f'# both, in this order: --params-file {IDEAL_RIGS[rig]}.yaml --params-file '
-             f'{AS_BUILT_RIGS[rig]}.yaml).',
-             '# Written by `ros2 run tpsys_host fit` (scripts/fit.sh); objective '
-             f'{loss:.4f}.  The servo keeps {IDEAL_RIGS[rig]}.yaml\'s',
-             '# settings: only the plant, the truth, differs.  Each unknown, its bound and '
-             'why: docs/calibration.md.',
-             '#']
+    lines = [
+        f'# {rig.capitalize()}-bearing Y rig as the thesis measured it: an overlay on '
+        f'{IDEAL_RIGS[rig]}.yaml (the nodes read',
+        f'# both, in this order: --params-file {IDEAL_RIGS[rig]}.yaml --params-file '
+        f'{AS_BUILT_RIGS[rig]}.yaml).',
+        '# Written by `ros2 run tpsys_host fit` (scripts/fit.sh); objective '
+        f'{loss:.4f}.  The servo keeps {IDEAL_RIGS[rig]}.yaml\'s',
+        '# settings: only the plant, the truth, differs.  Each unknown, its bound and '
+        'why: docs/calibration.md.',
+        '#',
+    ]
     for unknown in unknowns_of(rig):
-        lines.append(f'#   {unknown.name} = {_number(values[unknown.name])} {unknown.unit} '
-                     f'(bound {_number(unknown.low)} .. {_number(unknown.high)})')
+        lines.append(
+            f'#   {unknown.name} = {_number(values[unknown.name])} {unknown.unit} '
+            f'(bound {_number(unknown.low)} .. {_number(unknown.high)})'
+        )
     lines += ['/**/plant:', '  ros__parameters:']
     for name, value in parameters.items():
         # exactly: the fit judged these numbers, and a run is chaotic in the last digits
@@ -355,24 +483,36 @@ def values_of_overlays(directory: Path) -> dict[str, float] | None:
 def main(argv: list[str] | None = None) -> int:
     """``ros2 run tpsys_host fit``: search the unknowns, write the as-built overlays."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--output-dir', type=Path, required=True,
-                        help='where to write air_y_as_built.yaml and ball_y_as_built.yaml '
-                             '(the source tree: ros2_ws/src/tpsys_host/rigs)')
+    parser.add_argument(
+        '--output-dir',
+        type=Path,
+        required=True,
+        help='where to write air_y_as_built.yaml and ball_y_as_built.yaml '
+        '(the source tree: ros2_ws/src/tpsys_host/rigs)',
+    )
     parser.add_argument('--generations', type=int, default=40)
     parser.add_argument('--population', type=int, default=8)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--workers', type=int, default=2)
-    parser.add_argument('--robust-draws', type=int, default=ROBUST_DRAWS,
-                        help='joint +-5 %% draws in the objective (0: the values alone)')
-    parser.add_argument('--from-scratch', action='store_true',
-                        help='start from the middle of the bounds, not from the overlays')
+    parser.add_argument(
+        '--robust-draws',
+        type=int,
+        default=ROBUST_DRAWS,
+        help='joint +-5 %% draws in the objective (0: the values alone)',
+    )
+    parser.add_argument(
+        '--from-scratch',
+        action='store_true',
+        help='start from the middle of the bounds, not from the overlays',
+    )
     args = parser.parse_args(argv)
     start = None if args.from_scratch else values_of_overlays(args.output_dir)
     if start is None:
         start = {u.name: u.value_at(0.5) for u in UNKNOWNS}
     started = time.monotonic()
-    values, loss = fit(start, args.generations, args.population, args.seed, args.workers,
-                       args.robust_draws)
+    values, loss = fit(
+        start, args.generations, args.population, args.seed, args.workers, args.robust_draws
+    )
     for unknown in UNKNOWNS:
         print(f'{unknown.name:32s} {_number(values[unknown.name]):>12s} {unknown.unit}')
     print(f'objective {loss:.4f} in {time.monotonic() - started:.0f} s')

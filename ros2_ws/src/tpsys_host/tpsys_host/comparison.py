@@ -12,9 +12,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tpsys_host import experiments as ex
-from tpsys_host.thesis import CASES, CONTROLLERS, D1_METRICS, D1_MOVES, FIG_5_4_FILTERED, \
-    FIG_5_6_RMS, FIG_5_6_SPEED, HALF_PERIOD_OVERSHOOT_RATIO, TABLE_6_1, \
-    TABLE_6_1_AIR_STEADY_RMS, TABLE_6_2, TABLE_D1, TABLES_5, Cell, in_band, within_factor
+from tpsys_host.thesis import (
+    CASES,
+    CONTROLLERS,
+    D1_METRICS,
+    D1_MOVES,
+    FIG_5_4_FILTERED,
+    FIG_5_6_RMS,
+    FIG_5_6_SPEED,
+    HALF_PERIOD_OVERSHOOT_RATIO,
+    TABLE_6_1,
+    TABLE_6_1_AIR_STEADY_RMS,
+    TABLE_6_2,
+    TABLE_D1,
+    TABLES_5,
+    Cell,
+    in_band,
+    within_factor,
+)
 
 #: "Removes" in the orderings: at most this fraction of the figure it is compared with.
 REMOVES = 0.5
@@ -28,8 +43,16 @@ def table_d1(outcomes: dict[str, ex.Outcome]) -> list[Cell]:
         for (label, _), seeds, values in zip(D1_MOVES, TABLE_D1[rig], rows):
             for metric, seed, value in zip(D1_METRICS, seeds, values):
                 kind = 'D.1 ms' if metric == 'settling_ms' else 'D.1 um'
-                cells.append(Cell('D.1', (('rig', rig), ('move', label)), metric, seed, value,
-                                  in_band(seed, value, kind)))
+                cells.append(
+                    Cell(
+                        'D.1',
+                        (('rig', rig), ('move', label)),
+                        metric,
+                        seed,
+                        value,
+                        in_band(seed, value, kind),
+                    )
+                )
     return cells
 
 
@@ -45,8 +68,16 @@ def tables_5(outcomes: dict[str, ex.Outcome]) -> list[Cell]:
                 index = ex.cruise_indices(outcome, speed, ex.CRUISE_TRANSIENT)
             values = [v * 1e6 for v in ex.rms_peak(ex.position_error(outcome, index))]
             for metric, seed, value in zip(('rms_um', 'peak_um'), seeds, values):
-                cells.append(Cell('5.1-5.4', (('controller', controller), ('case', case)),
-                                  metric, seed, value, in_band(seed, value, '5.x um')))
+                cells.append(
+                    Cell(
+                        '5.1-5.4',
+                        (('controller', controller), ('case', case)),
+                        metric,
+                        seed,
+                        value,
+                        in_band(seed, value, '5.x um'),
+                    )
+                )
     return cells
 
 
@@ -56,13 +87,20 @@ def table_6_1(outcomes: dict[str, ex.Outcome]) -> list[Cell]:
     for rig in ('air', 'ball'):
         values = ex.cruise_velocity_error(outcomes[f'steps_{rig}'], ex.CRUISE_6_1, 0.0)
         for metric, seed, value in zip(('rms_m_s', 'peak_m_s'), TABLE_6_1[rig], values):
-            cells.append(Cell('6.1', (('rig', rig),), metric, seed, value,
-                              within_factor(seed, value)))
-    steady = ex.cruise_velocity_error(outcomes['steps_air'], ex.CRUISE_6_1,
-                                      ex.CRUISE_TRANSIENT)[0]
-    cells.append(Cell('6.1', (('rig', 'air'),), 'rms_m_s_without_initial_oscillation',
-                      TABLE_6_1_AIR_STEADY_RMS, steady,
-                      within_factor(TABLE_6_1_AIR_STEADY_RMS, steady)))
+            cells.append(
+                Cell('6.1', (('rig', rig),), metric, seed, value, within_factor(seed, value))
+            )
+    steady = ex.cruise_velocity_error(outcomes['steps_air'], ex.CRUISE_6_1, ex.CRUISE_TRANSIENT)[0]
+    cells.append(
+        Cell(
+            '6.1',
+            (('rig', 'air'),),
+            'rms_m_s_without_initial_oscillation',
+            TABLE_6_1_AIR_STEADY_RMS,
+            steady,
+            within_factor(TABLE_6_1_AIR_STEADY_RMS, steady),
+        )
+    )
     return cells
 
 
@@ -74,8 +112,9 @@ def table_6_2(outcomes: dict[str, ex.Outcome]) -> list[Cell]:
         index = ex.standstill_indices(outcome, ex.last_move_id(outcome))
         values = [v * 1e6 for v in ex.rms_peak(ex.position_error(outcome, index))]
         for metric, seed, value in zip(('rms_um', 'peak_um'), TABLE_6_2[rig], values):
-            cells.append(Cell('6.2', (('rig', rig),), metric, seed, value,
-                              within_factor(seed, value)))
+            cells.append(
+                Cell('6.2', (('rig', rig),), metric, seed, value, within_factor(seed, value))
+            )
     return cells
 
 
@@ -106,11 +145,12 @@ def velocity_estimates(outcomes: dict[str, ex.Outcome]) -> dict[str, dict[str, f
     for label in ex.VELOCITY_ESTIMATORS:
         outcome = outcomes[f'velocity_{label}']
         rows = ex.step_metrics(outcome, count=2)
-        found[label] = {'undershoot_um': float(np.mean([r[0] for r in rows])),
-                        'overshoot_um': float(np.mean([r[1] for r in rows])),
-                        'settling_ms': float(np.mean([r[2] for r in rows])),
-                        'current_roughness_a': ex.current_roughness(outcome,
-                                                                    ex.last_move_id(outcome))}
+        found[label] = {
+            'undershoot_um': float(np.mean([r[0] for r in rows])),
+            'overshoot_um': float(np.mean([r[1] for r in rows])),
+            'settling_ms': float(np.mean([r[2] for r in rows])),
+            'current_roughness_a': ex.current_roughness(outcome, ex.last_move_id(outcome)),
+        }
     return found
 
 
@@ -124,8 +164,9 @@ def half_period_ratio(outcomes: dict[str, ex.Outcome]) -> float:
 
 def _by(cells: list[Cell], **key: str) -> dict[str, float]:
     """metric -> emulator figure of the cells whose key has the given values."""
-    return {c.metric: c.emulator for c in cells if all(dict(c.key).get(k) == v
-                                                       for k, v in key.items())}
+    return {
+        c.metric: c.emulator for c in cells if all(dict(c.key).get(k) == v for k, v in key.items())
+    }
 
 
 def air_worse_than_ball(d1: list[Cell]) -> bool:
@@ -135,35 +176,66 @@ def air_worse_than_ball(d1: list[Cell]) -> bool:
     for label, _ in D1_MOVES:
         air, ball = _by(d1, rig='air', move=label), _by(d1, rig='ball', move=label)
         for metric in ('overshoot_um', 'settling_ms'):
-            worse.append(air[metric] > ball[metric] or
-                         (math.isnan(air[metric]) and not math.isnan(ball[metric])))
+            worse.append(
+                air[metric] > ball[metric]
+                or (math.isnan(air[metric]) and not math.isnan(ball[metric]))
+            )
     return all(worse)
 
 
-def orderings(d1: list[Cell], tables5: list[Cell], bias: FrictionBias,
-              velocities: dict[str, dict[str, float]]) -> list[dict]:
+def orderings(
+    d1: list[Cell],
+    tables5: list[Cell],
+    bias: FrictionBias,
+    velocities: dict[str, dict[str, float]],
+) -> list[dict]:
     """The thesis's qualitative findings, each with whether the emulator reproduces it."""
-    found = [{'name': 'air worse than ball on every step in overshoot and settling '
-                      '(Table D.1)', 'holds': air_worse_than_ball(d1)}]
-    rms = {(dict(c.key)['controller'], dict(c.key)['case']): c.emulator
-           for c in tables5 if c.metric == 'rms_um'}
-    at = {case: {controller: rms[controller, case] for controller in CONTROLLERS}
-          for case, _ in CASES}
-    found.append({'name': 'cogging feedforward best at 0.5 m/s (Table 5.2, RMS)',
-                  'holds': min(at['0.5 m/s'], key=at['0.5 m/s'].get) == 'cogging_ff'})
-    moving_worst = all(max(at[case], key=at[case].get) == 'integral_observer'
-                       for case in ('0.5 m/s', '0.1 m/s'))
-    found.append({'name': 'integral observer worst while moving (0.5 and 0.1 m/s) and best '
-                          'at standstill (Tables 5.2-5.4, RMS)',
-                  'holds': moving_worst
-                  and min(at['standstill'], key=at['standstill'].get) == 'integral_observer'})
-    found.append({'name': 'dual observer removes the velocity bias of a too-high static '
-                          'friction (Fig. 5.6)',
-                  'holds': abs(bias.bias['dual_observer'])
-                  <= REMOVES * abs(bias.bias['luenberger'])})
-    found.append({'name': 'raw velocity removes the undershoot (Fig. 5.3)',
-                  'holds': velocities['raw']['undershoot_um']
-                  <= REMOVES * velocities['observed']['undershoot_um']})
+    found = [
+        {
+            'name': 'air worse than ball on every step in overshoot and settling ' '(Table D.1)',
+            'holds': air_worse_than_ball(d1),
+        }
+    ]
+    rms = {
+        (dict(c.key)['controller'], dict(c.key)['case']): c.emulator
+        for c in tables5
+        if c.metric == 'rms_um'
+    }
+    at = {
+        case: {controller: rms[controller, case] for controller in CONTROLLERS}
+        for case, _ in CASES
+    }
+    found.append(
+        {
+            'name': 'cogging feedforward best at 0.5 m/s (Table 5.2, RMS)',
+            'holds': min(at['0.5 m/s'], key=at['0.5 m/s'].get) == 'cogging_ff',
+        }
+    )
+    moving_worst = all(
+        max(at[case], key=at[case].get) == 'integral_observer' for case in ('0.5 m/s', '0.1 m/s')
+    )
+    found.append(
+        {
+            'name': 'integral observer worst while moving (0.5 and 0.1 m/s) and best '
+            'at standstill (Tables 5.2-5.4, RMS)',
+            'holds': moving_worst
+            and min(at['standstill'], key=at['standstill'].get) == 'integral_observer',
+        }
+    )
+    found.append(
+        {
+            'name': 'dual observer removes the velocity bias of a too-high static '
+            'friction (Fig. 5.6)',
+            'holds': abs(bias.bias['dual_observer']) <= REMOVES * abs(bias.bias['luenberger']),
+        }
+    )
+    found.append(
+        {
+            'name': 'raw velocity removes the undershoot (Fig. 5.3)',
+            'holds': velocities['raw']['undershoot_um']
+            <= REMOVES * velocities['observed']['undershoot_um'],
+        }
+    )
     return found
 
 
@@ -193,27 +265,48 @@ class Comparison:
     def as_dict(self) -> dict:
         """The report.json form."""
         return {
-            'tables': {'D.1': [c.as_dict() for c in self.d1],
-                       '5.1-5.4': [c.as_dict() for c in self.tables5],
-                       '6.1': [c.as_dict() for c in self.table_6_1],
-                       '6.2': [c.as_dict() for c in self.table_6_2]},
-            'in_band': {'D.1': [self.d1_in_band, len(self.d1)],
-                        '5.1-5.4': [self.tables5_in_band, len(self.tables5)]},
-            'fig_5_6': {'velocity_bias_m_s': self.friction_bias.bias,
-                        'rms_um': self.friction_bias.rms_um, 'seed_rms_um': FIG_5_6_RMS},
-            'figs_5_2_5_4': {'velocities': self.velocities,
-                             'seed_filtered': {'overshoot_um': FIG_5_4_FILTERED[0],
-                                               'settling_ms': FIG_5_4_FILTERED[1]}},
-            'half_sample_period': {'overshoot_ratio': self.half_period_ratio,
-                                   'seed_ratio': HALF_PERIOD_OVERSHOOT_RATIO,
-                                   'at_most_one_half': self.half_period_ratio <= 0.5},
-            'orderings': self.orderings}
+            'tables': {
+                'D.1': [c.as_dict() for c in self.d1],
+                '5.1-5.4': [c.as_dict() for c in self.tables5],
+                '6.1': [c.as_dict() for c in self.table_6_1],
+                '6.2': [c.as_dict() for c in self.table_6_2],
+            },
+            'in_band': {
+                'D.1': [self.d1_in_band, len(self.d1)],
+                '5.1-5.4': [self.tables5_in_band, len(self.tables5)],
+            },
+            'fig_5_6': {
+                'velocity_bias_m_s': self.friction_bias.bias,
+                'rms_um': self.friction_bias.rms_um,
+                'seed_rms_um': FIG_5_6_RMS,
+            },
+            'figs_5_2_5_4': {
+                'velocities': self.velocities,
+                'seed_filtered': {
+                    'overshoot_um': FIG_5_4_FILTERED[0],
+                    'settling_ms': FIG_5_4_FILTERED[1],
+                },
+            },
+            'half_sample_period': {
+                'overshoot_ratio': self.half_period_ratio,
+                'seed_ratio': HALF_PERIOD_OVERSHOOT_RATIO,
+                'at_most_one_half': self.half_period_ratio <= 0.5,
+            },
+            'orderings': self.orderings,
+        }
 
 
 def compare(outcomes: dict[str, ex.Outcome]) -> Comparison:
     """All figures of a set of experiments' outcomes beside the thesis's."""
     d1, tables5 = table_d1(outcomes), tables_5(outcomes)
     bias, velocities = friction_bias(outcomes), velocity_estimates(outcomes)
-    return Comparison(d1, tables5, table_6_1(outcomes), table_6_2(outcomes), bias,
-                      velocities, half_period_ratio(outcomes),
-                      orderings(d1, tables5, bias, velocities))
+    return Comparison(
+        d1,
+        tables5,
+        table_6_1(outcomes),
+        table_6_2(outcomes),
+        bias,
+        velocities,
+        half_period_ratio(outcomes),
+        orderings(d1, tables5, bias, velocities),
+    )

@@ -49,22 +49,35 @@ CONTROLLER_SETTINGS = {
     'benchmark': {'velocity_estimator': 'luenberger', 'feedforward_cogging': False},
     'cogging_ff': {'velocity_estimator': 'luenberger', 'feedforward_cogging': True},
     'dual_observer': {'velocity_estimator': 'dual_observer', 'feedforward_cogging': False},
-    'integral_observer': {'velocity_estimator': 'integral_observer',
-                          'feedforward_cogging': False},
+    'integral_observer': {'velocity_estimator': 'integral_observer', 'feedforward_cogging': False},
 }
 #: Figs. 5.2-5.4: the benchmark controller with each velocity (Sec. 5.5-5.6.1).
-VELOCITY_ESTIMATORS = {'observed': 'luenberger', 'raw': 'raw_difference',
-                       'filtered': 'filtered_difference'}
+VELOCITY_ESTIMATORS = {
+    'observed': 'luenberger',
+    'raw': 'raw_difference',
+    'filtered': 'filtered_difference',
+}
 #: Fig. 5.6: the servo's friction with "static friction set too high": the breakaway
 #: force (Sec. 4.3.1, 40 N) as its Coulomb friction, in both directions.
 TOO_HIGH_FRICTION = {'friction_coulomb_positive': 40.0, 'friction_coulomb_negative': 40.0}
 #: Table 6.2: the rig moved about 100 um back and forth by hand (a 3 Hz sine, from rest).
-HAND_DISTURBANCE = {'frame_motion_amplitudes': [100.0e-6], 'frame_motion_frequencies': [3.0],
-                    'frame_motion_phases': [math.pi / 2.0]}
+HAND_DISTURBANCE = {
+    'frame_motion_amplitudes': [100.0e-6],
+    'frame_motion_frequencies': [3.0],
+    'frame_motion_phases': [math.pi / 2.0],
+}
 #: Fields of the records the figures need.
-SERVO_FIELDS = ('step', 'move_id', 'reference_position', 'reference_velocity',
-                'reference_acceleration', 'measured_position', 'estimated_velocity',
-                'current_command', 'target_position')
+SERVO_FIELDS = (
+    'step',
+    'move_id',
+    'reference_position',
+    'reference_velocity',
+    'reference_acceleration',
+    'measured_position',
+    'estimated_velocity',
+    'current_command',
+    'target_position',
+)
 TRUTH_FIELDS = ('step', 'position', 'velocity')
 
 
@@ -102,16 +115,17 @@ def _hold(position: float, hold: float) -> dict:
 
 
 def _cruise(distance: float, speed: float, hold: float) -> dict:
-    return {'by': distance, 'profile': 'constant_velocity', 'cruise_velocity': speed,
-            'hold': hold}
+    return {'by': distance, 'profile': 'constant_velocity', 'cruise_velocity': speed, 'hold': hold}
 
 
 def experiments(rig_names: dict[str, str]) -> list[Experiment]:
     """Every experiment of the report on the rigs named for 'air' and 'ball'."""
     steps = _steps_document()
     cruise_6_1 = dict(steps, moves=steps['moves'] + [_cruise(1.1, CRUISE_6_1, 0.2)])
-    found = [Experiment('steps_air', rig_names['air'], dict(cruise_6_1, name='steps_air')),
-             Experiment('steps_ball', rig_names['ball'], dict(cruise_6_1, name='steps_ball'))]
+    found = [
+        Experiment('steps_air', rig_names['air'], dict(cruise_6_1, name='steps_air')),
+        Experiment('steps_ball', rig_names['ball'], dict(cruise_6_1, name='steps_ball')),
+    ]
     tables5_moves = [_hold(0.1, 0.2)]
     for _, speed in CASES:
         if speed == 0.0:
@@ -120,27 +134,70 @@ def experiments(rig_names: dict[str, str]) -> list[Experiment]:
             distance = {2.0: 1.1, 0.5: 0.4, 0.1: 0.1}[speed]
             tables5_moves += [_cruise(distance, speed, 0.2), _cruise(-distance, speed, 0.2)]
     for controller in CONTROLLERS:
-        found.append(Experiment(f'tables5_{controller}', rig_names['air'], {
-            'name': f'tables5_{controller}', 'start_time': 0.05, 'moves': tables5_moves,
-            'servo': CONTROLLER_SETTINGS[controller]}))
+        found.append(
+            Experiment(
+                f'tables5_{controller}',
+                rig_names['air'],
+                {
+                    'name': f'tables5_{controller}',
+                    'start_time': 0.05,
+                    'moves': tables5_moves,
+                    'servo': CONTROLLER_SETTINGS[controller],
+                },
+            )
+        )
     long_steps = [_hold(0.1, 0.2), {'by': 1.1, 'hold': 0.3}, {'by': -1.1, 'hold': 0.3}]
     for label, estimator in VELOCITY_ESTIMATORS.items():
-        found.append(Experiment(f'velocity_{label}', rig_names['air'], {
-            'name': f'velocity_{label}', 'start_time': 0.05, 'moves': long_steps,
-            'servo': {**CONTROLLER_SETTINGS['benchmark'], 'velocity_estimator': estimator}}))
+        found.append(
+            Experiment(
+                f'velocity_{label}',
+                rig_names['air'],
+                {
+                    'name': f'velocity_{label}',
+                    'start_time': 0.05,
+                    'moves': long_steps,
+                    'servo': {**CONTROLLER_SETTINGS['benchmark'], 'velocity_estimator': estimator},
+                },
+            )
+        )
     for rig in ('air', 'ball'):
-        found.append(Experiment(f'hand_disturbance_{rig}', rig_names[rig], {
-            'name': f'hand_disturbance_{rig}', 'start_time': 0.05,
-            'moves': [{'by': 0.0001, 'hold': STANDSTILL_SETTLE + 0.8}],
-            'plant': HAND_DISTURBANCE}))
+        found.append(
+            Experiment(
+                f'hand_disturbance_{rig}',
+                rig_names[rig],
+                {
+                    'name': f'hand_disturbance_{rig}',
+                    'start_time': 0.05,
+                    'moves': [{'by': 0.0001, 'hold': STANDSTILL_SETTLE + 0.8}],
+                    'plant': HAND_DISTURBANCE,
+                },
+            )
+        )
     for estimator in ('luenberger', 'dual_observer'):
-        found.append(Experiment(f'friction_bias_{estimator}', rig_names['ball'], {
-            'name': f'friction_bias_{estimator}', 'start_time': 0.05,
-            'moves': [_hold(0.1, 0.2), _cruise(0.6, FIG_5_6_SPEED, 0.2)],
-            'servo': {**TOO_HIGH_FRICTION, 'velocity_estimator': estimator}}))
-    found.append(Experiment('half_period', rig_names['air'], dict(
-        steps, name='half_period', plant={'sample_period': 210e-6},
-        servo={'sample_period': 210e-6})))
+        found.append(
+            Experiment(
+                f'friction_bias_{estimator}',
+                rig_names['ball'],
+                {
+                    'name': f'friction_bias_{estimator}',
+                    'start_time': 0.05,
+                    'moves': [_hold(0.1, 0.2), _cruise(0.6, FIG_5_6_SPEED, 0.2)],
+                    'servo': {**TOO_HIGH_FRICTION, 'velocity_estimator': estimator},
+                },
+            )
+        )
+    found.append(
+        Experiment(
+            'half_period',
+            rig_names['air'],
+            dict(
+                steps,
+                name='half_period',
+                plant={'sample_period': 210e-6},
+                servo={'sample_period': 210e-6},
+            ),
+        )
+    )
     return found
 
 
@@ -160,10 +217,12 @@ def _aligned_truth(servo_steps: np.ndarray, truth: dict[str, np.ndarray]) -> dic
 
 def _moves(metrics: list[dict]) -> list[dict]:
     """Move metrics with null (JSON) as NaN."""
+
     def plain(value):
         if isinstance(value, dict):
             return {key: plain(item) for key, item in value.items()}
         return math.nan if value is None else value
+
     return [plain(move) for move in metrics]
 
 
@@ -175,6 +234,7 @@ def scenario_of(experiment: Experiment):
 def run_in_process(experiment: Experiment, rig: Rig) -> Outcome:
     """Run an experiment through the cores in this process on a loaded rig."""
     from tpsys_host.simulation import simulate
+
     scenario = scenario_of(experiment)
     run = simulate(rig, scenario, keep_records=True)
     servo = _columns(run.servo_records, SERVO_FIELDS)
@@ -183,38 +243,64 @@ def run_in_process(experiment: Experiment, rig: Rig) -> Outcome:
     return Outcome(_moves([m.as_dict() for m in run.result.moves]), servo, truth, period)
 
 
-def run_graph(experiment: Experiment, rig_name: str, workdir: Path,
-              orchestrate: Path, params_files: tuple[Path, ...] = ()) -> Outcome:
+def run_graph(
+    experiment: Experiment,
+    rig_name: str,
+    workdir: Path,
+    orchestrate: Path,
+    params_files: tuple[Path, ...] = (),
+) -> Outcome:
     """Run an experiment through the ROS graph (the orchestrator, sim clock), recorded,
     the nodes reading params_files after the rig's; its figures from the bag.  Raises
     RuntimeError if the run fails."""
     from tpsys_host.bags import Recording
+
     workdir.mkdir(parents=True, exist_ok=True)
     scenario = workdir / f'{experiment.name}.yaml'
     scenario.write_text(yaml.safe_dump(experiment.document, sort_keys=False), encoding='utf-8')
     bag, results = workdir / f'{experiment.name}_bag', workdir / f'{experiment.name}.json'
     completed = subprocess.run(
-        [str(orchestrate), '--rig', rig_name, '--scenario', str(scenario), '--clock', 'sim',
-         '--record', str(bag), '--results', str(results),
-         '--log-dir', str(workdir / f'{experiment.name}_logs'),
-         *(item for path in params_files for item in ('--params-file', str(path)))],
-        capture_output=True, text=True, timeout=900, check=False)
+        [
+            str(orchestrate),
+            '--rig',
+            rig_name,
+            '--scenario',
+            str(scenario),
+            '--clock',
+            'sim',
+            '--record',
+            str(bag),
+            '--results',
+            str(results),
+            '--log-dir',
+            str(workdir / f'{experiment.name}_logs'),
+            *(item for path in params_files for item in ('--params-file', str(path))),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
+    )
     summary = json.loads(results.read_text()) if results.exists() else {}
     if 'results' not in summary:
-        raise RuntimeError(f'{experiment.name} on {rig_name} failed:\n{completed.stdout}\n'
-                           f'{completed.stderr}')
+        raise RuntimeError(
+            f'{experiment.name} on {rig_name} failed:\n{completed.stdout}\n' f'{completed.stderr}'
+        )
     recording = Recording(bag)
     servo_table, truth_table = recording.records('servo'), recording.records('truth')
     moves = _moves(summary['results']['moves'])
     # the scenario's records: the host lingers after its last step so the loop stops first
     kept = servo_table.columns['step'] <= summary['results']['last_step']
-    servo = {name: servo_table.columns[name][kept] for name in SERVO_FIELDS
-             if name != 'target_position'}
+    servo = {
+        name: servo_table.columns[name][kept] for name in SERVO_FIELDS if name != 'target_position'
+    }
     servo['target_position'] = _targets(servo, moves)
-    truth = _aligned_truth(servo['step'], {name: truth_table.columns[name]
-                                           for name in TRUTH_FIELDS})
-    rig = rig_for_scenario(load_rig(rig_file(rig_name), extra=params_files),
-                           scenario_of(experiment))
+    truth = _aligned_truth(
+        servo['step'], {name: truth_table.columns[name] for name in TRUTH_FIELDS}
+    )
+    rig = rig_for_scenario(
+        load_rig(rig_file(rig_name), extra=params_files), scenario_of(experiment)
+    )
     return Outcome(moves, servo, truth, rig.servo.sample_period)
 
 
@@ -230,8 +316,8 @@ def _targets(servo: dict[str, np.ndarray], moves: list[dict]) -> np.ndarray:
 def orchestrator() -> Path:
     """The installed orchestrator executable (for run_graph)."""
     from tpsys_host.orchestrator import executable
-    return executable('tpsys_host', 'orchestrate')
 
+    return executable('tpsys_host', 'orchestrate')
 
 
 # ------------------------------------------------------------------------------ figures
@@ -247,8 +333,9 @@ def cruise_indices(outcome: Outcome, speed: float, skip: float) -> np.ndarray:
     """Records at constant reference speed `speed` (m/s), each constant-speed part
     without its first `skip` seconds."""
     servo = outcome.servo
-    mask = (servo['reference_acceleration'] == 0.0) \
-        & (np.abs(np.abs(servo['reference_velocity']) - speed) <= 1e-9 * speed)
+    mask = (servo['reference_acceleration'] == 0.0) & (
+        np.abs(np.abs(servo['reference_velocity']) - speed) <= 1e-9 * speed
+    )
     drop = int(round(skip / outcome.period))
     parts = [segment[drop:] for segment in _segments(mask)]
     return np.concatenate(parts) if parts else np.array([], dtype=int)
@@ -258,8 +345,10 @@ def standstill_indices(outcome: Outcome, move_id: int) -> np.ndarray:
     """Records of a move's hold from STANDSTILL_SETTLE after its reference ends."""
     servo = outcome.servo
     mine = np.flatnonzero(servo['move_id'] == move_id)
-    at_rest = mine[(servo['reference_velocity'][mine] == 0.0)
-                   & (servo['reference_position'][mine] == servo['target_position'][mine])]
+    at_rest = mine[
+        (servo['reference_velocity'][mine] == 0.0)
+        & (servo['reference_position'][mine] == servo['target_position'][mine])
+    ]
     if at_rest.size == 0:
         return at_rest
     start = at_rest[0] + int(round(STANDSTILL_SETTLE / outcome.period))
@@ -279,8 +368,9 @@ def position_error(outcome: Outcome, index: np.ndarray) -> np.ndarray:
     return servo['reference_position'][index] - servo['measured_position'][index]
 
 
-def step_metrics(outcome: Outcome, first_move: int = 2,
-                 count: int = len(D1_MOVES)) -> list[tuple[float, float, float]]:
+def step_metrics(
+    outcome: Outcome, first_move: int = 2, count: int = len(D1_MOVES)
+) -> list[tuple[float, float, float]]:
     """(undershoot um, overshoot um, settling ms) of count steps from move first_move on
     (NaN settling for a move that never settled; all NaN for one the run did not reach,
     after a fault)."""
@@ -313,8 +403,9 @@ def velocity_bias(outcome: Outcome, speed: float) -> float:
     index = cruise_indices(outcome, speed, CRUISE_TRANSIENT)
     if index.size == 0:
         return math.nan
-    return float(np.mean(outcome.servo['estimated_velocity'][index]
-                         - outcome.truth['velocity'][index]))
+    return float(
+        np.mean(outcome.servo['estimated_velocity'][index] - outcome.truth['velocity'][index])
+    )
 
 
 def current_roughness(outcome: Outcome, move_id: int) -> float:

@@ -33,14 +33,25 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
-from ywagon_msgs.msg import CommandHorizon, FaultCommand, MoveCommand, PlantTruthBatch, \
-    ServoStateBatch, ServoStatus
+from ywagon_msgs.msg import (
+    CommandHorizon,
+    FaultCommand,
+    MoveCommand,
+    PlantTruthBatch,
+    ServoStateBatch,
+    ServoStatus,
+)
 
 from ywagon_common.cdr import CdrColumns
 from ywagon_common.loop_config import CLOCK_MODES
 from ywagon_common.parameters import parameter, parameter_config
-from ywagon_common.ros_io import BATCH_QOS, COMMAND_QOS, STATUS_QOS, PolledSubscription, \
-    time_from_ns
+from ywagon_common.ros_io import (
+    BATCH_QOS,
+    COMMAND_QOS,
+    STATUS_QOS,
+    PolledSubscription,
+    time_from_ns,
+)
 from ywagon_common.ros_runtime import EXIT_FAILURE, EXIT_OK, declare_config, run_node
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND, seconds_to_ns
 from tpsys_host.metrics import format_table
@@ -58,26 +69,42 @@ class HostConfig:
     """Parameters of the host node."""
 
     clock_mode: str = parameter(
-        'sim', "'sim': start times follow the servo's stamps (sim time; the host does not "
+        'sim',
+        "'sim': start times follow the servo's stamps (sim time; the host does not "
         "subscribe to /clock, it works on step indices); 'wall': system time",
-        choices=CLOCK_MODES)
+        choices=CLOCK_MODES,
+    )
     sample_period: float = parameter(
-        420e-6, 'servo sample period (to turn start steps into start times)', unit='s',
-        minimum=50e-6, maximum=10e-3)
+        420e-6,
+        'servo sample period (to turn start steps into start times)',
+        unit='s',
+        minimum=50e-6,
+        maximum=10e-3,
+    )
     scenario: str = parameter(
-        DEFAULT_SCENARIO, 'scenario name (installed with tpsys_host) or YAML file path')
+        DEFAULT_SCENARIO, 'scenario name (installed with tpsys_host) or YAML file path'
+    )
     results_file: str = parameter(
-        '', 'write the results JSON here when the scenario ends (empty: do not write)')
+        '', 'write the results JSON here when the scenario ends (empty: do not write)'
+    )
     use_truth: bool = parameter(
-        True, "evaluate velocity and acceleration errors against the plant's truth (off: "
-        "the servo's estimate, and no acceleration errors)")
+        True,
+        "evaluate velocity and acceleration errors against the plant's truth (off: "
+        "the servo's estimate, and no acceleration errors)",
+    )
     settle_window: float = parameter(
-        1e-6, 'settled when the position stays within this of the target', unit='m',
-        minimum=1e-9, maximum=1e-2)
+        1e-6,
+        'settled when the position stays within this of the target',
+        unit='m',
+        minimum=1e-9,
+        maximum=1e-2,
+    )
     linger: bool = parameter(
-        False, 'after the scenario, keep running until stopped (the results written), so '
+        False,
+        'after the scenario, keep running until stopped (the results written), so '
         'that an orchestrator can stop the control loop before this participant leaves the '
-        'graph; off: exit when done (0: ok, 1: failed)')
+        'graph; off: exit when done (0: ok, 1: failed)',
+    )
 
 
 class HostNode(Node):
@@ -88,10 +115,13 @@ class HostNode(Node):
         self._config: HostConfig = declare_config(self, HostConfig)
         scenario = load_scenario(scenario_file(self._config.scenario))
         self._use_truth = self._config.use_truth
-        self._runner = ScenarioRunner(scenario, self._config.sample_period,
-                                      use_truth=self._use_truth,
-                                      wall_clock=self._config.clock_mode == 'wall',
-                                      settle_window=self._config.settle_window)
+        self._runner = ScenarioRunner(
+            scenario,
+            self._config.sample_period,
+            use_truth=self._use_truth,
+            wall_clock=self._config.clock_mode == 'wall',
+            settle_window=self._config.settle_window,
+        )
         self._period_ns = seconds_to_ns(self._config.sample_period)
         self.finished = Future()
         self._done = False
@@ -102,24 +132,29 @@ class HostNode(Node):
         self._fault_pub = self.create_publisher(FaultCommand, 'fault_command', COMMAND_QOS)
         self._faults_sent = False
         self._newest_record: tuple | None = None
-        self._horizon_pub = self.create_publisher(CommandHorizon, 'command_horizon',
-                                                  STATUS_QOS)
+        self._horizon_pub = self.create_publisher(CommandHorizon, 'command_horizon', STATUS_QOS)
         self._commands_sent = 0
         self._last_step = -1  # of the newest servo record taken
         self._publish_horizon()
-        self._states = PolledSubscription(self, ServoStateBatch, 'servo_state_batch',
-                                          BATCH_QOS, raw=True)
+        self._states = PolledSubscription(
+            self, ServoStateBatch, 'servo_state_batch', BATCH_QOS, raw=True
+        )
         self._state_layout = CdrColumns(ServoStateBatch)
-        self._truths = (PolledSubscription(self, PlantTruthBatch, 'plant_truth_batch',
-                                           BATCH_QOS, raw=True)
-                        if self._use_truth else None)
+        self._truths = (
+            PolledSubscription(self, PlantTruthBatch, 'plant_truth_batch', BATCH_QOS, raw=True)
+            if self._use_truth
+            else None
+        )
         self._truth_layout = CdrColumns(PlantTruthBatch)
-        self.create_timer(POLL_PERIOD, self._take_records,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(
+            POLL_PERIOD, self._take_records, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         self.create_subscription(ServoStatus, 'servo_status', self._on_status, STATUS_QOS)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
-        self.get_logger().info(f"host ready: scenario '{scenario.name}' with "
-                               f'{len(scenario.moves)} moves, waiting for the servo')
+        self.get_logger().info(
+            f"host ready: scenario '{scenario.name}' with "
+            f'{len(scenario.moves)} moves, waiting for the servo'
+        )
 
     def _take_records(self) -> None:
         for raw, received_ns in self._states.take_all():
@@ -149,11 +184,13 @@ class HostNode(Node):
             if self._command_pub.get_subscription_count() == 0:
                 self.get_logger().error(
                     f'move {command.move_id}: no servo subscribed to move_command, the '
-                    'command is lost')
+                    'command is lost'
+                )
             self._planned_ids.add(command.move_id)
             self._commands_sent += 1
-            self._command_pub.publish(MoveCommand(
-                start_time=time_from_ns(start_ns), **command_fields(command.request())))
+            self._command_pub.publish(
+                MoveCommand(start_time=time_from_ns(start_ns), **command_fields(command.request()))
+            )
 
     def _start_ns(self, record: tuple, step: int) -> int:
         """Time of a later step from a record's stamp, its sample instant: sim time, or in
@@ -165,37 +202,48 @@ class HostNode(Node):
         once the plant subscribes; the scenario fails if that is too late for one."""
         faults = self._runner.faults
         if faults and self._fault_pub.get_subscription_count() == 0:
-            self.get_logger().warning('waiting for the plant to subscribe to fault_command',
-                                      throttle_duration_sec=1.0)
+            self.get_logger().warning(
+                'waiting for the plant to subscribe to fault_command', throttle_duration_sec=1.0
+            )
             return  # try again at the next poll
         self._faults_sent = True
         # the plant may be up to a lead past the newest record
-        late = [fault.step for fault in faults
-                if fault.step <= record.step + self._runner.lead_steps]
+        late = [
+            fault.step for fault in faults if fault.step <= record.step + self._runner.lead_steps
+        ]
         if late:
             self._runner.abort(
                 f'the faults could not be sent a lead ahead of the loop: the newest record '
                 f'is step {record.step}, the first fault step {late[0]} (the host saw the '
-                'servo or the plant subscribed too late)')
+                'servo or the plant subscribed too late)'
+            )
             return
         for fault in faults:
-            self._fault_pub.publish(FaultCommand(
-                fault=fault.fault, inject=fault.inject,
-                start_time=time_from_ns(self._start_ns(record, fault.step))))
+            self._fault_pub.publish(
+                FaultCommand(
+                    fault=fault.fault,
+                    inject=fault.inject,
+                    start_time=time_from_ns(self._start_ns(record, fault.step)),
+                )
+            )
 
     def _publish_horizon(self) -> None:
         """Promise: every command still to come starts after the newest record + the lead."""
-        msg = CommandHorizon(last_step=self._last_step + self._runner.lead_steps,
-                             commands_sent=self._commands_sent)
+        msg = CommandHorizon(
+            last_step=self._last_step + self._runner.lead_steps, commands_sent=self._commands_sent
+        )
         msg.header.stamp = self.get_clock().now().to_msg()
         self._horizon_pub.publish(msg)
 
     def _on_status(self, msg: ServoStatus) -> None:
-        if (msg.command_result == ServoStatus.COMMAND_REJECTED
-                and msg.command_move_id in self._planned_ids):
+        if (
+            msg.command_result == ServoStatus.COMMAND_REJECTED
+            and msg.command_move_id in self._planned_ids
+        ):
             self._planned_ids.discard(msg.command_move_id)
-            self._runner.on_command_rejected(msg.command_move_id, msg.command_message,
-                                             msg.command_reason)
+            self._runner.on_command_rejected(
+                msg.command_move_id, msg.command_message, msg.command_reason
+            )
             self._finish_if_done()
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
@@ -209,15 +257,19 @@ class HostNode(Node):
         if self._config.results_file:
             document = result.as_dict()
             document['timing'] = self._timing.summary(
-                result.first_step, result.last_step, self._config.clock_mode == 'wall')
+                result.first_step, result.last_step, self._config.clock_mode == 'wall'
+            )
             document['diagnostics'] = self._diagnostics
             temporary = f'{self._config.results_file}.tmp'
             with open(temporary, 'w', encoding='utf-8') as stream:
                 json.dump(document, stream, indent=2)
             os.replace(temporary, self._config.results_file)  # whole, or not there
         fault_line = servo_fault_line(result.servo_fault_step, self._config.sample_period)
-        self.get_logger().info('scenario finished\n' + format_table(result.moves)
-                               + (f'\n{fault_line}' if fault_line else ''))
+        self.get_logger().info(
+            'scenario finished\n'
+            + format_table(result.moves)
+            + (f'\n{fault_line}' if fault_line else '')
+        )
         for error in result.errors:
             self.get_logger().error(error)
         self._done = True

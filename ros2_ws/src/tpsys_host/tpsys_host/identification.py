@@ -65,8 +65,10 @@ class Estimate:
     half_width: float
 
     def as_dict(self) -> dict:
-        return {'value': self.value, 'ci95': [self.value - self.half_width,
-                                              self.value + self.half_width]}
+        return {
+            'value': self.value,
+            'ci95': [self.value - self.half_width, self.value + self.half_width],
+        }
 
 
 def _ramp_distance(speed: float, rig: Rig) -> float:
@@ -81,53 +83,93 @@ def _cruise_runs(speeds: tuple[float, ...], cruise_time: float, rig: Rig) -> lis
     cruise_time: every run over the whole stretch)."""
     moves: list[dict[str, Any]] = [{'target': START, 'hold': 0.2}]
     for speed in speeds:
-        distance = min(_ramp_distance(speed, rig) + speed * (cruise_time + ex.CRUISE_TRANSIENT),
-                       FAR_END - START)
-        moves += [{'by': distance, 'profile': 'constant_velocity', 'cruise_velocity': speed,
-                   'hold': 0.1},
-                  {'by': -distance, 'profile': 'constant_velocity', 'cruise_velocity': speed,
-                   'hold': 0.1}]
+        distance = min(
+            _ramp_distance(speed, rig) + speed * (cruise_time + ex.CRUISE_TRANSIENT),
+            FAR_END - START,
+        )
+        moves += [
+            {
+                'by': distance,
+                'profile': 'constant_velocity',
+                'cruise_velocity': speed,
+                'hold': 0.1,
+            },
+            {
+                'by': -distance,
+                'profile': 'constant_velocity',
+                'cruise_velocity': speed,
+                'hold': 0.1,
+            },
+        ]
     return moves
 
 
-def experiments_for(rig_name: str, rig: Rig,
-                    speeds: tuple[float, ...] = FRICTION_SPEEDS) -> list[ex.Experiment]:
+def experiments_for(
+    rig_name: str, rig: Rig, speeds: tuple[float, ...] = FRICTION_SPEEDS
+) -> list[ex.Experiment]:
     """The identification runs on a rig, as experiments (scenario documents) for
     experiments.run_in_process or run_graph.  The servo runs without cogging
     feedforward, as the thesis's identification did; its friction feedforward stays
     (the total current is what is measured).  speeds: the friction runs' (a test may
     take fewer)."""
     servo = {'feedforward_cogging': False}
-    found = [ex.Experiment('friction', rig_name, {
-        'name': 'identification_friction', 'start_time': 0.05, 'servo': servo,
-        'moves': _cruise_runs(speeds, math.inf, rig)})]
-    found.append(ex.Experiment('stribeck', rig_name, {
-        'name': 'identification_stribeck', 'start_time': 0.05, 'servo': servo,
-        'moves': _cruise_runs(STRIBECK_SPEEDS, STRIBECK_CRUISE, rig)}))
+    found = [
+        ex.Experiment(
+            'friction',
+            rig_name,
+            {
+                'name': 'identification_friction',
+                'start_time': 0.05,
+                'servo': servo,
+                'moves': _cruise_runs(speeds, math.inf, rig),
+            },
+        )
+    ]
+    found.append(
+        ex.Experiment(
+            'stribeck',
+            rig_name,
+            {
+                'name': 'identification_stribeck',
+                'start_time': 0.05,
+                'servo': servo,
+                'moves': _cruise_runs(STRIBECK_SPEEDS, STRIBECK_CRUISE, rig),
+            },
+        )
+    )
     step = rig.servo.electrical_cycle / (2.0 * STATIC_TRIALS + 1.0)
     moves = [{'target': START, 'hold': 0.3}]
     for _ in range(STATIC_TRIALS):
         for direction in (1.0, -1.0):
             # creep 10 um (the stuck wagon breaks away on the way), rest, then move on
-            moves += [{'by': direction * 10e-6, 'max_velocity': STATIC_CREEP,
-                       'hold': 0.3}]
+            moves += [{'by': direction * 10e-6, 'max_velocity': STATIC_CREEP, 'hold': 0.3}]
         moves += [{'by': step, 'hold': 0.3}]
     # without friction feedforward, whose step at the start of the creep would push a
     # wagon that stuck with some force already on it past breakaway in one period
-    found.append(ex.Experiment('static', rig_name, {
-        'name': 'identification_static', 'start_time': 0.05,
-        'servo': {**servo, 'feedforward_friction': False}, 'moves': moves}))
+    found.append(
+        ex.Experiment(
+            'static',
+            rig_name,
+            {
+                'name': 'identification_static',
+                'start_time': 0.05,
+                'servo': {**servo, 'feedforward_friction': False},
+                'moves': moves,
+            },
+        )
+    )
     return found
 
 
 # ------------------------------------------------------------------------------ fitting
-def _least_squares(design: np.ndarray, observed: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def _least_squares(design: np.ndarray, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Coefficients and their covariance (from the residuals) of observed ~ design @ c."""
     coefficients, _, rank, _ = np.linalg.lstsq(design, observed, rcond=None)
     if rank < design.shape[1]:
-        raise ValueError('the identification runs do not determine the model '
-                         f'(rank {rank} of {design.shape[1]})')
+        raise ValueError(
+            'the identification runs do not determine the model '
+            f'(rank {rank} of {design.shape[1]})'
+        )
     residual = observed - design @ coefficients
     dof = max(1, design.shape[0] - design.shape[1])
     covariance = float(residual @ residual) / dof * np.linalg.inv(design.T @ design)
@@ -142,8 +184,9 @@ def force_of(outcome: ex.Outcome, rig: Rig) -> np.ndarray:
 def cogging_basis(position: np.ndarray, cycle: float) -> np.ndarray:
     """Columns sin and cos of 2 pi n x / Ec for each fitted harmonic n."""
     angle = 2.0 * math.pi / cycle
-    return np.column_stack([f(n * angle * position) for n in COGGING_HARMONICS
-                            for f in (np.sin, np.cos)])
+    return np.column_stack(
+        [f(n * angle * position) for n in COGGING_HARMONICS for f in (np.sin, np.cos)]
+    )
 
 
 @dataclass
@@ -160,22 +203,23 @@ class Cogging:
         return cogging_basis(np.asarray(position, dtype=float), self.cycle) @ self.coefficients
 
 
-def _cogging_from(coefficients: np.ndarray, covariance: np.ndarray,
-                  cycle: float) -> Cogging:
+def _cogging_from(coefficients: np.ndarray, covariance: np.ndarray, cycle: float) -> Cogging:
     """Amplitude and phase per harmonic from its sin/cos coefficients (a, b): a sin +
     b cos = A sin(. + phi) with A = hypot(a, b), phi = atan2(b, a); their intervals by
     the delta method."""
     amplitudes, phases = [], []
     for index in range(len(COGGING_HARMONICS)):
         a, b = coefficients[2 * index], coefficients[2 * index + 1]
-        block = covariance[2 * index:2 * index + 2, 2 * index:2 * index + 2]
+        block = covariance[2 * index : 2 * index + 2, 2 * index : 2 * index + 2]
         amplitude = math.hypot(a, b)
         grad_amplitude = np.array([a, b]) / amplitude if amplitude > 0 else np.zeros(2)
-        grad_phase = np.array([-b, a]) / amplitude ** 2 if amplitude > 0 else np.zeros(2)
-        amplitudes.append(Estimate(amplitude, Z95 * math.sqrt(
-            float(grad_amplitude @ block @ grad_amplitude))))
-        phases.append(Estimate(math.atan2(b, a), Z95 * math.sqrt(
-            float(grad_phase @ block @ grad_phase))))
+        grad_phase = np.array([-b, a]) / amplitude**2 if amplitude > 0 else np.zeros(2)
+        amplitudes.append(
+            Estimate(amplitude, Z95 * math.sqrt(float(grad_amplitude @ block @ grad_amplitude)))
+        )
+        phases.append(
+            Estimate(math.atan2(b, a), Z95 * math.sqrt(float(grad_phase @ block @ grad_phase)))
+        )
     return Cogging(amplitudes, phases, coefficients, cycle)
 
 
@@ -193,14 +237,18 @@ class Friction:
     def force(self, velocity: np.ndarray) -> np.ndarray:
         """The identified sliding friction at velocities (m/s), N."""
         velocity = np.asarray(velocity, dtype=float)
-        return np.where(velocity > 0.0,
-                        self.coulomb_positive.value + self.viscous_positive.value * velocity,
-                        -self.coulomb_negative.value + self.viscous_negative.value * velocity)
+        return np.where(
+            velocity > 0.0,
+            self.coulomb_positive.value + self.viscous_positive.value * velocity,
+            -self.coulomb_negative.value + self.viscous_negative.value * velocity,
+        )
 
 
-def constant_speed_parts(outcome: ex.Outcome, speeds: tuple[float, ...],
-          window: tuple[float, float] = (-math.inf, math.inf)
-          ) -> list[tuple[float, np.ndarray]]:
+def constant_speed_parts(
+    outcome: ex.Outcome,
+    speeds: tuple[float, ...],
+    window: tuple[float, float] = (-math.inf, math.inf),
+) -> list[tuple[float, np.ndarray]]:
     """(signed speed, record indices) of each constant-speed part of the runs, within a
     window of positions (m)."""
     runs = []
@@ -235,14 +283,16 @@ def _friction_lines(points: list[tuple[float, float]]) -> Friction:
         design = np.column_stack([np.full(len(mine), sign), mine[:, 0]])
         coefficients, covariance = _least_squares(design, mine[:, 1])
         half = Z95 * np.sqrt(np.diag(covariance))
-        estimates += [Estimate(float(coefficients[0]), float(half[0])),
-                      Estimate(float(coefficients[1]), float(half[1]))]
+        estimates += [
+            Estimate(float(coefficients[0]), float(half[0])),
+            Estimate(float(coefficients[1]), float(half[1])),
+        ]
     return Friction(estimates[0], estimates[1], estimates[2], estimates[3], points)
 
 
-def identify_friction_and_cogging(outcome: ex.Outcome, rig: Rig,
-                                  speeds: tuple[float, ...] = FRICTION_SPEEDS
-                                  ) -> tuple[Friction, Cogging]:
+def identify_friction_and_cogging(
+    outcome: ex.Outcome, rig: Rig, speeds: tuple[float, ...] = FRICTION_SPEEDS
+) -> tuple[Friction, Cogging]:
     """Friction lines and cogging from the friction runs at speeds (see the module
     docstring)."""
     force = force_of(outcome, rig)
@@ -257,7 +307,8 @@ def identify_friction_and_cogging(outcome: ex.Outcome, rig: Rig,
         in the slow runs' force once that friction is taken off."""
         friction = _friction_lines([(v, float(np.mean(residual[index]))) for v, index in runs])
         coefficients, covariance = _least_squares(
-            cogging_basis(position[slow], cycle), force[slow] - friction.force(velocity[slow]))
+            cogging_basis(position[slow], cycle), force[slow] - friction.force(velocity[slow])
+        )
         return friction, _cogging_from(coefficients, covariance, cycle)
 
     _, cogging = friction_then_cogging(force)
@@ -276,8 +327,9 @@ class Stiction:
     breakaways: list[float]
 
 
-def identify_stiction(stribeck: ex.Outcome, static: ex.Outcome, rig: Rig,
-                      friction: Friction, cogging: Cogging) -> Stiction:
+def identify_stiction(
+    stribeck: ex.Outcome, static: ex.Outcome, rig: Rig, friction: Friction, cogging: Cogging
+) -> Stiction:
     """Stribeck excess force and static friction (see the module docstring)."""
     force = force_of(stribeck, rig) - cogging.force(stribeck.servo['measured_position'])
     points = []
@@ -289,11 +341,14 @@ def identify_stiction(stribeck: ex.Outcome, static: ex.Outcome, rig: Rig,
     for move in range(2, int(move_id.max()) + 1):
         mine = np.flatnonzero(move_id == move)
         velocity = servo['reference_velocity'][mine]
-        if mine.size == 0 or not np.any(velocity != 0.0) or np.max(np.abs(velocity)) > \
-                1.01 * STATIC_CREEP:
+        if (
+            mine.size == 0
+            or not np.any(velocity != 0.0)
+            or np.max(np.abs(velocity)) > 1.01 * STATIC_CREEP
+        ):
             continue  # not a creep move
         first = mine[np.argmax(velocity != 0.0)]
-        stood = position[max(0, first - round(STOOD_STILL / static.period)):first + 1]
+        stood = position[max(0, first - round(STOOD_STILL / static.period)) : first + 1]
         if np.ptp(stood) > 0.0:
             continue  # the wagon was not at rest when the creep began
         moved = np.flatnonzero(np.abs(position[mine] - position[first]) >= BREAKAWAY_DISTANCE)
@@ -301,8 +356,13 @@ def identify_stiction(stribeck: ex.Outcome, static: ex.Outcome, rig: Rig,
         if moved.size == 0:
             continue
         before = mine[moved[0]] - 1
-        breakaways.append(abs(float(force_of(static, rig)[before]
-                                    - cogging.force(position[before:before + 1])[0])))
+        breakaways.append(
+            abs(
+                float(
+                    force_of(static, rig)[before] - cogging.force(position[before : before + 1])[0]
+                )
+            )
+        )
     if len(breakaways) < 2:
         return Stiction(points, None, breakaways)
     values = np.array(breakaways)

@@ -117,8 +117,13 @@ def settling_time(error: np.ndarray, window: float, period: float) -> tuple[floa
     return (last + 1) * period, True
 
 
-def move_metrics(move_id: int, start_position: float, target_position: float,
-                 signals: MoveSignals, window: float = 1e-6) -> MoveMetrics:
+def move_metrics(
+    move_id: int,
+    start_position: float,
+    target_position: float,
+    signals: MoveSignals,
+    window: float = 1e-6,
+) -> MoveMetrics:
     """All metrics of one move from its signals."""
     end = signals.reference_end
     direction = 1.0 if target_position >= start_position else -1.0
@@ -129,38 +134,57 @@ def move_metrics(move_id: int, start_position: float, target_position: float,
     settle, settled = settling_time(after, window, signals.period)
 
     moving = slice(0, end)
-    position_error = ErrorStatistic.of(signals.reference_position[moving]
-                                       - signals.measured_position[moving])
-    velocity_error = ErrorStatistic.of(signals.reference_velocity[moving]
-                                       - signals.velocity[moving])
-    acceleration_error = ErrorStatistic.of(signals.reference_acceleration[moving]
-                                           - signals.acceleration[moving])
+    position_error = ErrorStatistic.of(
+        signals.reference_position[moving] - signals.measured_position[moving]
+    )
+    velocity_error = ErrorStatistic.of(
+        signals.reference_velocity[moving] - signals.velocity[moving]
+    )
+    acceleration_error = ErrorStatistic.of(
+        signals.reference_acceleration[moving] - signals.acceleration[moving]
+    )
     cruising = np.zeros(signals.reference_velocity.size, dtype=bool)
-    cruising[moving] = ((signals.reference_acceleration[moving] == 0.0)
-                        & (signals.reference_velocity[moving] != 0.0))
-    cruise_velocity_error = ErrorStatistic.of(signals.reference_velocity[cruising]
-                                              - signals.velocity[cruising])
-    standstill = ErrorStatistic.of(signals.reference_position[end:]
-                                   - signals.measured_position[end:])
+    cruising[moving] = (signals.reference_acceleration[moving] == 0.0) & (
+        signals.reference_velocity[moving] != 0.0
+    )
+    cruise_velocity_error = ErrorStatistic.of(
+        signals.reference_velocity[cruising] - signals.velocity[cruising]
+    )
+    standstill = ErrorStatistic.of(
+        signals.reference_position[end:] - signals.measured_position[end:]
+    )
     return MoveMetrics(
-        move_id=move_id, start_position=start_position, target_position=target_position,
-        reference_duration=end * signals.period, undershoot=undershoot, overshoot=overshoot,
-        settling_time=settle, settled=settled, position_error=position_error,
-        velocity_error=velocity_error, acceleration_error=acceleration_error,
+        move_id=move_id,
+        start_position=start_position,
+        target_position=target_position,
+        reference_duration=end * signals.period,
+        undershoot=undershoot,
+        overshoot=overshoot,
+        settling_time=settle,
+        settled=settled,
+        position_error=position_error,
+        velocity_error=velocity_error,
+        acceleration_error=acceleration_error,
         cruise_velocity_error=cruise_velocity_error,
         standstill_position_error=standstill,
         peak_current=float(np.max(np.abs(_known(signals.current))))
-        if _known(signals.current).size else 0.0,
-        saturated_cycles=int(np.count_nonzero(signals.saturated)))
+        if _known(signals.current).size
+        else 0.0,
+        saturated_cycles=int(np.count_nonzero(signals.saturated)),
+    )
 
 
 def format_table(metrics: list[MoveMetrics]) -> str:
     """The metrics as a fixed-width text table (um, ms, mm/s, m/s^2)."""
-    header = (f"{'move':>4} {'from [m]':>9} {'to [m]':>9} {'under':>7} {'over':>7} "
-              f"{'settle':>8} {'pos rms':>8} {'pos pk':>8} {'vel rms':>8} {'vel pk':>8} "
-              f"{'acc rms':>8} {'I pk':>6}")
-    units = (f"{'':>4} {'':>9} {'':>9} {'[um]':>7} {'[um]':>7} {'[ms]':>8} {'[um]':>8} "
-             f"{'[um]':>8} {'[mm/s]':>8} {'[mm/s]':>8} {'[m/s2]':>8} {'[A]':>6}")
+    header = (
+        f"{'move':>4} {'from [m]':>9} {'to [m]':>9} {'under':>7} {'over':>7} "
+        f"{'settle':>8} {'pos rms':>8} {'pos pk':>8} {'vel rms':>8} {'vel pk':>8} "
+        f"{'acc rms':>8} {'I pk':>6}"
+    )
+    units = (
+        f"{'':>4} {'':>9} {'':>9} {'[um]':>7} {'[um]':>7} {'[ms]':>8} {'[um]':>8} "
+        f"{'[um]':>8} {'[mm/s]':>8} {'[mm/s]':>8} {'[m/s2]':>8} {'[A]':>6}"
+    )
     lines = [header, units]
     for m in metrics:
         settle = f'{m.settling_time * 1e3:8.1f}' if m.settled else f"{'never':>8}"
@@ -169,5 +193,6 @@ def format_table(metrics: list[MoveMetrics]) -> str:
             f'{m.undershoot * 1e6:7.2f} {m.overshoot * 1e6:7.2f} {settle} '
             f'{m.position_error.rms * 1e6:8.2f} {m.position_error.peak * 1e6:8.2f} '
             f'{m.velocity_error.rms * 1e3:8.3f} {m.velocity_error.peak * 1e3:8.3f} '
-            f'{m.acceleration_error.rms:8.4f} {m.peak_current:6.2f}')
+            f'{m.acceleration_error.rms:8.4f} {m.peak_current:6.2f}'
+        )
     return '\n'.join(lines)

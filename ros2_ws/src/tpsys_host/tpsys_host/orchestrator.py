@@ -36,9 +36,19 @@ import yaml
 
 from tpsys_host.bags import DEFAULT_TOPICS
 from tpsys_host.metrics import format_table
-from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_on_rig, \
-    load_rig, rig_document, rig_file, rig_files, rig_for_scenario, scenario_file, \
-    scenario_parameters_document
+from tpsys_host.rigs import (
+    DEFAULT_RIG,
+    DEFAULT_SCENARIO,
+    Rig,
+    check_scenario_on_rig,
+    load_rig,
+    rig_document,
+    rig_file,
+    rig_files,
+    rig_for_scenario,
+    scenario_file,
+    scenario_parameters_document,
+)
 from tpsys_host.scenario import Scenario, ScenarioError, load_scenario, servo_fault_line
 from ywagon_common.linux import PR_SET_PDEATHSIG, prctl
 from ywagon_common.parameters import FileSyntaxError, ParameterError
@@ -81,6 +91,7 @@ class SchedulingRefused(RuntimeError):
 def _child_setup(niceness: int, realtime_priority: int, cpu: int | None) -> object:
     """What a node process runs before exec: die with the orchestrator, set its
     niceness or real-time priority and its CPU."""
+
     def setup() -> None:  # pragma: no cover - runs in the child
         prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
         if niceness:
@@ -89,12 +100,14 @@ def _child_setup(niceness: int, realtime_priority: int, cpu: int | None) -> obje
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(realtime_priority))
         if cpu is not None:
             os.sched_setaffinity(0, {cpu})
+
     return setup
 
 
 def executable(package: str, name: str) -> Path:
     """The installed executable lib/<package>/<name>."""
     from ament_index_python.packages import get_package_prefix
+
     path = Path(get_package_prefix(package)) / 'lib' / package / name
     if not os.access(path, os.X_OK):
         raise FileNotFoundError(f'{path} is not an executable: is the workspace built?')
@@ -129,11 +142,15 @@ def domain_lease(requested: int | None):
             handle.close()
         return
     if requested is not None:
-        raise DomainBusy(f'ROS_DOMAIN_ID {requested} is in use by another ywagon run on this '
-                         f'machine (lock {lock_dir / f"{requested}.lock"}): give another '
-                         '--domain-id, or none to get a free one')
-    raise DomainBusy(f'every ROS_DOMAIN_ID in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1} '
-                     f'is in use by another ywagon run on this machine (locks in {lock_dir})')
+        raise DomainBusy(
+            f'ROS_DOMAIN_ID {requested} is in use by another ywagon run on this '
+            f'machine (lock {lock_dir / f"{requested}.lock"}): give another '
+            '--domain-id, or none to get a free one'
+        )
+    raise DomainBusy(
+        f'every ROS_DOMAIN_ID in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1} '
+        f'is in use by another ywagon run on this machine (locks in {lock_dir})'
+    )
 
 
 #: A log line's severity tag for an error (rcutils' default format) and a terminal colour.
@@ -171,14 +188,18 @@ class NodeProcess:
 
     def errors(self, limit: int = 5) -> list[str]:
         """The node's first ERROR and FATAL log lines (at most limit), colour codes removed."""
-        lines = (_COLOUR_CODE.sub('', line)
-                 for line in self.stderr.read_text(errors='replace').splitlines())
+        lines = (
+            _COLOUR_CODE.sub('', line)
+            for line in self.stderr.read_text(errors='replace').splitlines()
+        )
         return [line for line in lines if _SEVERE.search(line)][:limit]
 
     def tail(self, lines: int = 20) -> str:
         """The last lines of the node's stderr (and stdout if stderr is empty)."""
-        text = self.stderr.read_text(errors='replace').strip() \
+        text = (
+            self.stderr.read_text(errors='replace').strip()
             or self.stdout.read_text(errors='replace').strip()
+        )
         return '\n'.join(text.splitlines()[-lines:])
 
 
@@ -190,9 +211,17 @@ class Graph:
     environment: dict[str, str]
     nodes: list[NodeProcess] = field(default_factory=list)
 
-    def start(self, name: str, package: str, exe: str, arguments: list[str], *,
-              niceness: int = 0, realtime_priority: int = 0,
-              cpu: int | None = None) -> NodeProcess:
+    def start(
+        self,
+        name: str,
+        package: str,
+        exe: str,
+        arguments: list[str],
+        *,
+        niceness: int = 0,
+        realtime_priority: int = 0,
+        cpu: int | None = None,
+    ) -> NodeProcess:
         """Start one node process with its output in log_dir/<name>.{out,err}.
 
         realtime_priority: SCHED_FIFO at this priority (0: the normal scheduler);
@@ -202,11 +231,15 @@ class Graph:
         command = [str(executable(package, exe)), *arguments]
         with open(stdout, 'wb') as out, open(stderr, 'wb') as err:
             try:
-                process = subprocess.Popen(command, stdout=out, stderr=err,
-                                           stdin=subprocess.DEVNULL, env=self.environment,
-                                           start_new_session=True,
-                                           preexec_fn=_child_setup(niceness,
-                                                                   realtime_priority, cpu))
+                process = subprocess.Popen(
+                    command,
+                    stdout=out,
+                    stderr=err,
+                    stdin=subprocess.DEVNULL,
+                    env=self.environment,
+                    start_new_session=True,
+                    preexec_fn=_child_setup(niceness, realtime_priority, cpu),
+                )
             except subprocess.SubprocessError as err:
                 if not realtime_priority and cpu is None:
                     raise
@@ -214,7 +247,8 @@ class Graph:
                     f'{name}: could not set its scheduling (SCHED_FIFO priority '
                     f'{realtime_priority or "-"}, CPU {cpu if cpu is not None else "-"}): '
                     '--realtime needs root, CAP_SYS_NICE or an rtprio limit (e.g. in '
-                    '/etc/security/limits.conf); --no-pin leaves the CPU free') from err
+                    '/etc/security/limits.conf); --no-pin leaves the CPU free'
+                ) from err
         node = NodeProcess(name, process, stdout, stderr)
         self.nodes.append(node)
         return node
@@ -237,18 +271,24 @@ class Graph:
 
 
 #: Environment variables that decide where DDS looks for peers.
-DISCOVERY_VARIABLES = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS',
-                       'ROS_LOCALHOST_ONLY')
+DISCOVERY_VARIABLES = (
+    'ROS_DOMAIN_ID',
+    'ROS_AUTOMATIC_DISCOVERY_RANGE',
+    'ROS_STATIC_PEERS',
+    'ROS_LOCALHOST_ONLY',
+)
 
 
-def _wait_connected(environment: dict[str, str], checks: list[tuple[str, str, int]],
-                    graph: Graph, timeout: float) -> None:
+def _wait_connected(
+    environment: dict[str, str], checks: list[tuple[str, str, int]], graph: Graph, timeout: float
+) -> None:
     """Poll the ROS graph, with the nodes' discovery settings, until every check holds.
 
     checks: (topic, 'pub' or 'sub', at least this many).
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
+
     previous = {key: os.environ.get(key) for key in DISCOVERY_VARIABLES}
     for key in DISCOVERY_VARIABLES:
         if key in environment:
@@ -257,23 +297,35 @@ def _wait_connected(environment: dict[str, str], checks: list[tuple[str, str, in
             os.environ.pop(key, None)
     context = rclpy.Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('orchestrator', namespace=NAMESPACE, context=context,
-                             start_parameter_services=False)
+    node = rclpy.create_node(
+        'orchestrator', namespace=NAMESPACE, context=context, start_parameter_services=False
+    )
     try:
         deadline = time.monotonic() + timeout
         while True:
-            missing = [(topic, kind, count) for topic, kind, count in checks
-                       if (node.count_publishers(topic) if kind == 'pub'
-                           else node.count_subscribers(topic)) < count]
+            missing = [
+                (topic, kind, count)
+                for topic, kind, count in checks
+                if (
+                    node.count_publishers(topic)
+                    if kind == 'pub'
+                    else node.count_subscribers(topic)
+                )
+                < count
+            ]
             if not missing:
                 return
             dead = graph.dead()
             if dead:
-                raise RuntimeError(f'{dead[0].name} died (exit code {dead[0].exit_code}) while '
-                                   'the graph was connecting')
+                raise RuntimeError(
+                    f'{dead[0].name} died (exit code {dead[0].exit_code}) while '
+                    'the graph was connecting'
+                )
             if time.monotonic() > deadline:
-                raise TimeoutError(f'graph not connected after {timeout:.0f} s: missing '
-                                   + ', '.join(f'{n} {k}s on {t}' for t, k, n in missing))
+                raise TimeoutError(
+                    f'graph not connected after {timeout:.0f} s: missing '
+                    + ', '.join(f'{n} {k}s on {t}' for t, k, n in missing)
+                )
             time.sleep(0.05)
     finally:
         node.destroy_node()
@@ -287,16 +339,24 @@ def _wait_connected(environment: dict[str, str], checks: list[tuple[str, str, in
 
 #: The topics each node subscribes to (relative names), by clock mode where it matters.
 NODE_SUBSCRIPTIONS = {
-    'host': {'sim': ('servo_state_batch', 'plant_truth_batch', 'servo_status', '/diagnostics'),
-             'wall': ('servo_state_batch', 'plant_truth_batch', 'servo_status', '/diagnostics')},
-    'servo': {'sim': ('encoder', 'move_command', 'command_horizon', 'air_pressure'),
-              'wall': ('encoder', 'move_command', 'air_pressure')},
-    'plant': {'sim': ('current_reference', 'fault_command'),
-              'wall': ('current_reference', 'fault_command')}}
+    'host': {
+        'sim': ('servo_state_batch', 'plant_truth_batch', 'servo_status', '/diagnostics'),
+        'wall': ('servo_state_batch', 'plant_truth_batch', 'servo_status', '/diagnostics'),
+    },
+    'servo': {
+        'sim': ('encoder', 'move_command', 'command_horizon', 'air_pressure'),
+        'wall': ('encoder', 'move_command', 'air_pressure'),
+    },
+    'plant': {
+        'sim': ('current_reference', 'fault_command'),
+        'wall': ('current_reference', 'fault_command'),
+    },
+}
 
 
-def subscriber_counts(clock: str, recorded: tuple[str, ...], *,
-                      with_plant: bool = True) -> Counter:
+def subscriber_counts(
+    clock: str, recorded: tuple[str, ...], *, with_plant: bool = True
+) -> Counter:
     """Subscribers of each topic in a run: host, servo, plant (unless with_plant is
     false) and a recorder of the topics recorded."""
     counts: Counter = Counter()
@@ -340,12 +400,12 @@ class RunPlan:
 
     rig_path: Path
     scenario_path: Path
-    rig: Rig                      # the scenario's parameters applied
+    rig: Rig  # the scenario's parameters applied
     scenario: Scenario
     log_dir: Path
-    results_path: Path            # the host writes it when the scenario ends
-    recorded_rig: Path            # the rig the recording keeps
-    node_arguments: list[str]     # every node's: namespace, the rig's files, clock mode
+    results_path: Path  # the host writes it when the scenario ends
+    recorded_rig: Path  # the rig the recording keeps
+    node_arguments: list[str]  # every node's: namespace, the rig's files, clock mode
 
 
 def plan_run(args: argparse.Namespace) -> RunPlan:
@@ -366,14 +426,19 @@ def plan_run(args: argparse.Namespace) -> RunPlan:
     recorded_rig = rig_path
     if len(rig_paths) > 1:  # overlays: the recording keeps the rig the nodes ran
         recorded_rig = log_dir / 'rig.yaml'
-        recorded_rig.write_text(yaml.safe_dump(rig_document(rig_path, extra)),
-                                encoding='utf-8')
-    node_arguments = ['--ros-args', '-r', f'__ns:={NAMESPACE}',
-                      *(item for path in rig_paths for item in ('--params-file', str(path))),
-                      *_scenario_parameters(rig, scenario, log_dir),
-                      '-p', f'clock_mode:={args.clock}']
-    return RunPlan(rig_path, scenario_path, rig, scenario, log_dir, results_path, recorded_rig,
-                   node_arguments)
+        recorded_rig.write_text(yaml.safe_dump(rig_document(rig_path, extra)), encoding='utf-8')
+    node_arguments = [
+        '--ros-args',
+        '-r',
+        f'__ns:={NAMESPACE}',
+        *(item for path in rig_paths for item in ('--params-file', str(path))),
+        *_scenario_parameters(rig, scenario, log_dir),
+        '-p',
+        f'clock_mode:={args.clock}',
+    ]
+    return RunPlan(
+        rig_path, scenario_path, rig, scenario, log_dir, results_path, recorded_rig, node_arguments
+    )
 
 
 def node_environment(domain: int, multi_host: bool) -> dict[str, str]:
@@ -392,45 +457,96 @@ def node_environment(domain: int, multi_host: bool) -> dict[str, str]:
     return environment
 
 
-def start_nodes(graph: Graph, plan: RunPlan, args: argparse.Namespace,
-                nodes: dict[str, NodeProcess]) -> None:
+def start_nodes(
+    graph: Graph, plan: RunPlan, args: argparse.Namespace, nodes: dict[str, NodeProcess]
+) -> None:
     """Start host, recorder (with --record), servo and, once they are connected, the
     plant, which starts the clock; each goes into nodes as soon as it runs."""
     rig, common = plan.rig, plan.node_arguments
     recorded = tuple(args.record_topics.split(',')) if args.record else ()
     subscribers = subscriber_counts(args.clock, recorded)
-    nodes['host'] = graph.start('host', 'tpsys_host', 'host', common + [
-        '-p', f'scenario:={plan.scenario_path}', '-p', f'results_file:={plan.results_path}',
-        '-p', f'sample_period:={rig.servo.sample_period}', '-p', 'linger:=true'],
-        niceness=BACKGROUND_NICENESS)
+    nodes['host'] = graph.start(
+        'host',
+        'tpsys_host',
+        'host',
+        common
+        + [
+            '-p',
+            f'scenario:={plan.scenario_path}',
+            '-p',
+            f'results_file:={plan.results_path}',
+            '-p',
+            f'sample_period:={rig.servo.sample_period}',
+            '-p',
+            'linger:=true',
+        ],
+        niceness=BACKGROUND_NICENESS,
+    )
     if args.record:
-        nodes['recorder'] = graph.start('recorder', 'tpsys_host', 'recorder', common + [
-            '-p', f'output:={Path(args.record).resolve()}',
-            '-p', f"topics:=[{','.join(recorded)}]", '-p', f'rig_file:={plan.recorded_rig}',
-            '-p', f'scenario_file:={plan.scenario_path}'], niceness=BACKGROUND_NICENESS)
+        nodes['recorder'] = graph.start(
+            'recorder',
+            'tpsys_host',
+            'recorder',
+            common
+            + [
+                '-p',
+                f'output:={Path(args.record).resolve()}',
+                '-p',
+                f"topics:=[{','.join(recorded)}]",
+                '-p',
+                f'rig_file:={plan.recorded_rig}',
+                '-p',
+                f'scenario_file:={plan.scenario_path}',
+            ],
+            niceness=BACKGROUND_NICENESS,
+        )
     # In sim mode the host is part of the lockstep (see CommandHorizon).
-    nodes['servo'] = graph.start('servo', 'ywagon_servo', 'servo', common + [
-        '-p', f"wait_for_subscribers:={subscribers['current_reference']}",
-        '-p', 'wait_for_log_subscribers:='
-        f"{subscribers['servo_state'] + subscribers['servo_state_batch']}",
-        '-p', f"wait_for_host:={str(args.clock == 'sim').lower()}"],
-        **loop_node_options('servo', args))
+    nodes['servo'] = graph.start(
+        'servo',
+        'ywagon_servo',
+        'servo',
+        common
+        + [
+            '-p',
+            f"wait_for_subscribers:={subscribers['current_reference']}",
+            '-p',
+            'wait_for_log_subscribers:='
+            f"{subscribers['servo_state'] + subscribers['servo_state_batch']}",
+            '-p',
+            f"wait_for_host:={str(args.clock == 'sim').lower()}",
+        ],
+        **loop_node_options('servo', args),
+    )
     # Everyone but the plant is up: their subscriptions must be matched before the
     # plant starts the clock (a late subscriber would miss the first samples).
     before_plant = subscriber_counts(args.clock, recorded, with_plant=False)
-    _wait_connected(graph.environment,
-                    [('move_command', 'pub', 1), ('servo_state', 'pub', 1),
-                     *((topic, 'sub', count) for topic, count in before_plant.items())],
-                    graph, CONNECT_TIMEOUT)
-    nodes['plant'] = graph.start('plant', 'ywagon_plant', 'plant', common + [
-        '-p', f"wait_for_subscribers:={subscribers['encoder']}",
-        '-p', 'wait_for_log_subscribers:='
-        f"{subscribers['plant_truth'] + subscribers['plant_truth_batch']}"],
-        **loop_node_options('plant', args))
+    _wait_connected(
+        graph.environment,
+        [
+            ('move_command', 'pub', 1),
+            ('servo_state', 'pub', 1),
+            *((topic, 'sub', count) for topic, count in before_plant.items()),
+        ],
+        graph,
+        CONNECT_TIMEOUT,
+    )
+    nodes['plant'] = graph.start(
+        'plant',
+        'ywagon_plant',
+        'plant',
+        common
+        + [
+            '-p',
+            f"wait_for_subscribers:={subscribers['encoder']}",
+            '-p',
+            'wait_for_log_subscribers:='
+            f"{subscribers['plant_truth'] + subscribers['plant_truth_batch']}",
+        ],
+        **loop_node_options('plant', args),
+    )
 
 
-def await_results(graph: Graph, results_path: Path, started: float,
-                  timeout: float) -> str | None:
+def await_results(graph: Graph, results_path: Path, started: float, timeout: float) -> str | None:
     """Wait until the host has written the results; the failure if a node died first or
     timeout (s) passed since started (time.monotonic), else None."""
     deadline = started + timeout
@@ -451,16 +567,28 @@ def stop_nodes(graph: Graph, nodes: dict[str, NodeProcess]) -> None:
     graph.stop([[nodes[name] for name in group if name in nodes] for group in groups])
 
 
-def summarise(plan: RunPlan, args: argparse.Namespace, graph: Graph, domain: int,
-              wall_time: float, failure: str | None) -> dict:
+def summarise(
+    plan: RunPlan,
+    args: argparse.Namespace,
+    graph: Graph,
+    domain: int,
+    wall_time: float,
+    failure: str | None,
+) -> dict:
     """The run's summary: rig, scenario, clock, nodes' exit codes and CPU times, the
     host's results and the failure if any."""
-    summary = {'rig': plan.rig_path.stem, 'rig_file': str(plan.rig_path),
-               'scenario': plan.scenario.name, 'clock_mode': args.clock,
-               'ros_domain_id': domain, 'wall_time': wall_time, 'log_dir': str(plan.log_dir),
-               'bag': str(Path(args.record).resolve()) if args.record else None,
-               'exit_codes': {n.name: n.exit_code for n in graph.nodes},
-               'cpu_time': {n.name: n.cpu_time for n in graph.nodes}}
+    summary = {
+        'rig': plan.rig_path.stem,
+        'rig_file': str(plan.rig_path),
+        'scenario': plan.scenario.name,
+        'clock_mode': args.clock,
+        'ros_domain_id': domain,
+        'wall_time': wall_time,
+        'log_dir': str(plan.log_dir),
+        'bag': str(Path(args.record).resolve()) if args.record else None,
+        'exit_codes': {n.name: n.exit_code for n in graph.nodes},
+        'cpu_time': {n.name: n.cpu_time for n in graph.nodes},
+    }
     if plan.results_path.exists():
         summary['results'] = json.loads(plan.results_path.read_text())
     if failure:
@@ -475,15 +603,19 @@ def report(summary: dict, plan: RunPlan, graph: Graph) -> bool:
     results = summary.get('results', {})
     if 'results' in summary:
         print(format_table_from_dict(results))
-        fault_line = servo_fault_line(results.get('servo_fault_step'),
-                                      plan.rig.servo.sample_period)
+        fault_line = servo_fault_line(
+            results.get('servo_fault_step'), plan.rig.servo.sample_period
+        )
         if fault_line:
             print(fault_line)
     if 'failure' in summary:
         print(f'FAILED: {summary["failure"]}', file=sys.stderr)
     for node in crashed:
-        print(f'--- {node.name} exited with {node.exit_code}; last lines of its output:\n'
-              f'{node.tail()}', file=sys.stderr)
+        print(
+            f'--- {node.name} exited with {node.exit_code}; last lines of its output:\n'
+            f'{node.tail()}',
+            file=sys.stderr,
+        )
     ok = 'failure' not in summary and not crashed and results.get('ok', False)
     if results and not results['ok']:
         for error in results['errors']:
@@ -504,11 +636,15 @@ def run(args: argparse.Namespace) -> int:
     plan = plan_run(args)
     with domain_lease(args.domain_id) as domain:
         graph = Graph(plan.log_dir, node_environment(domain, args.multi_host))
-        print(f'rig {plan.rig_path.stem}, scenario {plan.scenario.name}, clock {args.clock}, '
-              f'ROS_DOMAIN_ID {domain}, logs in {plan.log_dir}', flush=True)
+        print(
+            f'rig {plan.rig_path.stem}, scenario {plan.scenario.name}, clock {args.clock}, '
+            f'ROS_DOMAIN_ID {domain}, logs in {plan.log_dir}',
+            flush=True,
+        )
         started = time.monotonic()
-        previous = {s: signal.signal(s, _raise_interrupted)
-                    for s in (signal.SIGINT, signal.SIGTERM)}
+        previous = {
+            s: signal.signal(s, _raise_interrupted) for s in (signal.SIGINT, signal.SIGTERM)
+        }
         nodes: dict[str, NodeProcess] = {}
         try:
             start_nodes(graph, plan, args, nodes)
@@ -533,7 +669,9 @@ def run(args: argparse.Namespace) -> int:
 def format_table_from_dict(results: dict) -> str:
     """The metrics table of a results dict (as written by the host)."""
     from tpsys_host.metrics import ErrorStatistic, MoveMetrics
+
     moves = []
+
     def number(value):
         return math.nan if value is None else value
 
@@ -549,37 +687,61 @@ def format_table_from_dict(results: dict) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run tpsys_host orchestrate``."""
     parser = argparse.ArgumentParser(
-        description='Run a scenario on the plant, servo and host nodes.')
-    parser.add_argument('--rig', default=DEFAULT_RIG,
-                        help='rig name (air_y, ball_y, x_axis) or parameters file')
-    parser.add_argument('--params-file', action='append', default=[], metavar='FILE',
-                        help="a further parameters file the nodes read after the rig's "
-                             '(repeatable): e.g. the servo belief scripts/identify.sh wrote')
-    parser.add_argument('--scenario', default=DEFAULT_SCENARIO,
-                        help='scenario name or YAML file')
-    parser.add_argument('--clock', choices=('sim', 'wall'), default='sim',
-                        help="'sim': deterministic lockstep (default); 'wall': real time")
+        description='Run a scenario on the plant, servo and host nodes.'
+    )
+    parser.add_argument(
+        '--rig', default=DEFAULT_RIG, help='rig name (air_y, ball_y, x_axis) or parameters file'
+    )
+    parser.add_argument(
+        '--params-file',
+        action='append',
+        default=[],
+        metavar='FILE',
+        help="a further parameters file the nodes read after the rig's "
+        '(repeatable): e.g. the servo belief scripts/identify.sh wrote',
+    )
+    parser.add_argument('--scenario', default=DEFAULT_SCENARIO, help='scenario name or YAML file')
+    parser.add_argument(
+        '--clock',
+        choices=('sim', 'wall'),
+        default='sim',
+        help="'sim': deterministic lockstep (default); 'wall': real time",
+    )
     parser.add_argument('--record', metavar='BAG_DIR', help='record a rosbag2 (MCAP) here')
-    parser.add_argument('--record-topics', default=','.join(DEFAULT_TOPICS),
-                        help='comma-separated topics to record (default: the batch logs, '
-                        'which hold every record in both clock modes, and the low-rate '
-                        "topics: %(default)s); add e.g. servo_state,encoder for PlotJuggler")
+    parser.add_argument(
+        '--record-topics',
+        default=','.join(DEFAULT_TOPICS),
+        help='comma-separated topics to record (default: the batch logs, '
+        'which hold every record in both clock modes, and the low-rate '
+        "topics: %(default)s); add e.g. servo_state,encoder for PlotJuggler",
+    )
     parser.add_argument('--results', metavar='FILE', help='write the results JSON here')
     parser.add_argument('--log-dir', help='node logs (default: a new temporary directory)')
-    parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a free one '
-                        f'in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1})')
-    parser.add_argument('--timeout', type=float, default=600.0,
-                        help='give up after this many seconds (wall clock)')
-    parser.add_argument('--realtime', action='store_true',
-                        help='run the plant and the servo with SCHED_FIFO priority (meant '
-                        'for the wall clock; needs the permission to)')
-    parser.add_argument('--no-pin', action='store_true',
-                        help='do not pin the plant and the servo to a CPU each')
-    parser.add_argument('--multi-host', action='store_true',
-                        help='let DDS discover peers on the subnet (default: localhost only)')
+    parser.add_argument(
+        '--domain-id',
+        type=int,
+        help='ROS_DOMAIN_ID (default: a free one '
+        f'in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1})',
+    )
+    parser.add_argument(
+        '--timeout', type=float, default=600.0, help='give up after this many seconds (wall clock)'
+    )
+    parser.add_argument(
+        '--realtime',
+        action='store_true',
+        help='run the plant and the servo with SCHED_FIFO priority (meant '
+        'for the wall clock; needs the permission to)',
+    )
+    parser.add_argument(
+        '--no-pin', action='store_true', help='do not pin the plant and the servo to a CPU each'
+    )
+    parser.add_argument(
+        '--multi-host',
+        action='store_true',
+        help='let DDS discover peers on the subnet (default: localhost only)',
+    )
     try:
         return run(parser.parse_args(argv))
-    except (ParameterError, ScenarioError, FileSyntaxError, FileNotFoundError,
-            DomainBusy) as err:
+    except (ParameterError, ScenarioError, FileSyntaxError, FileNotFoundError, DomainBusy) as err:
         print(f'error: {err}', file=sys.stderr)
         return 2

@@ -45,8 +45,16 @@ POLL_PERIOD = 0.02
 #: CDR: 4-byte encapsulation header, then builtin_interfaces/Time (int32 sec, uint32 nanosec).
 _STAMP = struct.Struct('<iI')
 #: Topics whose stamp is the sample instant of a step (the per-cycle and batch logs).
-SAMPLE_STAMPED = ('encoder', 'current_reference', 'servo_state', 'plant_truth',
-                  'servo_state_batch', 'plant_truth_batch', 'air_pressure', '/clock')
+SAMPLE_STAMPED = (
+    'encoder',
+    'current_reference',
+    'servo_state',
+    'plant_truth',
+    'servo_state_batch',
+    'plant_truth_batch',
+    'air_pressure',
+    '/clock',
+)
 
 _BEST_EFFORT, _RELIABLE, _LATCHED = 'best_effort', 'reliable', 'latched'
 
@@ -67,15 +75,20 @@ KNOWN_TOPICS = {
 }
 
 
-
 def _qos(delivery: str) -> QoSProfile:
     """A subscription QoS that matches a publisher with this delivery, deep enough to keep up."""
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=LOG_DEPTH,
-        reliability=(ReliabilityPolicy.BEST_EFFORT if delivery == _BEST_EFFORT
-                     else ReliabilityPolicy.RELIABLE),
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL if delivery == _LATCHED
-                    else DurabilityPolicy.VOLATILE))
+        history=HistoryPolicy.KEEP_LAST,
+        depth=LOG_DEPTH,
+        reliability=(
+            ReliabilityPolicy.BEST_EFFORT
+            if delivery == _BEST_EFFORT
+            else ReliabilityPolicy.RELIABLE
+        ),
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL if delivery == _LATCHED else DurabilityPolicy.VOLATILE
+        ),
+    )
 
 
 def _message_class(msgtype: str) -> type:
@@ -90,15 +103,24 @@ class RecorderConfig:
 
     output: str = parameter('', 'bag directory to create (must not exist yet)')
     clock_mode: str = parameter(
-        'sim', "'sim': unstamped messages are logged at the newest stamp seen (sim time); "
-        "'wall': at the system time", choices=CLOCK_MODES)
+        'sim',
+        "'sim': unstamped messages are logged at the newest stamp seen (sim time); "
+        "'wall': at the system time",
+        choices=CLOCK_MODES,
+    )
     topics: tuple = parameter(
-        DEFAULT_TOPICS, 'topics to record, relative to the namespace or absolute')
+        DEFAULT_TOPICS, 'topics to record, relative to the namespace or absolute'
+    )
     rig_file: str = parameter('', 'rig parameter file of the run, stored in the bag')
     scenario_file: str = parameter('', 'scenario file of the run, stored in the bag')
     chunk_period: float = parameter(
-        0.5, 'longest wall time a recorded message waits before it reaches the file (what '
-        'a SIGKILL of the recorder can lose)', unit='s', minimum=0.01, maximum=60.0)
+        0.5,
+        'longest wall time a recorded message waits before it reaches the file (what '
+        'a SIGKILL of the recorder can lose)',
+        unit='s',
+        minimum=0.01,
+        maximum=60.0,
+    )
 
     def _check(self) -> None:
         if not self.output:
@@ -115,9 +137,12 @@ class RecorderNode(Node):
         self._latest_stamp: int | None = None
         self._early: list[tuple[int, bytes]] = []  # sim: (channel, data) before any sample
         self._store = ywagon_typestore()
-        self._writer = BagWriter(self._config.output, self._store,
-                                 run_metadata=self._run_metadata(),
-                                 chunk_period=self._config.chunk_period)
+        self._writer = BagWriter(
+            self._config.output,
+            self._store,
+            run_metadata=self._run_metadata(),
+            chunk_period=self._config.chunk_period,
+        )
         self._recorded: list[tuple[PolledSubscription, int, bool]] = []
         self._pending: list[str] = []
         for topic in self._config.topics:
@@ -131,24 +156,29 @@ class RecorderNode(Node):
         if self._pending:
             self.create_timer(DISCOVERY_PERIOD, self._discover, clock=steady)
         self.create_timer(POLL_PERIOD, self._write_queued, clock=steady)
-        self.get_logger().info(f'recording {len(self._config.topics)} topics into '
-                               f'{self._config.output}')
+        self.get_logger().info(
+            f'recording {len(self._config.topics)} topics into ' f'{self._config.output}'
+        )
 
     def _run_metadata(self) -> dict[str, str]:
         """The texts stored in the bag: clock mode, rig file and scenario of the run."""
         values = {'clock_mode': self._config.clock_mode}
-        for key, path in (('rig', self._config.rig_file),
-                          ('scenario', self._config.scenario_file)):
+        for key, path in (
+            ('rig', self._config.rig_file),
+            ('scenario', self._config.scenario_file),
+        ):
             if path:
                 values[key] = Path(path).read_text(encoding='utf-8')
                 values[f'{key}_file'] = str(path)
         return values
 
-    def _record(self, topic: str, msgtype: str, delivery: str, *,
-                sample_stamped: bool = False) -> None:
+    def _record(
+        self, topic: str, msgtype: str, delivery: str, *, sample_stamped: bool = False
+    ) -> None:
         channel = self._writer.add_topic(topic, msgtype)
-        subscription = PolledSubscription(self, _message_class(msgtype), topic,
-                                          _qos(delivery), raw=True)
+        subscription = PolledSubscription(
+            self, _message_class(msgtype), topic, _qos(delivery), raw=True
+        )
         self._recorded.append((subscription, channel, sample_stamped))
 
     def _discover(self) -> None:
@@ -163,15 +193,15 @@ class RecorderNode(Node):
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             delivery = _RELIABLE
-            if any(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
-                   for p in publishers):
+            if any(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in publishers):
                 delivery = _BEST_EFFORT
             self._record(topic, types[0], delivery)
 
     def _write_queued(self) -> None:
         # The sample-stamped topics first: they move the sim-mode log time of the others.
-        for subscription, channel, sample_stamped in sorted(self._recorded,
-                                                            key=lambda item: not item[2]):
+        for subscription, channel, sample_stamped in sorted(
+            self._recorded, key=lambda item: not item[2]
+        ):
             for raw, _ in subscription.take_all():
                 if sample_stamped:
                     seconds, nanoseconds = _STAMP.unpack_from(raw, 4)

@@ -54,25 +54,52 @@ SIGNAL_TOLERANCE = 1e-9
 _FLOOR = 1e-12
 
 #: Servo record fields the replay compares (the control step's every output).
-SERVO_FIELDS = ('move_id', 'state', 'reference_position', 'reference_velocity',
-                'reference_acceleration', 'reference_jerk', 'measured_position',
-                'estimated_position', 'estimated_velocity', 'estimated_disturbance',
-                'position_error', 'velocity_error', 'integral_error',
-                'current_feedforward_acceleration', 'current_feedforward_friction',
-                'current_feedforward_cogging', 'current_disturbance_compensation',
-                'current_feedback', 'current_command', 'saturated', 'amplifier_enable')
+SERVO_FIELDS = (
+    'move_id',
+    'state',
+    'reference_position',
+    'reference_velocity',
+    'reference_acceleration',
+    'reference_jerk',
+    'measured_position',
+    'estimated_position',
+    'estimated_velocity',
+    'estimated_disturbance',
+    'position_error',
+    'velocity_error',
+    'integral_error',
+    'current_feedforward_acceleration',
+    'current_feedforward_friction',
+    'current_feedforward_cogging',
+    'current_disturbance_compensation',
+    'current_feedback',
+    'current_command',
+    'saturated',
+    'amplifier_enable',
+)
 #: Plant truth fields the replay compares.
-TRUTH_FIELDS = ('position', 'velocity', 'acceleration', 'current', 'motor_force',
-                'friction_force', 'cogging_force', 'disturbance_force', 'payload_displacement',
-                'scale_displacement', 'encoder_offset', 'stuck')
+TRUTH_FIELDS = (
+    'position',
+    'velocity',
+    'acceleration',
+    'current',
+    'motor_force',
+    'friction_force',
+    'cogging_force',
+    'disturbance_force',
+    'payload_displacement',
+    'scale_displacement',
+    'encoder_offset',
+    'stuck',
+)
 
 
 @dataclass(frozen=True)
 class Divergence:
     """Where a comparison first left its tolerance."""
 
-    what: str              # 'servo replay', 'plant replay', 'closed loop'
-    step: int | None       # None for a metric
+    what: str  # 'servo replay', 'plant replay', 'closed loop'
+    step: int | None  # None for a metric
     field: str
     recorded: object
     replayed: object
@@ -80,11 +107,15 @@ class Divergence:
 
     def __str__(self) -> str:
         where = f'step {self.step}' if self.step is not None else 'its metrics'
-        text = (f'{self.what}: {self.field} differs at {where}: recorded {self.recorded!r}, '
-                f'now {self.replayed!r}')
+        text = (
+            f'{self.what}: {self.field} differs at {where}: recorded {self.recorded!r}, '
+            f'now {self.replayed!r}'
+        )
         if isinstance(self.recorded, (int, float)) and isinstance(self.replayed, (int, float)):
-            text += (f' (difference {abs(float(self.recorded) - float(self.replayed)):.3g}, '
-                     f'tolerance {self.tolerance:.3g})')
+            text += (
+                f' (difference {abs(float(self.recorded) - float(self.replayed)):.3g}, '
+                f'tolerance {self.tolerance:.3g})'
+            )
         return text
 
 
@@ -104,17 +135,23 @@ class RecordedRun:
         recording = Recording(bag)
         meta = recording.run_metadata
         if 'rig' not in meta or 'scenario' not in meta:
-            raise BagError(f'{bag} holds no rig file and scenario: it was not recorded by '
-                           'the orchestrator')
+            raise BagError(
+                f'{bag} holds no rig file and scenario: it was not recorded by ' 'the orchestrator'
+            )
         if meta.get('clock_mode') != 'sim':
-            raise BagError(f'{bag} is a {meta.get("clock_mode")}-clock recording: only a '
-                           'sim-clock run is reproducible')
-        scenario = parse_scenario(yaml.safe_load(meta['scenario']),
-                                  Path(meta.get('scenario_file', 'scenario')).stem)
-        rig = rig_for_scenario(rig_from_document(yaml.safe_load(meta['rig']),
-                                                 f'{bag} (stored rig)'), scenario)
-        return cls(recording, rig, scenario, recording.records('servo'),
-                   recording.records('truth'))
+            raise BagError(
+                f'{bag} is a {meta.get("clock_mode")}-clock recording: only a '
+                'sim-clock run is reproducible'
+            )
+        scenario = parse_scenario(
+            yaml.safe_load(meta['scenario']), Path(meta.get('scenario_file', 'scenario')).stem
+        )
+        rig = rig_for_scenario(
+            rig_from_document(yaml.safe_load(meta['rig']), f'{bag} (stored rig)'), scenario
+        )
+        return cls(
+            recording, rig, scenario, recording.records('servo'), recording.records('truth')
+        )
 
     def timebase(self, table: RecordTable) -> TimeBase:
         """The sample instants of a record stream (from its first record's stamp)."""
@@ -125,12 +162,15 @@ class RecordedRun:
 
 def _scales(table: RecordTable, names: tuple[str, ...]) -> dict[str, float]:
     """Largest recorded magnitude of each field (at least _FLOOR)."""
-    return {name: max(_FLOOR, float(np.max(np.abs(table.columns[name].astype(float)))))
-            for name in names}
+    return {
+        name: max(_FLOOR, float(np.max(np.abs(table.columns[name].astype(float)))))
+        for name in names
+    }
 
 
-def _compare(what: str, step: int, names: tuple[str, ...], recorded, replayed,
-             scales: dict[str, float]) -> Divergence | None:
+def _compare(
+    what: str, step: int, names: tuple[str, ...], recorded, replayed, scales: dict[str, float]
+) -> Divergence | None:
     for name in names:
         expected, actual = getattr(recorded, name), getattr(replayed, name)
         tolerance = SIGNAL_TOLERANCE * scales[name]
@@ -162,8 +202,10 @@ def replay_servo(run: RecordedRun, servo: ServoController | None = None) -> Dive
     readings = []
     topic = run.recording.topic_named('air_pressure')
     if topic is not None:
-        readings = [(time_to_ns(m.header.stamp), m.fluid_pressure)
-                    for _, m in run.recording.messages(topic)]
+        readings = [
+            (time_to_ns(m.header.stamp), m.fluid_pressure)
+            for _, m in run.recording.messages(topic)
+        ]
         readings.sort(key=lambda reading: reading[0])
     pressure = SampledInput(seconds_to_ns(run.rig.servo_loop.air_pressure_timeout))
     scales = _scales(run.servo, SERVO_FIELDS)
@@ -177,9 +219,15 @@ def replay_servo(run: RecordedRun, servo: ServoController | None = None) -> Dive
             start, command = commands.pop(0)
             servo.submit(move_request(command, start), record.step - 1)
         monitor = record.current_monitor
-        cycle = servo.update(record.step, record.encoder_ticks, record.encoder_ok,
-                             pressure.value_at(instant), record.amplifier_ready,
-                             None if math.isnan(monitor) else monitor, record.applied_step)
+        cycle = servo.update(
+            record.step,
+            record.encoder_ticks,
+            record.encoder_ok,
+            pressure.value_at(instant),
+            record.amplifier_ready,
+            None if math.isnan(monitor) else monitor,
+            record.applied_step,
+        )
         first = False
         divergence = _compare('servo replay', record.step, SERVO_FIELDS, record, cycle, scales)
         if divergence is not None:
@@ -196,8 +244,9 @@ def replay_plant(run: RecordedRun, plant: WagonPlant | None = None) -> Divergenc
     if topic is not None:
         for _, command in run.recording.messages(topic):
             start_ns = time_to_ns(command.start_time)
-            plant.schedule_fault(timebase.first_step_at_or_after(start_ns),
-                                 FaultKind(command.fault), command.inject)
+            plant.schedule_fault(
+                timebase.first_step_at_or_after(start_ns), FaultKind(command.fault), command.inject
+            )
     send = ReferenceLine(run.rig.plant.output_delay_periods).send
     truths = {row.step: row for row in _sorted_rows(run.truth)}
     scales = _scales(run.truth, TRUTH_FIELDS)
@@ -209,27 +258,44 @@ def replay_plant(run: RecordedRun, plant: WagonPlant | None = None) -> Divergenc
             return Divergence('plant replay', record.step, 'step', record.step, truth.step, 0.0)
         recorded = truths.get(record.step)
         if recorded is not None:
-            divergence = _compare('plant replay', record.step, TRUTH_FIELDS, recorded, truth,
-                                  scales)
+            divergence = _compare(
+                'plant replay', record.step, TRUTH_FIELDS, recorded, truth, scales
+            )
             if divergence is not None:
                 return divergence
         latched = plant.latch()
         ticks = latched.ticks
-        if (latched.amplifier_ready, latched.signal_ok) != (record.amplifier_ready,
-                                                           record.encoder_ok):
-            return Divergence('plant replay', record.step, 'amplifier_ready, signal_ok',
-                              (record.amplifier_ready, record.encoder_ok),
-                              (latched.amplifier_ready, latched.signal_ok), 0.0)
-        if not math.isnan(record.current_monitor) and not abs(
-                latched.current - record.current_monitor) <= SIGNAL_TOLERANCE * scales['current']:
-            return Divergence('plant replay', record.step, 'current_monitor',
-                              record.current_monitor, latched.current,
-                              SIGNAL_TOLERANCE * scales['current'])
+        if (latched.amplifier_ready, latched.signal_ok) != (
+            record.amplifier_ready,
+            record.encoder_ok,
+        ):
+            return Divergence(
+                'plant replay',
+                record.step,
+                'amplifier_ready, signal_ok',
+                (record.amplifier_ready, record.encoder_ok),
+                (latched.amplifier_ready, latched.signal_ok),
+                0.0,
+            )
+        if (
+            not math.isnan(record.current_monitor)
+            and not abs(latched.current - record.current_monitor)
+            <= SIGNAL_TOLERANCE * scales['current']
+        ):
+            return Divergence(
+                'plant replay',
+                record.step,
+                'current_monitor',
+                record.current_monitor,
+                latched.current,
+                SIGNAL_TOLERANCE * scales['current'],
+            )
         if ticks != record.encoder_ticks:
             scale = (truth.position + truth.encoder_offset) / resolution
             if abs(scale - round(scale)) * resolution > position_tolerance:
-                return Divergence('plant replay', record.step, 'encoder_ticks',
-                                  record.encoder_ticks, ticks, 0.0)
+                return Divergence(
+                    'plant replay', record.step, 'encoder_ticks', record.encoder_ticks, ticks, 0.0
+                )
         plant.update(*send(record.current_command, record.amplifier_enable))
     return None
 
@@ -240,12 +306,23 @@ def metric_resolution(rig: Rig) -> dict[str, float]:
     for velocities (accelerations), what a count does through the position gain for the
     peak current (0.1 A: 0.13 A on the air rig); the plan's own figures exactly."""
     count, period = rig.plant.encoder_resolution, rig.servo.sample_period
-    return {'start_position': count, 'target_position': 1e-12,
-            'reference_duration': 1e-12, 'undershoot': count, 'overshoot': count,
-            'settling_time': period, 'position_error': count,
-            'velocity_error': count / period, 'acceleration_error': count / period ** 2,
-            'cruise_velocity_error': count / period, 'standstill_position_error': count,
-            'peak_current': 0.1, 'saturated_cycles': 0.0, 'settled': 0.0, 'move_id': 0.0}
+    return {
+        'start_position': count,
+        'target_position': 1e-12,
+        'reference_duration': 1e-12,
+        'undershoot': count,
+        'overshoot': count,
+        'settling_time': period,
+        'position_error': count,
+        'velocity_error': count / period,
+        'acceleration_error': count / period**2,
+        'cruise_velocity_error': count / period,
+        'standstill_position_error': count,
+        'peak_current': 0.1,
+        'saturated_cycles': 0.0,
+        'settled': 0.0,
+        'move_id': 0.0,
+    }
 
 
 def _metric_values(metrics) -> dict[str, float]:
@@ -269,13 +346,21 @@ def compare_closed_loop(run: RecordedRun, rerun: SimulationRun | None = None) ->
         return Divergence('closed loop', None, 'last_step', int(recorded_steps.max()), last, 0.0)
     steps = np.unique(recorded_steps[recorded_steps <= last])
     if steps.size != last - result.first_step + 1 or steps[0] != result.first_step:
-        return Divergence('closed loop', None, 'steps', f'{steps.size} steps from {steps[0]}',
-                          f'{last - result.first_step + 1} from {result.first_step}', 0.0)
+        return Divergence(
+            'closed loop',
+            None,
+            'steps',
+            f'{steps.size} steps from {steps[0]}',
+            f'{last - result.first_step + 1} from {result.first_step}',
+            0.0,
+        )
     from tpsys_host.bag_tool import recorded_result
+
     recorded = recorded_result(run.recording)
     if len(recorded.moves) != len(result.moves):
-        return Divergence('closed loop', None, 'moves', len(recorded.moves),
-                          len(result.moves), 0.0)
+        return Divergence(
+            'closed loop', None, 'moves', len(recorded.moves), len(result.moves), 0.0
+        )
     resolution = metric_resolution(run.rig)
     for before, after in zip(recorded.moves, result.moves):
         old, new = _metric_values(before), _metric_values(after)
@@ -283,13 +368,22 @@ def compare_closed_loop(run: RecordedRun, rerun: SimulationRun | None = None) ->
             tolerance = resolution[name.split('.')[0]]
             both_nan = math.isnan(value) and math.isnan(new[name])
             if not both_nan and not abs(value - new[name]) <= tolerance + 1e-15:
-                return Divergence('closed loop', None, f'move {before.move_id} {name}',
-                                  value, new[name], tolerance)
+                return Divergence(
+                    'closed loop',
+                    None,
+                    f'move {before.move_id} {name}',
+                    value,
+                    new[name],
+                    tolerance,
+                )
     return None
 
 
 def check_bag(bag: str | Path) -> list[Divergence]:
     """All three comparisons of a bag; the divergences found (empty: it holds)."""
     run = RecordedRun.load(bag)
-    return [d for d in (replay_servo(run), replay_plant(run), compare_closed_loop(run))
-            if d is not None]
+    return [
+        d
+        for d in (replay_servo(run), replay_plant(run), compare_closed_loop(run))
+        if d is not None
+    ]

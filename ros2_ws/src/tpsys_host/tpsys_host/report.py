@@ -38,18 +38,22 @@ from tpsys_host.thesis import FIG_5_4_FILTERED, FIG_5_6_RMS, HELD_OUT, TABLE_D1
 RIG_SETS = {'as_built': cal.AS_BUILT_RIGS, 'ideal': cal.IDEAL_RIGS}
 #: Error sources of the ablation: name -> the unknowns it consists of.
 SOURCES = {
-    'force constant (motor, flying height)': ('motor_force_factor',
-                                              'flying_height_force_factor'),
+    'force constant (motor, flying height)': ('motor_force_factor', 'flying_height_force_factor'),
     'CMOT delay (whole periods)': ('cmot_delay_periods',),
     'amplifier delay': ('amplifier_delay',),
     'current loop': ('current_loop_bandwidth',),
     'current noise': ('current_noise',),
     'encoder noise': ('encoder_noise',),
-    'wagon compliance (air)': ('bearing_mount_stiffness', 'bearing_mount_damping_ratio',
-                               'motor_force_offset'),
-    'ball friction (Stribeck, presliding, breakaway)': ('friction_stribeck_velocity',
-                                                        'friction_presliding_distance',
-                                                        'friction_breakaway'),
+    'wagon compliance (air)': (
+        'bearing_mount_stiffness',
+        'bearing_mount_damping_ratio',
+        'motor_force_offset',
+    ),
+    'ball friction (Stribeck, presliding, breakaway)': (
+        'friction_stribeck_velocity',
+        'friction_presliding_distance',
+        'friction_breakaway',
+    ),
 }
 #: Joint perturbation of the robustness draws, relative.
 PERTURBATION = cal.ROBUST_SPREAD
@@ -61,8 +65,9 @@ def _progress(message: str) -> None:
     print(message, flush=True)
 
 
-def run_set(set_name: str, rigs: dict[str, str], graph: bool, workdir: Path,
-            counter: list[int], total: int) -> dict[str, ex.Outcome]:
+def run_set(
+    set_name: str, rigs: dict[str, str], graph: bool, workdir: Path, counter: list[int], total: int
+) -> dict[str, ex.Outcome]:
     """Every experiment on one rig set, through the graph or in-process, with progress."""
     outcomes = {}
     loaded = {rig: load_rig(rig_file(name)) for rig, name in rigs.items()}
@@ -74,13 +79,16 @@ def run_set(set_name: str, rigs: dict[str, str], graph: bool, workdir: Path,
         started = time.monotonic()
         rig = next(key for key, name in rigs.items() if name == experiment.rig)
         if graph:
-            outcomes[experiment.name] = ex.run_graph(experiment, experiment.rig,
-                                                     workdir / set_name, orchestrate)
+            outcomes[experiment.name] = ex.run_graph(
+                experiment, experiment.rig, workdir / set_name, orchestrate
+            )
         else:
             outcomes[experiment.name] = ex.run_in_process(experiment, loaded[rig])
-        _progress(f'[{counter[0]}/{total}] {set_name} {experiment.name} on {experiment.rig} '
-                  f'({"graph" if graph else "in-process"}): '
-                  f'{time.monotonic() - started:.1f} s')
+        _progress(
+            f'[{counter[0]}/{total}] {set_name} {experiment.name} on {experiment.rig} '
+            f'({"graph" if graph else "in-process"}): '
+            f'{time.monotonic() - started:.1f} s'
+        )
     return outcomes
 
 
@@ -95,17 +103,26 @@ def ablation(values: dict[str, float]) -> list[dict]:
         outcomes = cal.run_experiments(rigs, cal.FITTED)
         comparison_d1, t5 = table_d1(outcomes), tables_5(outcomes)
         air = [c for c in comparison_d1 if dict(c.key)['rig'] == 'air']
-        rows.append({'without': source,
-                     'd1_in_band': sum(c.in_band for c in comparison_d1),
-                     'tables5_in_band': sum(c.in_band for c in t5),
-                     'air_mean_undershoot_um': _mean(c.emulator for c in air
-                                                     if c.metric == 'undershoot_um'),
-                     'air_mean_overshoot_um': _mean(c.emulator for c in air
-                                                    if c.metric == 'overshoot_um'),
-                     'air_mean_settling_ms': _mean(c.emulator for c in air
-                                                   if c.metric == 'settling_ms')})
-        _progress(f'ablation without {source}: D.1 {rows[-1]["d1_in_band"]}/36, '
-                  f'Tables 5.x {rows[-1]["tables5_in_band"]}/32')
+        rows.append(
+            {
+                'without': source,
+                'd1_in_band': sum(c.in_band for c in comparison_d1),
+                'tables5_in_band': sum(c.in_band for c in t5),
+                'air_mean_undershoot_um': _mean(
+                    c.emulator for c in air if c.metric == 'undershoot_um'
+                ),
+                'air_mean_overshoot_um': _mean(
+                    c.emulator for c in air if c.metric == 'overshoot_um'
+                ),
+                'air_mean_settling_ms': _mean(
+                    c.emulator for c in air if c.metric == 'settling_ms'
+                ),
+            }
+        )
+        _progress(
+            f'ablation without {source}: D.1 {rows[-1]["d1_in_band"]}/36, '
+            f'Tables 5.x {rows[-1]["tables5_in_band"]}/32'
+        )
     return rows
 
 
@@ -117,8 +134,7 @@ def _mean(values) -> float:
 def _d1_in_band(values: dict[str, float]) -> int:
     ideal = cal.ideal_rigs()
     rigs = {rig: cal.as_built_rig(ideal[rig], rig, values) for rig in ideal}
-    return sum(c.in_band for c in table_d1(cal.run_experiments(rigs,
-                                                               ('steps_air', 'steps_ball'))))
+    return sum(c.in_band for c in table_d1(cal.run_experiments(rigs, ('steps_air', 'steps_ball'))))
 
 
 def robustness(values: dict[str, float], draws: int, seed: int) -> dict:
@@ -127,26 +143,37 @@ def robustness(values: dict[str, float], draws: int, seed: int) -> dict:
     draws than the fit's own)."""
     per_unknown = {}
     for name, value in values.items():
-        per_unknown[name] = [_d1_in_band({**values, name: cal.clipped(
-            name, value * (1.0 + sign * PERTURBATION))}) for sign in (-1.0, 1.0)]
-        _progress(f'sensitivity {name}: D.1 in band at -5 % / +5 %: '
-                  f'{per_unknown[name][0]} / {per_unknown[name][1]}')
+        per_unknown[name] = [
+            _d1_in_band({**values, name: cal.clipped(name, value * (1.0 + sign * PERTURBATION))})
+            for sign in (-1.0, 1.0)
+        ]
+        _progress(
+            f'sensitivity {name}: D.1 in band at -5 % / +5 %: '
+            f'{per_unknown[name][0]} / {per_unknown[name][1]}'
+        )
     generator = random.Random(seed)
     joint = []
     for draw in range(draws):
         joint.append(_d1_in_band(cal.perturbed(values, generator, PERTURBATION)))
         _progress(f'draw {draw + 1}/{draws}: D.1 {joint[-1]}/36 in band')
-    return {'perturbation': PERTURBATION, 'seed': seed, 'per_unknown_minus_plus': per_unknown,
-            'joint_draws_d1_in_band': joint, 'joint_min': min(joint) if joint else None,
-            'target_every_draw_at_least': ROBUST_D1_CELLS,
-            'holds': bool(joint) and min(joint) >= ROBUST_D1_CELLS}
+    return {
+        'perturbation': PERTURBATION,
+        'seed': seed,
+        'per_unknown_minus_plus': per_unknown,
+        'joint_draws_d1_in_band': joint,
+        'joint_min': min(joint) if joint else None,
+        'target_every_draw_at_least': ROBUST_D1_CELLS,
+        'holds': bool(joint) and min(joint) >= ROBUST_D1_CELLS,
+    }
 
 
 # ------------------------------------------------------------------------------ plots
 def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
     import matplotlib
+
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     written = []
 
     def window(outcome: ex.Outcome, move_id: int, before: float, after: float):
@@ -154,11 +181,15 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
         mine = np.flatnonzero(servo['move_id'] == move_id)
         if mine.size == 0:  # the run faulted before the move
             return None, None
-        rest = mine[(servo['reference_velocity'][mine] == 0.0)
-                    & (servo['reference_position'][mine] == servo['target_position'][mine])]
+        rest = mine[
+            (servo['reference_velocity'][mine] == 0.0)
+            & (servo['reference_position'][mine] == servo['target_position'][mine])
+        ]
         end = rest[0] if rest.size else mine[-1]
-        index = np.arange(max(0, end - int(before / outcome.period)),
-                          min(len(servo['step']), end + int(after / outcome.period)))
+        index = np.arange(
+            max(0, end - int(before / outcome.period)),
+            min(len(servo['step']), end + int(after / outcome.period)),
+        )
         return (index - end) * outcome.period * 1e3, index
 
     # Fig. 6.1: the 1.1 m + step of both rigs on one axis
@@ -166,15 +197,24 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
     for rig, colour in (('air', 'tab:blue'), ('ball', 'tab:orange')):
         outcome = outcomes[f'steps_{rig}']
         t, index = window(outcome, 2, 0.02, 0.14)
-        error = (outcome.servo['measured_position'][index]
-                 - outcome.servo['target_position'][index]) * 1e6
+        error = (
+            outcome.servo['measured_position'][index] - outcome.servo['target_position'][index]
+        ) * 1e6
         seed = TABLE_D1[rig][0]
-        axis.plot(t, error, color=colour, label=f'{rig} bearings (thesis: {seed[0]} um under, '
-                                                f'{seed[1]} um over, {seed[2]} ms)')
+        axis.plot(
+            t,
+            error,
+            color=colour,
+            label=f'{rig} bearings (thesis: {seed[0]} um under, '
+            f'{seed[1]} um over, {seed[2]} ms)',
+        )
     axis.axhspan(-1, 1, color='grey', alpha=0.2, label='+-1 um')
-    axis.set(xlabel='time from the end of the reference [ms]',
-             ylabel='position - target [um]', ylim=(-50, 50),
-             title='1.1 m move in positive direction (cf. thesis Fig. 6.1)')
+    axis.set(
+        xlabel='time from the end of the reference [ms]',
+        ylabel='position - target [um]',
+        ylim=(-50, 50),
+        title='1.1 m move in positive direction (cf. thesis Fig. 6.1)',
+    )
     axis.grid(True)
     axis.legend(fontsize=8)
     figure.savefig(directory / 'fig_6_1_steps.png', dpi=100)
@@ -183,9 +223,12 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
 
     # Figs. 5.2-5.4: the 1.1 m + step with observed, raw and filtered velocity
     figure, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    seed_text = {'observed': 'thesis: undershoot', 'raw': 'thesis: no undershoot',
-                 'filtered': f'thesis: {FIG_5_4_FILTERED[0]:.0f} um over, '
-                             f'~{FIG_5_4_FILTERED[1]:.0f} ms'}
+    seed_text = {
+        'observed': 'thesis: undershoot',
+        'raw': 'thesis: no undershoot',
+        'filtered': f'thesis: {FIG_5_4_FILTERED[0]:.0f} um over, '
+        f'~{FIG_5_4_FILTERED[1]:.0f} ms',
+    }
     for label in ex.VELOCITY_ESTIMATORS:
         outcome = outcomes[f'velocity_{label}']
         t, index = window(outcome, 2, 0.03, 0.14)
@@ -193,12 +236,18 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
             axes[0].plot([], [], label=f'{label} velocity: the servo faulted before the step')
             continue
         servo = outcome.servo
-        axes[0].plot(t, (servo['measured_position'][index] - servo['target_position'][index])
-                     * 1e6, label=f'{label} velocity ({seed_text[label]})')
+        axes[0].plot(
+            t,
+            (servo['measured_position'][index] - servo['target_position'][index]) * 1e6,
+            label=f'{label} velocity ({seed_text[label]})',
+        )
         axes[1].plot(t, servo['current_command'][index], label=label)
-    axes[0].set(ylabel='position - target [um]', ylim=(-50, 50),
-                title='air rig, benchmark controller: observed, raw and filtered velocity '
-                      '(cf. Figs. 5.2-5.4)')
+    axes[0].set(
+        ylabel='position - target [um]',
+        ylim=(-50, 50),
+        title='air rig, benchmark controller: observed, raw and filtered velocity '
+        '(cf. Figs. 5.2-5.4)',
+    )
     axes[1].set(xlabel='time from the end of the reference [ms]', ylabel='current [A]')
     for axis in axes:
         axis.grid(True)
@@ -215,15 +264,20 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
         servo = outcome.servo
         index = np.flatnonzero(servo['move_id'] == 2)
         t = (index - index[0]) * outcome.period
-        axis.plot(t, servo['estimated_velocity'][index],
-                  label=f'{estimator} (thesis RMS position error '
-                        f'{FIG_5_6_RMS[estimator]} um)')
+        axis.plot(
+            t,
+            servo['estimated_velocity'][index],
+            label=f'{estimator} (thesis RMS position error ' f'{FIG_5_6_RMS[estimator]} um)',
+        )
         if estimator == 'luenberger':
             axis.plot(t, outcome.truth['velocity'][index], 'k:', label='true velocity')
             axis.plot(t, servo['reference_velocity'][index], 'k--', label='reference')
-    axis.set(xlabel='time from the start of the move [s]', ylabel='velocity [m/s]',
-             ylim=(0.28, 0.32), title='ball rig, static friction set too high in the servo '
-                                      '(cf. Fig. 5.6)')
+    axis.set(
+        xlabel='time from the start of the move [s]',
+        ylabel='velocity [m/s]',
+        ylim=(0.28, 0.32),
+        title='ball rig, static friction set too high in the servo ' '(cf. Fig. 5.6)',
+    )
     axis.grid(True)
     axis.legend(fontsize=8)
     figure.savefig(directory / 'fig_5_6_friction_bias.png', dpi=100)
@@ -237,95 +291,157 @@ def _figure(value: float, digits: int = 1) -> str:
     return 'n/a' if value is None or math.isnan(value) else f'{value:.{digits}f}'
 
 
-def _cells_md(comparisons: dict[str, Comparison], table: str, keys: tuple[str, str],
-              digits: int) -> list[str]:
+def _cells_md(
+    comparisons: dict[str, Comparison], table: str, keys: tuple[str, str], digits: int
+) -> list[str]:
     """A fitted table's cells, as built beside the thesis and the ideal rigs."""
-    lines = [f'| {keys[0]} | {keys[1]} | metric | thesis | as built | residual | in band '
-             '| ideal |', '| --- | --- | --- | ---: | ---: | ---: | :---: | ---: |']
+    lines = [
+        f'| {keys[0]} | {keys[1]} | metric | thesis | as built | residual | in band ' '| ideal |',
+        '| --- | --- | --- | ---: | ---: | ---: | :---: | ---: |',
+    ]
     ideal = {(c.key, c.metric): c for c in getattr(comparisons['ideal'], table)}
     for cell in getattr(comparisons['as_built'], table):
         key = dict(cell.key)
-        lines.append(f"| {key[keys[0]]} | {key[keys[1]]} | {cell.metric} | {cell.seed:g} | "
-                     f"{_figure(cell.emulator, digits)} | "
-                     f"{_figure(cell.emulator - cell.seed, digits)} | "
-                     f"{'yes' if cell.in_band else 'no'} | "
-                     f"{_figure(ideal[(cell.key, cell.metric)].emulator, digits)} |")
+        lines.append(
+            f"| {key[keys[0]]} | {key[keys[1]]} | {cell.metric} | {cell.seed:g} | "
+            f"{_figure(cell.emulator, digits)} | "
+            f"{_figure(cell.emulator - cell.seed, digits)} | "
+            f"{'yes' if cell.in_band else 'no'} | "
+            f"{_figure(ideal[(cell.key, cell.metric)].emulator, digits)} |"
+        )
     return lines
 
 
 def _held_out_md(comparison: Comparison) -> list[str]:
-    lines = ['| table | rig | metric | thesis | as built | within 2x |',
-             '| --- | --- | --- | ---: | ---: | :---: |']
+    lines = [
+        '| table | rig | metric | thesis | as built | within 2x |',
+        '| --- | --- | --- | ---: | ---: | :---: |',
+    ]
     for cell in comparison.table_6_1 + comparison.table_6_2:
         digits = 4 if cell.table == '6.1' else 2
-        lines.append(f"| {cell.table} | {dict(cell.key)['rig']} | {cell.metric} | "
-                     f"{cell.seed:g} | {_figure(cell.emulator, digits)} | "
-                     f"{'yes' if cell.in_band else 'no'} |")
+        lines.append(
+            f"| {cell.table} | {dict(cell.key)['rig']} | {cell.metric} | "
+            f"{cell.seed:g} | {_figure(cell.emulator, digits)} | "
+            f"{'yes' if cell.in_band else 'no'} |"
+        )
     return lines
 
 
-def markdown(comparisons: dict[str, Comparison], values: dict[str, float],
-             ablation_rows: list[dict], robust: dict, plots: list[str], mode: str,
-             wall_time: float, beyond_section: dict | None = None) -> str:
+def markdown(
+    comparisons: dict[str, Comparison],
+    values: dict[str, float],
+    ablation_rows: list[dict],
+    robust: dict,
+    plots: list[str],
+    mode: str,
+    wall_time: float,
+    beyond_section: dict | None = None,
+) -> str:
     """The report as Markdown."""
     built = comparisons['as_built']
-    lines = ['# The emulator beside the thesis', '',
-             f'Experiments run {mode}; {wall_time:.0f} s.  Rigs: the as-built overlays '
-             '(`air_y_as_built`, `ball_y_as_built`, fitted by `scripts/fit.sh` to Table D.1 '
-             'and Tables 5.1-5.4) and, for comparison, the ideal rigs (`air_y`, `ball_y`: '
-             'the physics as the thesis specifies it).  In band: within +-30 % of the '
-             "thesis's figure or 3 um / 10 ms (Table D.1), 0.5 um (Tables 5.x), whichever "
-             'is looser.  Held out, not fitted: ' + ', '.join(HELD_OUT) + '.', '',
-             f'* Table D.1: **{built.d1_in_band} of 36** cells in band (ideal rigs: '
-             f"{comparisons['ideal'].d1_in_band}); target at least 30.",
-             f'* Tables 5.1-5.4: **{built.tables5_in_band} of 32** in band (ideal: '
-             f"{comparisons['ideal'].tables5_in_band}); target at least 24.",
-             f"* Half the sample period: the air rig's mean overshoot x "
-             f'**{_figure(built.half_period_ratio, 2)}** (thesis about 1/3; target at most '
-             '1/2).',
-             f"* Robustness: D.1 cells in band over {len(robust['joint_draws_d1_in_band'])} "
-             f"draws of +-5 %: min **{robust['joint_min']}** (target at least "
-             f'{ROBUST_D1_CELLS} in every draw).', '',
-             '## Orderings (as built)', '', '| finding | holds |', '| --- | :---: |']
+    lines = [
+        '# The emulator beside the thesis',
+        '',
+        f'Experiments run {mode}; {wall_time:.0f} s.  Rigs: the as-built overlays '
+        '(`air_y_as_built`, `ball_y_as_built`, fitted by `scripts/fit.sh` to Table D.1 '
+        'and Tables 5.1-5.4) and, for comparison, the ideal rigs (`air_y`, `ball_y`: '
+        'the physics as the thesis specifies it).  In band: within +-30 % of the '
+        "thesis's figure or 3 um / 10 ms (Table D.1), 0.5 um (Tables 5.x), whichever "
+        'is looser.  Held out, not fitted: ' + ', '.join(HELD_OUT) + '.',
+        '',
+        f'* Table D.1: **{built.d1_in_band} of 36** cells in band (ideal rigs: '
+        f"{comparisons['ideal'].d1_in_band}); target at least 30.",
+        f'* Tables 5.1-5.4: **{built.tables5_in_band} of 32** in band (ideal: '
+        f"{comparisons['ideal'].tables5_in_band}); target at least 24.",
+        f"* Half the sample period: the air rig's mean overshoot x "
+        f'**{_figure(built.half_period_ratio, 2)}** (thesis about 1/3; target at most '
+        '1/2).',
+        f"* Robustness: D.1 cells in band over {len(robust['joint_draws_d1_in_band'])} "
+        f"draws of +-5 %: min **{robust['joint_min']}** (target at least "
+        f'{ROBUST_D1_CELLS} in every draw).',
+        '',
+        '## Orderings (as built)',
+        '',
+        '| finding | holds |',
+        '| --- | :---: |',
+    ]
     lines += [f"| {o['name']} | {'yes' if o['holds'] else 'no'} |" for o in built.orderings]
     lines += ['', '## Table D.1: steps (undershoot, overshoot um; settling to +-1 um, ms)', '']
     lines += _cells_md(comparisons, 'd1', ('rig', 'move'), 1)
-    lines += ['', '## Tables 5.1-5.4: air rig, position error (um) at constant speed and at '
-                  'standstill', '',
-              f'Constant speed: from {ex.CRUISE_TRANSIENT} s after the constant-velocity part '
-              f'starts; standstill: from {ex.STANDSTILL_SETTLE} s after the reference ends '
-              '(tpsys_host/experiments.py says why).', '']
+    lines += [
+        '',
+        '## Tables 5.1-5.4: air rig, position error (um) at constant speed and at ' 'standstill',
+        '',
+        f'Constant speed: from {ex.CRUISE_TRANSIENT} s after the constant-velocity part '
+        f'starts; standstill: from {ex.STANDSTILL_SETTLE} s after the reference ends '
+        '(tpsys_host/experiments.py says why).',
+        '',
+    ]
     lines += _cells_md(comparisons, 'tables5', ('controller', 'case'), 2)
     lines += ['', '## Held out: Tables 6.1 and 6.2', '']
     lines += _held_out_md(built)
     bias = built.friction_bias
-    lines += ['', '## Held out: Fig. 5.6, too-high static friction (ball rig, 0.3 m/s)', '',
-              '| estimator | velocity bias [mm/s] | RMS position error [um] | thesis [um] |',
-              '| --- | ---: | ---: | ---: |']
-    lines += [f'| {name} | {_figure(bias.bias[name] * 1e3, 3)} | {_figure(bias.rms_um[name], 2)} '
-              f'| {FIG_5_6_RMS[name]} |' for name in FIG_5_6_RMS]
-    lines += ['', '## Held out: raw, observed and filtered velocity (Figs. 5.2-5.4; air rig, '
-                  'benchmark controller, the 1.1 m steps)', '',
-              '| velocity | undershoot [um] | overshoot [um] | settling [ms] | current '
-              'roughness [A] |', '| --- | ---: | ---: | ---: | ---: |']
-    lines += [f"| {label} | {_figure(v['undershoot_um'])} | {_figure(v['overshoot_um'])} | "
-              f"{_figure(v['settling_ms'])} | {_figure(v['current_roughness_a'], 3)} |"
-              for label, v in built.velocities.items()]
-    lines += ['', f'Thesis: raw velocity removes the undershoot with a noisy current; filtered '
-                  f'velocity {FIG_5_4_FILTERED[0]:.0f} um overshoot and about '
-                  f'{FIG_5_4_FILTERED[1]:.0f} ms to settle.', '',
-              '## Ablation: as built minus one error source (in-process)', '',
-              '| without | D.1 in band | 5.x in band | air undershoot [um] | air overshoot [um] '
-              '| air settling [ms] |', '| --- | ---: | ---: | ---: | ---: | ---: |']
-    lines += [f"| {r['without']} | {r['d1_in_band']} | {r['tables5_in_band']} | "
-              f"{_figure(r['air_mean_undershoot_um'])} | {_figure(r['air_mean_overshoot_um'])} | "
-              f"{_figure(r['air_mean_settling_ms'])} |" for r in ablation_rows]
-    lines += ['', '## Robustness: Table D.1 cells in band with the unknowns perturbed', '',
-              '| unknown | value | -5 % | +5 % |', '| --- | ---: | ---: | ---: |']
-    lines += [f'| {name} | {values[name]:.4g} | {pair[0]} | {pair[1]} |'
-              for name, pair in robust['per_unknown_minus_plus'].items()]
-    lines += ['', f"Joint draws (seed {robust['seed']}): "
-                  f"{', '.join(str(n) for n in robust['joint_draws_d1_in_band'])}.", '']
+    lines += [
+        '',
+        '## Held out: Fig. 5.6, too-high static friction (ball rig, 0.3 m/s)',
+        '',
+        '| estimator | velocity bias [mm/s] | RMS position error [um] | thesis [um] |',
+        '| --- | ---: | ---: | ---: |',
+    ]
+    lines += [
+        f'| {name} | {_figure(bias.bias[name] * 1e3, 3)} | {_figure(bias.rms_um[name], 2)} '
+        f'| {FIG_5_6_RMS[name]} |'
+        for name in FIG_5_6_RMS
+    ]
+    lines += [
+        '',
+        '## Held out: raw, observed and filtered velocity (Figs. 5.2-5.4; air rig, '
+        'benchmark controller, the 1.1 m steps)',
+        '',
+        '| velocity | undershoot [um] | overshoot [um] | settling [ms] | current '
+        'roughness [A] |',
+        '| --- | ---: | ---: | ---: | ---: |',
+    ]
+    lines += [
+        f"| {label} | {_figure(v['undershoot_um'])} | {_figure(v['overshoot_um'])} | "
+        f"{_figure(v['settling_ms'])} | {_figure(v['current_roughness_a'], 3)} |"
+        for label, v in built.velocities.items()
+    ]
+    lines += [
+        '',
+        f'Thesis: raw velocity removes the undershoot with a noisy current; filtered '
+        f'velocity {FIG_5_4_FILTERED[0]:.0f} um overshoot and about '
+        f'{FIG_5_4_FILTERED[1]:.0f} ms to settle.',
+        '',
+        '## Ablation: as built minus one error source (in-process)',
+        '',
+        '| without | D.1 in band | 5.x in band | air undershoot [um] | air overshoot [um] '
+        '| air settling [ms] |',
+        '| --- | ---: | ---: | ---: | ---: | ---: |',
+    ]
+    lines += [
+        f"| {r['without']} | {r['d1_in_band']} | {r['tables5_in_band']} | "
+        f"{_figure(r['air_mean_undershoot_um'])} | {_figure(r['air_mean_overshoot_um'])} | "
+        f"{_figure(r['air_mean_settling_ms'])} |"
+        for r in ablation_rows
+    ]
+    lines += [
+        '',
+        '## Robustness: Table D.1 cells in band with the unknowns perturbed',
+        '',
+        '| unknown | value | -5 % | +5 % |',
+        '| --- | ---: | ---: | ---: |',
+    ]
+    lines += [
+        f'| {name} | {values[name]:.4g} | {pair[0]} | {pair[1]} |'
+        for name, pair in robust['per_unknown_minus_plus'].items()
+    ]
+    lines += [
+        '',
+        f"Joint draws (seed {robust['seed']}): "
+        f"{', '.join(str(n) for n in robust['joint_draws_d1_in_band'])}.",
+        '',
+    ]
     if beyond_section is not None:
         lines += beyond.markdown(beyond_section)
     lines += ['## Plots', '']
@@ -350,33 +466,50 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
     comparisons, built_outcomes = {}, None
     with tempfile.TemporaryDirectory(prefix='ywagon-report-') as work:
         for set_name, rigs in RIG_SETS.items():
-            outcomes = run_set(set_name, rigs, graph and set_name == 'as_built', Path(work),
-                               counter, total)
+            outcomes = run_set(
+                set_name, rigs, graph and set_name == 'as_built', Path(work), counter, total
+            )
             comparisons[set_name] = compare(outcomes)
             if set_name == 'as_built':
                 built_outcomes = outcomes
     values = cal.values_of_overlays(rig_file(cal.AS_BUILT_RIGS['air']).parent)
     if values is None:
-        raise FileNotFoundError('the as-built overlays hold no fitted values '
-                                '(run scripts/fit.sh)')
+        raise FileNotFoundError(
+            'the as-built overlays hold no fitted values ' '(run scripts/fit.sh)'
+        )
     ablation_rows = ablation(values)
     robust = robustness(values, draws, seed)
     _progress('beyond the seed (issue 15), in-process')
     beyond_section = beyond.report_section()
     plots = _plots(built_outcomes, out_dir)
-    mode = ('through the ROS graph (sim clock; ideal rigs, ablation and robustness '
-            'in-process)' if graph else 'in-process')
+    mode = (
+        'through the ROS graph (sim clock; ideal rigs, ablation and robustness ' 'in-process)'
+        if graph
+        else 'in-process'
+    )
     wall_time = time.monotonic() - started
     built = comparisons['as_built']
-    document = {**built.as_dict(), 'held_out': list(HELD_OUT), 'mode': mode,
-                'ideal': comparisons['ideal'].as_dict(), 'unknowns': values,
-                'ablation': ablation_rows, 'robustness': robust, 'plots': plots,
-                'wall_time_s': round(wall_time, 1), **beyond_section}
-    (out_dir / 'report.json').write_text(json.dumps(plain(document), indent=2) + '\n',
-                                         encoding='utf-8')
-    (out_dir / 'report.md').write_text(markdown(comparisons, values, ablation_rows, robust,
-                                                plots, mode, wall_time, beyond_section),
-                                       encoding='utf-8')
+    document = {
+        **built.as_dict(),
+        'held_out': list(HELD_OUT),
+        'mode': mode,
+        'ideal': comparisons['ideal'].as_dict(),
+        'unknowns': values,
+        'ablation': ablation_rows,
+        'robustness': robust,
+        'plots': plots,
+        'wall_time_s': round(wall_time, 1),
+        **beyond_section,
+    }
+    (out_dir / 'report.json').write_text(
+        json.dumps(plain(document), indent=2) + '\n', encoding='utf-8'
+    )
+    (out_dir / 'report.md').write_text(
+        markdown(
+            comparisons, values, ablation_rows, robust, plots, mode, wall_time, beyond_section
+        ),
+        encoding='utf-8',
+    )
     return Report(comparisons, document)
 
 
@@ -399,8 +532,11 @@ def main(argv: list[str] | None = None) -> int:
     """``ros2 run tpsys_host report OUT_DIR``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('out_dir', type=Path)
-    parser.add_argument('--in-process', action='store_true',
-                        help='run the experiments in this process instead of the ROS graph')
+    parser.add_argument(
+        '--in-process',
+        action='store_true',
+        help='run the experiments in this process instead of the ROS graph',
+    )
     parser.add_argument('--draws', type=int, default=20, help='robustness draws')
     parser.add_argument('--seed', type=int, default=1, help='seed of the robustness draws')
     args = parser.parse_args(argv)
@@ -410,8 +546,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f'error: {err}', file=sys.stderr)
         return 1
     built = report.comparisons['as_built']
-    print(f'Table D.1 {built.d1_in_band}/36, Tables 5.1-5.4 {built.tables5_in_band}/32 in '
-          f'band; written {args.out_dir / "report.md"}')
+    print(
+        f'Table D.1 {built.d1_in_band}/36, Tables 5.1-5.4 {built.tables5_in_band}/32 in '
+        f'band; written {args.out_dir / "report.md"}'
+    )
     return 0
 
 

@@ -16,8 +16,14 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 from ywagon_common.loop_config import LoopConfig
-from ywagon_common.parameters import FileSyntaxError, ParameterError, build_config, \
-    load_yaml, parameter_fields, parameters_from_document
+from ywagon_common.parameters import (
+    FileSyntaxError,
+    ParameterError,
+    build_config,
+    load_yaml,
+    parameter_fields,
+    parameters_from_document,
+)
 from tpsys_host.scenario import PlannedCommand, Scenario, ScenarioError
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
@@ -37,8 +43,8 @@ _ROS_PARAMETERS = {'use_sim_time', 'start_type_description_service'}
 def share_directory() -> Path:
     """The installed share directory of tpsys_host (the source tree when not installed)."""
     try:
-        from ament_index_python.packages import PackageNotFoundError, \
-            get_package_share_directory
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
         try:
             return Path(get_package_share_directory('tpsys_host'))
         except PackageNotFoundError:
@@ -71,7 +77,7 @@ def rig_files(name_or_path: str | Path) -> list[Path]:
     for an as-built overlay the rig file it overlays (beside it) and then the overlay."""
     path = rig_file(str(name_or_path))
     if path.stem.endswith(AS_BUILT_SUFFIX):
-        base = path.with_name(path.stem[:-len(AS_BUILT_SUFFIX)] + path.suffix)
+        base = path.with_name(path.stem[: -len(AS_BUILT_SUFFIX)] + path.suffix)
         if not base.is_file():
             raise FileNotFoundError(f'{path} overlays {base}, which does not exist')
         return [base, path]
@@ -121,8 +127,7 @@ class Rig:
     loop: LoopConfig
 
 
-def load_rig(path: str | Path, namespace: str = '/ywagon',
-             extra: tuple[Path, ...] = ()) -> Rig:
+def load_rig(path: str | Path, namespace: str = '/ywagon', extra: tuple[Path, ...] = ()) -> Rig:
     """Read a rig file (with what it overlays, then the extra parameter files) as the
     plant and servo nodes in ``namespace`` would.
 
@@ -136,22 +141,26 @@ def rig_from_document(document: dict, source: str, namespace: str = '/ywagon') -
     plant_values = parameters_from_document(document, f'{namespace}/plant')
     servo_values = parameters_from_document(document, f'{namespace}/servo')
     for node, values, known in (
-            ('plant', plant_values, _names(PlantConfig, PlantLoopConfig, LoopConfig)),
-            ('servo', servo_values, _names(ServoConfig, ServoLoopConfig, LoopConfig))):
+        ('plant', plant_values, _names(PlantConfig, PlantLoopConfig, LoopConfig)),
+        ('servo', servo_values, _names(ServoConfig, ServoLoopConfig, LoopConfig)),
+    ):
         unknown = sorted(set(values) - known - _ROS_PARAMETERS)
         if unknown:
-            raise ParameterError(unknown[0], values[unknown[0]],
-                                 f'not a parameter of the {node} node ({source})')
+            raise ParameterError(
+                unknown[0], values[unknown[0]], f'not a parameter of the {node} node ({source})'
+            )
 
     def subset(cls: type, values: dict) -> object:
         names = {f.name for f in fields(cls)}
         return build_config(cls, {k: v for k, v in values.items() if k in names})
 
-    return Rig(plant=subset(PlantConfig, plant_values),
-               plant_loop=subset(PlantLoopConfig, plant_values),
-               servo=subset(ServoConfig, servo_values),
-               servo_loop=subset(ServoLoopConfig, servo_values),
-               loop=subset(LoopConfig, servo_values))
+    return Rig(
+        plant=subset(PlantConfig, plant_values),
+        plant_loop=subset(PlantLoopConfig, plant_values),
+        servo=subset(ServoConfig, servo_values),
+        servo_loop=subset(ServoLoopConfig, servo_values),
+        loop=subset(LoopConfig, servo_values),
+    )
 
 
 def rig_for_scenario(rig: Rig, scenario: Scenario) -> Rig:
@@ -160,8 +169,10 @@ def rig_for_scenario(rig: Rig, scenario: Scenario) -> Rig:
     Raises ScenarioError naming a parameter the node does not have or a bad value.
     """
     changed = {}
-    for node, values, config in (('plant', scenario.plant, rig.plant),
-                                 ('servo', scenario.servo, rig.servo)):
+    for node, values, config in (
+        ('plant', scenario.plant, rig.plant),
+        ('servo', scenario.servo, rig.servo),
+    ):
         if not values:
             continue
         try:
@@ -178,12 +189,18 @@ def scenario_parameters_document(rig: Rig, scenario: Scenario) -> dict:
     rig: the rig with the scenario's values applied (rig_for_scenario).
     """
     document = {}
-    for node, values, config in (('plant', scenario.plant, rig.plant),
-                                 ('servo', scenario.servo, rig.servo)):
+    for node, values, config in (
+        ('plant', scenario.plant, rig.plant),
+        ('servo', scenario.servo, rig.servo),
+    ):
         if values:
-            document[f'/**/{node}'] = {'ros__parameters': {
-                name: list(value) if isinstance(value, tuple) else value
-                for name, value in asdict(config).items() if name in dict(values)}}
+            document[f'/**/{node}'] = {
+                'ros__parameters': {
+                    name: list(value) if isinstance(value, tuple) else value
+                    for name, value in asdict(config).items()
+                    if name in dict(values)
+                }
+            }
     return document
 
 
@@ -194,10 +211,11 @@ def check_scenario_on_rig(scenario: Scenario, rig: Rig) -> None:
     travel, a reversed cat-ear window, limits that make the move infeasible or longer
     than max_move_duration -- each planned from rest at the previous target, as the
     scenario runs them."""
-    if not rig.plant.air_bearings and any(f.fault == 'air_pressure_loss'
-                                          for f in scenario.faults):
-        raise ScenarioError(f"scenario '{scenario.name}' cuts the air supply, but the rig "
-                            'has no air bearings (air_bearings is false)')
+    if not rig.plant.air_bearings and any(f.fault == 'air_pressure_loss' for f in scenario.faults):
+        raise ScenarioError(
+            f"scenario '{scenario.name}' cuts the air supply, but the rig "
+            'has no air bearings (air_bearings is false)'
+        )
     checker = MoveChecker.of(rig.servo)
     position = rig.plant.initial_position
     for index, move in enumerate(scenario.moves, 1):
@@ -208,6 +226,7 @@ def check_scenario_on_rig(scenario: Scenario, rig: Rig) -> None:
             limits, _ = checker.limits_for(request, profile)
             checker.plan(request, profile, KinematicState(position), limits)
         except CommandRejected as rejected:
-            raise ScenarioError(f"scenario '{scenario.name}', move {index}: "
-                                f'{rejected.message}') from rejected
+            raise ScenarioError(
+                f"scenario '{scenario.name}', move {index}: " f'{rejected.message}'
+            ) from rejected
         position = target

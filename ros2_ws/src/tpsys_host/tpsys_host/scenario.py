@@ -76,10 +76,13 @@ MAXIMUM_SATURATION = 0.02
 #: sample (missed at the servo) or reference (late at the plant).
 MAXIMUM_LATE_FRACTION = 0.20
 #: The bounds a move may state (``expect``): key -> (metric, scale of the key's unit).
-EXPECTATIONS = {'undershoot_um': ('undershoot', 1e6), 'overshoot_um': ('overshoot', 1e6),
-                'settling_ms': ('settling_time', 1e3),
-                'position_rms_um': ('position_error.rms', 1e6),
-                'position_peak_um': ('position_error.peak', 1e6)}
+EXPECTATIONS = {
+    'undershoot_um': ('undershoot', 1e6),
+    'overshoot_um': ('overshoot', 1e6),
+    'settling_ms': ('settling_time', 1e3),
+    'position_rms_um': ('position_error.rms', 1e6),
+    'position_peak_um': ('position_error.peak', 1e6),
+}
 
 
 class ScenarioError(ValueError):
@@ -139,21 +142,34 @@ class Scenario:
     servo: tuple[tuple[str, Any], ...] = ()
 
 
-_MOVE_KEYS = {'hold', 'target', 'by', 'profile', 'max_velocity', 'max_acceleration',
-              'max_jerk', 'cruise_velocity', 'window_start', 'window_end', 'expect'}
+_MOVE_KEYS = {
+    'hold',
+    'target',
+    'by',
+    'profile',
+    'max_velocity',
+    'max_acceleration',
+    'max_jerk',
+    'cruise_velocity',
+    'window_start',
+    'window_end',
+    'expect',
+}
 
 
 def _number(where: str, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ScenarioError(f'{where}: {key} must be a finite number, got {value!r}')
     return float(value)
 
 
 def parse_scenario(document: dict[str, Any], source: str = 'scenario') -> Scenario:
     """Validate a scenario document (as loaded from YAML)."""
-    if not isinstance(document, dict) or not isinstance(document.get('moves'), list) \
-            or not document['moves']:
+    if (
+        not isinstance(document, dict)
+        or not isinstance(document.get('moves'), list)
+        or not document['moves']
+    ):
         raise ScenarioError(f'{source}: needs a non-empty list "moves"')
     start_time = _number(source, 'start_time', document.get('start_time', 0.1))
     if start_time < MINIMUM_LEAD:
@@ -171,20 +187,29 @@ def parse_scenario(document: dict[str, Any], source: str = 'scenario') -> Scenar
         profile = entry.get('profile', 'point_to_point')
         if not isinstance(profile, str) or profile not in PROFILES:
             raise ScenarioError(f'{where}: profile must be one of {sorted(PROFILES)}')
-        values = {key: _number(where, key, entry[key]) for key in entry
-                  if key not in ('profile', 'expect')}
+        values = {
+            key: _number(where, key, entry[key])
+            for key in entry
+            if key not in ('profile', 'expect')
+        }
         if 'hold' not in values:
             raise ScenarioError(f'{where}: needs "hold" (s)')
         if values['hold'] < MINIMUM_LEAD:
             raise ScenarioError(f'{where}: hold must be at least {MINIMUM_LEAD} s')
-        moves.append(ScenarioMove(profile=profile, expect=_parse_expect(entry, where),
-                                  **values))
+        moves.append(ScenarioMove(profile=profile, expect=_parse_expect(entry, where), **values))
     faults = _parse_faults(document.get('faults', []), source)
     observe = _number(source, 'observe', document.get('observe', 0.5))
     if observe < MINIMUM_LEAD:
         raise ScenarioError(f'{source}: observe must be at least {MINIMUM_LEAD} s')
-    unknown = set(document) - {'name', 'start_time', 'moves', 'faults', 'observe', 'plant',
-                               'servo'}
+    unknown = set(document) - {
+        'name',
+        'start_time',
+        'moves',
+        'faults',
+        'observe',
+        'plant',
+        'servo',
+    }
     if unknown:
         raise ScenarioError(f'{source}: unknown keys {sorted(unknown)}')
     settings = {}
@@ -193,16 +218,23 @@ def parse_scenario(document: dict[str, Any], source: str = 'scenario') -> Scenar
         if not isinstance(values, dict) or not all(isinstance(k, str) for k in values):
             raise ScenarioError(f'{source}: {node} must map parameter names to values')
         settings[node] = tuple(values.items())
-    return Scenario(name=str(document.get('name', source)), moves=tuple(moves),
-                    start_time=start_time, faults=faults, observe=observe, **settings)
+    return Scenario(
+        name=str(document.get('name', source)),
+        moves=tuple(moves),
+        start_time=start_time,
+        faults=faults,
+        observe=observe,
+        **settings,
+    )
 
 
 def _parse_expect(entry: dict, where: str) -> tuple[tuple[str, float], ...]:
     """A move's expected bounds, validated."""
     expect = entry.get('expect', {})
     if not isinstance(expect, dict) or set(expect) - set(EXPECTATIONS):
-        raise ScenarioError(f'{where}: expect must map some of {sorted(EXPECTATIONS)} to '
-                            'bounds')
+        raise ScenarioError(
+            f'{where}: expect must map some of {sorted(EXPECTATIONS)} to ' 'bounds'
+        )
     bounds = tuple((key, _number(where, f'expect.{key}', value)) for key, value in expect.items())
     if any(bound < 0.0 for _, bound in bounds):
         raise ScenarioError(f'{where}: expected bounds must not be negative')
@@ -254,12 +286,18 @@ class PlannedCommand:
     def request(self) -> MoveRequest:
         """The servo's request for this command."""
         move = self.move
-        return MoveRequest(move_id=self.move_id, profile=PROFILES[move.profile],
-                           target_position=self.target_position, start_step=self.start_step,
-                           max_velocity=move.max_velocity,
-                           max_acceleration=move.max_acceleration, max_jerk=move.max_jerk,
-                           cruise_velocity=move.cruise_velocity,
-                           window_start=move.window_start, window_end=move.window_end)
+        return MoveRequest(
+            move_id=self.move_id,
+            profile=PROFILES[move.profile],
+            target_position=self.target_position,
+            start_step=self.start_step,
+            max_velocity=move.max_velocity,
+            max_acceleration=move.max_acceleration,
+            max_jerk=move.max_jerk,
+            cruise_velocity=move.cruise_velocity,
+            window_start=move.window_start,
+            window_end=move.window_end,
+        )
 
 
 @dataclass(frozen=True)
@@ -296,8 +334,9 @@ class TruthRecord(Protocol):
     reference_late: bool
 
 
-def _layout(name: str, doc: str,
-            fields: tuple[tuple[str, str], ...]) -> tuple[Callable[[Any], bytes], np.dtype]:
+def _layout(
+    name: str, doc: str, fields: tuple[tuple[str, str], ...]
+) -> tuple[Callable[[Any], bytes], np.dtype]:
     """A record's packed little-endian layout from (attribute, struct code) pairs.
 
     Returns the function ``name`` that packs a record's attributes and the numpy dtype
@@ -313,26 +352,65 @@ def _layout(name: str, doc: str,
     return function, np.dtype([(attribute, '<' + code) for attribute, code in fields])
 
 
-_SERVO_FIELDS = ('reference_position', 'reference_velocity', 'reference_acceleration',
-                 'reference_jerk', 'measured_position', 'estimated_position',
-                 'estimated_velocity', 'estimated_disturbance', 'position_error',
-                 'velocity_error', 'integral_error', 'current_feedforward_acceleration',
-                 'current_feedforward_friction', 'current_feedforward_cogging',
-                 'current_disturbance_compensation', 'current_feedback', 'current_command')
+_SERVO_FIELDS = (
+    'reference_position',
+    'reference_velocity',
+    'reference_acceleration',
+    'reference_jerk',
+    'measured_position',
+    'estimated_position',
+    'estimated_velocity',
+    'estimated_disturbance',
+    'position_error',
+    'velocity_error',
+    'integral_error',
+    'current_feedforward_acceleration',
+    'current_feedforward_friction',
+    'current_feedforward_cogging',
+    'current_disturbance_compensation',
+    'current_feedback',
+    'current_command',
+)
 servo_record_bytes, _SERVO_ROW = _layout(
     'servo_record_bytes',
     'The deterministic part of a servo record, packed (compute_time excluded).',
-    (('step', 'q'), ('move_id', 'I'), ('state', 'B'), *((name, 'd') for name in _SERVO_FIELDS),
-     ('saturated', '?'), ('amplifier_enable', '?'), ('encoder_ticks', 'q'),
-     ('encoder_ok', '?'), ('amplifier_ready', '?'), ('current_monitor', 'd'),
-     ('applied_step', 'q')))
-_TRUTH_FIELDS = ('position', 'velocity', 'acceleration', 'current', 'motor_force',
-                 'friction_force', 'cogging_force', 'disturbance_force',
-                 'payload_displacement', 'scale_displacement', 'encoder_offset')
+    (
+        ('step', 'q'),
+        ('move_id', 'I'),
+        ('state', 'B'),
+        *((name, 'd') for name in _SERVO_FIELDS),
+        ('saturated', '?'),
+        ('amplifier_enable', '?'),
+        ('encoder_ticks', 'q'),
+        ('encoder_ok', '?'),
+        ('amplifier_ready', '?'),
+        ('current_monitor', 'd'),
+        ('applied_step', 'q'),
+    ),
+)
+_TRUTH_FIELDS = (
+    'position',
+    'velocity',
+    'acceleration',
+    'current',
+    'motor_force',
+    'friction_force',
+    'cogging_force',
+    'disturbance_force',
+    'payload_displacement',
+    'scale_displacement',
+    'encoder_offset',
+)
 truth_record_bytes, _TRUTH_ROW = _layout(
-    'truth_record_bytes', 'A plant truth record, packed.',
-    (('step', 'q'), *((name, 'd') for name in _TRUTH_FIELDS), ('stuck', '?'),
-     ('reference_late', '?')))
+    'truth_record_bytes',
+    'A plant truth record, packed.',
+    (
+        ('step', 'q'),
+        *((name, 'd') for name in _TRUTH_FIELDS),
+        ('stuck', '?'),
+        ('reference_late', '?'),
+    ),
+)
 
 
 class _Channel:
@@ -349,7 +427,7 @@ class _Channel:
         self.first_step: int | None = None
         self.last_step: int | None = None
         self.gaps = 0
-        self.skipped = 0            # steps missing in all gaps
+        self.skipped = 0  # steps missing in all gaps
 
     def accept(self, record: Any) -> bool:
         """Record a new step; False for an old one.  Counts a gap when steps were skipped."""
@@ -371,7 +449,7 @@ class _Channel:
         rows = self._rows
         if final_step is not None:
             steps = np.frombuffer(rows, self._row)['step']
-            rows = rows[:int(np.searchsorted(steps, final_step, 'right')) * self._row.itemsize]
+            rows = rows[: int(np.searchsorted(steps, final_step, 'right')) * self._row.itemsize]
         return hashlib.sha256(rows).hexdigest()
 
     def window(self, names: tuple[str, ...], first: int, last: int) -> dict[str, np.ndarray]:
@@ -384,7 +462,7 @@ class _Channel:
         size = self._row.itemsize
         lo = max(0, first - self.first_step - self.skipped)
         hi = max(lo, last - self.first_step + 1)
-        rows = np.frombuffer(self._rows[lo * size:hi * size], self._row)
+        rows = np.frombuffer(self._rows[lo * size : hi * size], self._row)
         steps = rows['step']
         if steps.size == last - first + 1 and steps[0] == first and steps[-1] == last:
             return {name: rows[name].astype(np.float64) for name in names}  # no gap
@@ -396,17 +474,25 @@ class _Channel:
 
 
 #: The servo columns a move's evaluation reads.
-_WINDOW_SERVO_COLUMNS = ('reference_position', 'reference_velocity', 'reference_acceleration',
-                         'measured_position', 'estimated_velocity', 'current_command',
-                         'saturated')
+_WINDOW_SERVO_COLUMNS = (
+    'reference_position',
+    'reference_velocity',
+    'reference_acceleration',
+    'measured_position',
+    'estimated_velocity',
+    'current_command',
+    'saturated',
+)
 
 
 def servo_fault_line(servo_fault_step: int | None, period: float) -> str:
     """One line on the servo's fault in a scenario that injected faults ('' without one)."""
     if servo_fault_step is None:
         return ''
-    return (f'servo fault at step {servo_fault_step} ({servo_fault_step * period:.4f} s), '
-            'after the injected fault: the moves it interrupted have no metrics')
+    return (
+        f'servo fault at step {servo_fault_step} ({servo_fault_step * period:.4f} s), '
+        'after the injected fault: the moves it interrupted have no metrics'
+    )
 
 
 @dataclass
@@ -442,13 +528,21 @@ class ScenarioResult:
 
     def as_dict(self) -> dict:
         """Plain dict for the JSON results file."""
-        return {'scenario': self.scenario, 'ok': self.ok, 'errors': self.errors,
-                'moves': [m.as_dict() for m in self.moves],
-                'servo_digest': self.servo_digest, 'truth_digest': self.truth_digest,
-                'first_step': self.first_step, 'last_step': self.last_step,
-                'data_gaps': self.data_gaps, 'servo_fault_step': self.servo_fault_step,
-                'missed_periods': self.missed_periods, 'late_periods': self.late_periods,
-                'longest_saturation': self.longest_saturation}
+        return {
+            'scenario': self.scenario,
+            'ok': self.ok,
+            'errors': self.errors,
+            'moves': [m.as_dict() for m in self.moves],
+            'servo_digest': self.servo_digest,
+            'truth_digest': self.truth_digest,
+            'first_step': self.first_step,
+            'last_step': self.last_step,
+            'data_gaps': self.data_gaps,
+            'servo_fault_step': self.servo_fault_step,
+            'missed_periods': self.missed_periods,
+            'late_periods': self.late_periods,
+            'longest_saturation': self.longest_saturation,
+        }
 
 
 class ScenarioRunner:
@@ -469,16 +563,22 @@ class ScenarioRunner:
     longer than MAXIMUM_SATURATION, and a move that broke a bound it states (expect).
     """
 
-    def __init__(self, scenario: Scenario, period: float, *, use_truth: bool = True,
-                 wall_clock: bool = False,
-                 settle_window: float = 1e-6) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        period: float,
+        *,
+        use_truth: bool = True,
+        wall_clock: bool = False,
+        settle_window: float = 1e-6,
+    ) -> None:
         self.scenario = scenario
         self._period = period
         self._use_truth = use_truth
         self._wall_clock = wall_clock
-        self._saturated_run = 0     # servo records in a row with a saturated current
+        self._saturated_run = 0  # servo records in a row with a saturated current
         self._longest_saturation = 0
-        self._late_periods = 0      # truth records whose period ran on a held reference
+        self._late_periods = 0  # truth records whose period ran on a held reference
         self._settle_window = settle_window
         self._lead_steps = self._steps(MINIMUM_LEAD)
         self._plan_faults(0)
@@ -490,8 +590,8 @@ class ScenarioRunner:
         self._servo = _Channel(servo_record_bytes, _SERVO_ROW)
         self._truth = _Channel(truth_record_bytes, _TRUTH_ROW)
         self._moves: list[_MoveProgress] = []
-        self._evaluated = 0         # the moves evaluated so far, in order
-        self._due: int | None = None    # the next step to evaluate at (see _next_due)
+        self._evaluated = 0  # the moves evaluated so far, in order
+        self._due: int | None = None  # the next step to evaluate at (see _next_due)
         self._errors: list[str] = []
         #: True when every move is evaluated or the scenario failed (a plain attribute,
         #: not a property: the in-process loop reads it every period).
@@ -516,8 +616,10 @@ class ScenarioRunner:
     def _plan_faults(self, delay: int) -> None:
         """The scenario's fault commands (self.faults, to send before their steps), delay
         steps after their times, and the first injection's step."""
-        self.faults = [PlannedFault(FAULTS[f.fault], f.inject, self._steps(f.at) + delay)
-                       for f in self.scenario.faults]
+        self.faults = [
+            PlannedFault(FAULTS[f.fault], f.inject, self._steps(f.at) + delay)
+            for f in self.scenario.faults
+        ]
         injections = [f.step for f in self.faults if f.inject]
         self._first_injection = min(injections) if injections else None
 
@@ -547,15 +649,20 @@ class ScenarioRunner:
             planned_start = self._steps(self.scenario.start_time)
             first = max(planned_start, step + self._lead_steps)
             if first > planned_start and not self._wall_clock:
-                self._fail(f'the host saw the servo first at step {step}, too late '
-                           f'for a start at {self.scenario.start_time} s')
+                self._fail(
+                    f'the host saw the servo first at step {step}, too late '
+                    f'for a start at {self.scenario.start_time} s'
+                )
                 return []
             if first > planned_start:  # a late start: the faults move with the first move
                 self._plan_faults(first - planned_start)
             commands.append(self._plan(0, first, record.reference_position))
         observing = self.servo_fault_step is not None  # only the end is awaited then
-        if record.state == _FAULT and not observing and (
-                self._final_step is None or step <= self._final_step):
+        if (
+            record.state == _FAULT
+            and not observing
+            and (self._final_step is None or step <= self._final_step)
+        ):
             if self._first_injection is None or step < self._first_injection:
                 self._fail(f'servo fault at step {step} during move {len(self._moves)}')
             else:
@@ -563,8 +670,7 @@ class ScenarioRunner:
             return commands
         current = self._moves[-1]
         planned = current.planned
-        if current.reference_end_step is None and step >= planned.start_step \
-                and not observing:
+        if current.reference_end_step is None and step >= planned.start_step and not observing:
             if record.move_id == planned.move_id and record.state != _MOVING:
                 current.reference_end_step = step
                 # (load_scenario already refuses a hold below the lead)
@@ -616,9 +722,14 @@ class ScenarioRunner:
     def _covered(self, step: int) -> bool:
         """True when the servo records (and the truth, if used) have reached step."""
         servo_last = self._servo.last_step
-        return servo_last is not None and servo_last >= step and (
-            not self._use_truth or (self._truth.last_step is not None
-                                    and self._truth.last_step >= step))
+        return (
+            servo_last is not None
+            and servo_last >= step
+            and (
+                not self._use_truth
+                or (self._truth.last_step is not None and self._truth.last_step >= step)
+            )
+        )
 
     def _evaluate_ready(self) -> None:
         """Evaluate, in order, the moves whose windows the records now cover; after the
@@ -638,10 +749,9 @@ class ScenarioRunner:
         """The next step at which to evaluate: the next move's window end (None while
         unknown), or after the servo's fault the end of its observation (a move whose
         window reaches the fault is not evaluated)."""
-        following = self._moves[self._evaluated:self._evaluated + 1]
+        following = self._moves[self._evaluated : self._evaluated + 1]
         due = following[0].window_end_step if following else None
-        if self.servo_fault_step is not None and (due is None
-                                                  or due >= self.servo_fault_step):
+        if self.servo_fault_step is not None and (due is None or due >= self.servo_fault_step):
             return self._final_step
         return due
 
@@ -649,8 +759,9 @@ class ScenarioRunner:
         first, last = progress.planned.start_step, progress.window_end_step
         reference_end = progress.reference_end_step
         if last is None or reference_end is None:
-            raise RuntimeError(f'move {progress.planned.move_id} evaluated before its window '
-                               'is known')
+            raise RuntimeError(
+                f'move {progress.planned.move_id} evaluated before its window ' 'is known'
+            )
         servo = self._servo.window(_WINDOW_SERVO_COLUMNS, first, last)
         if self._use_truth:
             truth = self._truth.window(('velocity', 'acceleration'), first, last)
@@ -664,12 +775,19 @@ class ScenarioRunner:
             reference_velocity=servo['reference_velocity'],
             reference_acceleration=servo['reference_acceleration'],
             measured_position=servo['measured_position'],
-            velocity=velocity, acceleration=acceleration,
+            velocity=velocity,
+            acceleration=acceleration,
             current=servo['current_command'],
             saturated=servo['saturated'] > 0.5,
-            reference_end=reference_end - first)
-        return move_metrics(progress.planned.move_id, progress.start_position,
-                            progress.planned.target_position, signals, self._settle_window)
+            reference_end=reference_end - first,
+        )
+        return move_metrics(
+            progress.planned.move_id,
+            progress.start_position,
+            progress.planned.target_position,
+            signals,
+            self._settle_window,
+        )
 
     def result(self) -> ScenarioResult:
         """The outcome so far (complete once finished), with the verdict in its errors."""
@@ -683,29 +801,39 @@ class ScenarioRunner:
         moves = [m.metrics for m in self._moves if m.metrics is not None]
         errors += self._verdict(moves, missed)
         return ScenarioResult(
-            scenario=self.scenario.name, moves=moves, errors=errors,
+            scenario=self.scenario.name,
+            moves=moves,
+            errors=errors,
             servo_digest=self._servo.digest(self._final_step),
             truth_digest=self._truth.digest(self._final_step) if self._use_truth else '',
-            first_step=self._servo.first_step, last_step=self._final_step,
-            data_gaps=gaps, servo_fault_step=self.servo_fault_step, missed_periods=missed,
+            first_step=self._servo.first_step,
+            last_step=self._final_step,
+            data_gaps=gaps,
+            servo_fault_step=self.servo_fault_step,
+            missed_periods=missed,
             late_periods=self._late_periods,
-            longest_saturation=self._longest_saturation * self._period)
+            longest_saturation=self._longest_saturation * self._period,
+        )
 
     def _verdict(self, moves: list[MoveMetrics], missed: int) -> list[str]:
         """Why the run fails beyond its errors: saturation, lateness, broken bounds."""
         errors = []
         saturation = self._longest_saturation * self._period
         if saturation > MAXIMUM_SATURATION:
-            errors.append(f'the current stayed saturated for {saturation * 1e3:.1f} ms (more '
-                          f'than {MAXIMUM_SATURATION * 1e3:g} ms): the rig cannot follow')
+            errors.append(
+                f'the current stayed saturated for {saturation * 1e3:.1f} ms (more '
+                f'than {MAXIMUM_SATURATION * 1e3:g} ms): the rig cannot follow'
+            )
         first, last = self._servo.first_step, self._servo.last_step
         periods = 0 if first is None or last is None else last - first + 1
         late = (missed + self._late_periods) / periods if periods else 0.0
         if late > MAXIMUM_LATE_FRACTION:
-            errors.append(f'{missed} periods missed by the servo and {self._late_periods} run '
-                          f'on a held reference, of {periods} ({late:.1%}, more than '
-                          f'{MAXIMUM_LATE_FRACTION:.0%}): this machine did not hold the '
-                          'sample period')
+            errors.append(
+                f'{missed} periods missed by the servo and {self._late_periods} run '
+                f'on a held reference, of {periods} ({late:.1%}, more than '
+                f'{MAXIMUM_LATE_FRACTION:.0%}): this machine did not hold the '
+                'sample period'
+            )
         for metrics, progress in zip(moves, [m for m in self._moves if m.metrics is not None]):
             for key, bound in progress.planned.move.expect:
                 name, scale = EXPECTATIONS[key]
@@ -714,10 +842,14 @@ class ScenarioRunner:
                     value = getattr(value, part)
                 metric, unit = key.rsplit('_', 1)
                 if math.isnan(value):
-                    errors.append(f'move {metrics.move_id}: no {metric} within its window '
-                                  f'(it never settled), where at most {bound:g} {unit} was '
-                                  'expected')
+                    errors.append(
+                        f'move {metrics.move_id}: no {metric} within its window '
+                        f'(it never settled), where at most {bound:g} {unit} was '
+                        'expected'
+                    )
                 elif not value * scale <= bound:
-                    errors.append(f'move {metrics.move_id}: {metric} {value * scale:.3g} '
-                                  f'{unit} above the expected {bound:g}')
+                    errors.append(
+                        f'move {metrics.move_id}: {metric} {value * scale:.3g} '
+                        f'{unit} above the expected {bound:g}'
+                    )
         return errors

@@ -21,10 +21,25 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from tpsys_host.metrics import format_table
-from tpsys_host.rigs import DEFAULT_RIG, DEFAULT_SCENARIO, Rig, check_scenario_on_rig, \
-    load_rig, rig_file, rig_for_scenario, scenario_file
-from tpsys_host.scenario import FAULTS, Scenario, ScenarioError, \
-    ScenarioResult, ScenarioRunner, load_scenario, servo_fault_line
+from tpsys_host.rigs import (
+    DEFAULT_RIG,
+    DEFAULT_SCENARIO,
+    Rig,
+    check_scenario_on_rig,
+    load_rig,
+    rig_file,
+    rig_for_scenario,
+    scenario_file,
+)
+from tpsys_host.scenario import (
+    FAULTS,
+    Scenario,
+    ScenarioError,
+    ScenarioResult,
+    ScenarioRunner,
+    load_scenario,
+    servo_fault_line,
+)
 from ywagon_common.parameters import FileSyntaxError, ParameterError
 from ywagon_common.timebase import seconds_to_ns
 from ywagon_plant.period_schedule import ReferenceLine
@@ -54,38 +69,59 @@ class SimulationRun:
         return 0.0 if self.wall_time <= 0.0 else self.steps * self.period / self.wall_time
 
 
-def _control_step(rig: Rig, plant: WagonPlant, servo: ServoController,
-                  runner: ScenarioRunner) -> Callable[..., ServoCycle]:
+def _control_step(
+    rig: Rig, plant: WagonPlant, servo: ServoController, runner: ScenarioRunner
+) -> Callable[..., ServoCycle]:
     """servo.update(step, ticks, signal_ok, ...), given the air_pressure readings the plant node
     would publish (every air_pressure_period, stamped with the instant) where they can
     matter: an air supply that an injected loss lowers, one below the servo's limit, or
     readings further apart than the servo's timeout.  Otherwise they would all be the
     full supply, fresh, and are left out (they cost 3 % of the loop)."""
-    supply_can_fall = any(f.fault == FAULTS['air_pressure_loss'] for f in runner.faults) \
-        or rig.plant.air_supply_pressure < rig.servo.air_pressure_min \
+    supply_can_fall = (
+        any(f.fault == FAULTS['air_pressure_loss'] for f in runner.faults)
+        or rig.plant.air_supply_pressure < rig.servo.air_pressure_min
         or rig.plant_loop.air_pressure_period > rig.servo_loop.air_pressure_timeout
+    )
     update = servo.update
     lag = 1 + rig.plant.output_delay_periods  # the monitor's period was driven from k-lag
     if plant.air_pressure is None or not supply_can_fall:
-        def control(step: int, ticks: int, signal_ok: bool, ready: bool,
-                    current: float) -> ServoCycle:
+
+        def control(
+            step: int, ticks: int, signal_ok: bool, ready: bool, current: float
+        ) -> ServoCycle:
             return update(step, ticks, signal_ok, None, ready, current, max(-1, step - lag))
+
         return control
     every = max(1, round(rig.plant_loop.air_pressure_period / rig.plant.sample_period))
     period_ns = seconds_to_ns(rig.servo.sample_period)
     readings = SampledInput(seconds_to_ns(rig.servo_loop.air_pressure_timeout))
 
-    def control_with_pressure(step: int, ticks: int, signal_ok: bool, ready: bool,
-                              current: float) -> ServoCycle:
+    def control_with_pressure(
+        step: int, ticks: int, signal_ok: bool, ready: bool, current: float
+    ) -> ServoCycle:
         if step % every == 0:
             readings.add(step * period_ns, plant.air_pressure)
-        return update(step, ticks, signal_ok, readings.value_at(step * period_ns), ready,
-                      current, max(-1, step - lag))
+        return update(
+            step,
+            ticks,
+            signal_ok,
+            readings.value_at(step * period_ns),
+            ready,
+            current,
+            max(-1, step - lag),
+        )
+
     return control_with_pressure
 
 
-def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
-             max_steps: int = 10_000_000, keep_records: bool = False) -> SimulationRun:
+def simulate(
+    rig: Rig,
+    scenario: Scenario,
+    *,
+    use_truth: bool = True,
+    max_steps: int = 10_000_000,
+    keep_records: bool = False,
+) -> SimulationRun:
     """Run a scenario on a rig with the plant, servo and host cores in this process.
 
     The scenario's own parameter values (its plant and servo sections) apply on top of
@@ -120,13 +156,13 @@ def simulate(rig: Rig, scenario: Scenario, *, use_truth: bool = True,
         for command in on_servo(cycle):
             response = servo.submit(command.request(), step)
             if not response.accepted:
-                runner.on_command_rejected(command.move_id, response.message,
-                                           int(response.reason))
+                runner.on_command_rejected(command.move_id, response.message, int(response.reason))
         truth = advance(*send(cycle.current_command, cycle.amplifier_enable))
         step += 1
     loop_time = time.perf_counter() - started
-    return SimulationRun(runner.result(), step, loop_time, rig.servo.sample_period,
-                         servo_records, truth_records)
+    return SimulationRun(
+        runner.result(), step, loop_time, rig.servo.sample_period, servo_records, truth_records
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -137,8 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--results', help='write the results JSON here')
     args = parser.parse_args(argv)
     try:
-        run = simulate(load_rig(rig_file(args.rig)),
-                       load_scenario(scenario_file(args.scenario)))
+        run = simulate(load_rig(rig_file(args.rig)), load_scenario(scenario_file(args.scenario)))
     except (ParameterError, ScenarioError, FileSyntaxError, FileNotFoundError) as err:
         print(f'error: {err}', file=sys.stderr)
         return 2
@@ -146,12 +181,22 @@ def main(argv: list[str] | None = None) -> int:
     fault_line = servo_fault_line(run.result.servo_fault_step, run.period)
     if fault_line:
         print(fault_line)
-    print(f'{run.steps} steps in {run.wall_time:.2f} s: '
-          f'{run.real_time_factor:.1f} x real time')
+    print(
+        f'{run.steps} steps in {run.wall_time:.2f} s: ' f'{run.real_time_factor:.1f} x real time'
+    )
     for error in run.result.errors:
         print(f'error: {error}', file=sys.stderr)
     if args.results:
         with open(args.results, 'w', encoding='utf-8') as stream:
-            json.dump({'mode': 'in-process', 'rig': args.rig, **run.result.as_dict(),
-                       'steps': run.steps, 'wall_time': run.wall_time}, stream, indent=2)
+            json.dump(
+                {
+                    'mode': 'in-process',
+                    'rig': args.rig,
+                    **run.result.as_dict(),
+                    'steps': run.steps,
+                    'wall_time': run.wall_time,
+                },
+                stream,
+                indent=2,
+            )
     return 0 if run.result.ok else 1

@@ -29,14 +29,19 @@ HELD_OUT_FACTOR = 2.0
 EDGE_SLACK = 1e-9
 
 #: Table D.1, the order of its rows: (move label, distance m).
-D1_MOVES = (('1.1 m +', 1.1), ('1.1 m -', -1.1), ('0.01 m +', 0.01), ('0.01 m -', -0.01),
-            ('0.001 m +', 0.001), ('0.001 m -', -0.001))
+D1_MOVES = (
+    ('1.1 m +', 1.1),
+    ('1.1 m -', -1.1),
+    ('0.01 m +', 0.01),
+    ('0.01 m -', -0.01),
+    ('0.001 m +', 0.001),
+    ('0.001 m -', -0.001),
+)
 #: Table D.1's metrics, in the order of its columns.
 D1_METRICS = ('undershoot_um', 'overshoot_um', 'settling_ms')
 #: Table D.1: rig -> (undershoot um, overshoot um, settling ms) per move, in D1_MOVES order.
 TABLE_D1 = {
-    'air': ((26, 15, 100), (26, 15, 100), (29, 13, 62), (36, 18, 75), (34, 30, 85),
-            (33, 28, 75)),
+    'air': ((26, 15, 100), (26, 15, 100), (29, 13, 62), (36, 18, 75), (34, 30, 85), (33, 28, 75)),
     'ball': ((6, 1, 13), (7, 4, 25), (9, 2, 20), (9, 3, 22), (8, 6, 16), (8, 6, 17)),
 }
 
@@ -100,5 +105,10 @@ class Cell:
     def as_dict(self) -> dict:
         """The report.json form: the key fields, metric, seed, emulator, in_band."""
         emulator = None if math.isnan(self.emulator) else round(self.emulator, 4)
-        return {**dict(self.key), 'metric': self.metric, 'seed': self.seed,
-                'emulator': emulator, 'in_band': self.in_band}
+        return {
+            **dict(self.key),
+            'metric': self.metric,
+            'seed': self.seed,
+            'emulator': emulator,
+            'in_band': self.in_band,
+        }

@@ -20,9 +20,12 @@ def distribution_us(values: np.ndarray) -> dict[str, float]:
     if values.size == 0:
         return {}
     micro = values * 1e6
-    return {'mean': round(float(np.mean(micro)), 2), 'p50': round(float(np.median(micro)), 2),
-            'p99': round(float(np.percentile(micro, 99)), 2),
-            'max': round(float(np.max(micro)), 2)}
+    return {
+        'mean': round(float(np.mean(micro)), 2),
+        'p50': round(float(np.median(micro)), 2),
+        'p99': round(float(np.percentile(micro, 99)), 2),
+        'max': round(float(np.max(micro)), 2),
+    }
 
 
 @dataclass
@@ -42,8 +45,7 @@ class LoopTiming:
         self.compute.extend(record.compute_time for record in records)
         self.arrivals.extend([arrival] * len(records))
 
-    def summary(self, first_step: int | None, last_step: int | None,
-                wall_clock: bool) -> dict:
+    def summary(self, first_step: int | None, last_step: int | None, wall_clock: bool) -> dict:
         """Figures over steps first_step..last_step (all when None).
 
         real_time_factor: the period over the wall time per step, the slope of a straight
@@ -62,12 +64,15 @@ class LoopTiming:
         kept_steps = steps[keep]
         arrivals = np.asarray(self.arrivals)[keep]
         span = float(arrivals[-1] - arrivals[0])
-        wall_per_step = float(np.polyfit(kept_steps - kept_steps[0], arrivals - arrivals[0],
-                                         1)[0])
-        figures = {'cycles': int(kept_steps.size), 'wall_time': round(span, 4),
-                   'real_time_factor': (round(self.period / wall_per_step, 4)
-                                        if wall_per_step > 0 else None),
-                   'compute_time_us': distribution_us(np.asarray(self.compute)[keep])}
+        wall_per_step = float(np.polyfit(kept_steps - kept_steps[0], arrivals - arrivals[0], 1)[0])
+        figures = {
+            'cycles': int(kept_steps.size),
+            'wall_time': round(span, 4),
+            'real_time_factor': (
+                round(self.period / wall_per_step, 4) if wall_per_step > 0 else None
+            ),
+            'compute_time_us': distribution_us(np.asarray(self.compute)[keep]),
+        }
         if wall_clock:
             stamps = np.asarray(self.stamps)[keep]
             figures['period_error_us'] = distribution_us(np.abs(np.diff(stamps) - self.period))

@@ -85,16 +85,22 @@ SPACE_STANDSTILL = {
 def standstill_settings_of(point: dict[str, float], base: dict) -> dict:
     """The servo settings of a point in SPACE_STANDSTILL on top of base."""
     found = dict(base, standstill_delay=beyond.STANDSTILL_DELAY)
-    found['standstill_poles_hz'] = [round(p, 3) for p in sorted(
-        (-(10.0 ** point[f'pole_{i}']) for i in (1, 2, 3)))]
-    for name in ('standstill_kalman_force_noise', 'standstill_kalman_disturbance_noise',
-                 'standstill_kalman_measurement_noise', 'standstill_blend_time'):
+    found['standstill_poles_hz'] = [
+        round(p, 3) for p in sorted((-(10.0 ** point[f'pole_{i}']) for i in (1, 2, 3)))
+    ]
+    for name in (
+        'standstill_kalman_force_noise',
+        'standstill_kalman_disturbance_noise',
+        'standstill_kalman_measurement_noise',
+        'standstill_blend_time',
+    ):
         found[name] = float(f'{10.0 ** point[name]:.4g}')
     return found
 
 
-def standstill_objective(settings: dict, ripple_seed: float,
-                         noise_seeds: tuple[int, ...] = (1, 2, 3)) -> float:
+def standstill_objective(
+    settings: dict, ripple_seed: float, noise_seeds: tuple[int, ...] = (1, 2, 3)
+) -> float:
     """The --standstill objective (see the module docstring)."""
     terms = []
     ripple = math.nan
@@ -105,18 +111,28 @@ def standstill_objective(settings: dict, ripple_seed: float,
             return 1e3
         terms.append(penalty(steps.rows, 0.0, ripple_seed))
         if case == 'nominal':
-            ripple = sum([steps.ripple_a] + [
-                beyond.steps('air', settings, case, seed).ripple_a
-                for seed in noise_seeds if seed != 1]) / len(noise_seeds)
+            ripple = sum(
+                [steps.ripple_a]
+                + [
+                    beyond.steps('air', settings, case, seed).ripple_a
+                    for seed in noise_seeds
+                    if seed != 1
+                ]
+            ) / len(noise_seeds)
         if terms[-1] >= 100.0:
             return max(terms)
-    rms = sum(beyond.hand_disturbance('air', settings, seed)[0]
-              for seed in noise_seeds) / len(noise_seeds)
+    rms = sum(beyond.hand_disturbance('air', settings, seed)[0] for seed in noise_seeds) / len(
+        noise_seeds
+    )
     if math.isnan(ripple) or math.isnan(rms):
         return 100.0
     ratio_ripple, ratio_rms = ripple / ripple_seed, rms / beyond.SPEC_6_2_UM
-    return (max(terms) + 4.0 * max(0.0, ratio_ripple - 1.0) + 4.0 * max(0.0, ratio_rms - 1.0)
-            + 0.1 * (ratio_ripple + ratio_rms))
+    return (
+        max(terms)
+        + 4.0 * max(0.0, ratio_ripple - 1.0)
+        + 4.0 * max(0.0, ratio_rms - 1.0)
+        + 0.1 * (ratio_ripple + ratio_rms)
+    )
 
 
 def ball_objective(settings: dict, seed: tuple[beyond.Steps, float]) -> float:
@@ -133,8 +149,11 @@ def ball_objective(settings: dict, seed: tuple[beyond.Steps, float]) -> float:
         total += max(0.0, (u - u0) / 0.5) + max(0.0, (o - o0) / 0.5)
         total += 20.0 if math.isnan(s) else max(0.0, s - s0)
     rms = beyond.hand_disturbance('ball', settings)[0]
-    return (total + 4.0 * max(0.0, found.ripple_a / seed_steps.ripple_a - 1.0)
-            + 4.0 * max(0.0, rms / seed_rms - 1.0))
+    return (
+        total
+        + 4.0 * max(0.0, found.ripple_a / seed_steps.ripple_a - 1.0)
+        + 4.0 * max(0.0, rms / seed_rms - 1.0)
+    )
 
 
 def settings_of(point: dict[str, float], base: dict) -> dict:
@@ -180,12 +199,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--evaluations', type=int, default=120)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--period', type=float, default=beyond.BEYOND_PERIOD)
-    parser.add_argument('--standstill', action='store_true',
-                        help='search the standstill settings on top of the chosen ones')
-    parser.add_argument('--noise-seeds', default='1,2,3',
-                        help='--standstill: the plant noise seeds its figures average over')
-    parser.add_argument('--rig', choices=('air', 'ball'), default='air',
-                        help='ball: the moving set against the ball seed (docstring)')
+    parser.add_argument(
+        '--standstill',
+        action='store_true',
+        help='search the standstill settings on top of the chosen ones',
+    )
+    parser.add_argument(
+        '--noise-seeds',
+        default='1,2,3',
+        help='--standstill: the plant noise seeds its figures average over',
+    )
+    parser.add_argument(
+        '--rig',
+        choices=('air', 'ball'),
+        default='air',
+        help='ball: the moving set against the ball seed (docstring)',
+    )
     args = parser.parse_args(argv)
     generator = random.Random(args.seed)
     ripple_seed: Any = beyond.steps('air', {}, 'nominal').ripple_a
@@ -199,8 +228,9 @@ def main(argv: list[str] | None = None) -> int:
         seeds = tuple(int(seed) for seed in args.noise_seeds.split(','))
         if 1 not in seeds:
             parser.error('--noise-seeds must hold 1, the rig\'s own noise')
-        ripple_seed = sum(beyond.steps('air', {}, 'nominal', seed).ripple_a
-                          for seed in seeds) / len(seeds)
+        ripple_seed = sum(
+            beyond.steps('air', {}, 'nominal', seed).ripple_a for seed in seeds
+        ) / len(seeds)
         base, space = beyond.chosen(args.period), SPACE_STANDSTILL
         start, make = beyond.STANDSTILL_START, standstill_settings_of
 
@@ -208,24 +238,27 @@ def main(argv: list[str] | None = None) -> int:
             return standstill_objective(settings, ripple, seeds)
     else:
         base, space = beyond.settings(args.period), SPACE
-        start, make, score_of = beyond.SETTINGS_SEARCHED.get(args.period), settings_of, \
-            objective
-    point = dict(start) if start else {name: 0.5 * (low + high)
-                                       for name, (low, high) in space.items()}
+        start, make, score_of = beyond.SETTINGS_SEARCHED.get(args.period), settings_of, objective
+    point = (
+        dict(start) if start else {name: 0.5 * (low + high) for name, (low, high) in space.items()}
+    )
     best = score_of(make(point, base), ripple_seed)
     print(f'start {best:.4f} {make(point, base)}', flush=True)
     sigma = 0.15
     for evaluation in range(args.evaluations):
-        candidate = {name: min(high, max(low, point[name] + sigma * (high - low)
-                                         * generator.gauss(0.0, 1.0)))
-                     for name, (low, high) in space.items()}
+        candidate = {
+            name: min(
+                high, max(low, point[name] + sigma * (high - low) * generator.gauss(0.0, 1.0))
+            )
+            for name, (low, high) in space.items()
+        }
         score = score_of(make(candidate, base), ripple_seed)
         if score < best:
             point, best = candidate, score
             sigma *= 1.5
             print(f'[{evaluation + 1}] {best:.4f} {make(point, base)}', flush=True)
         else:
-            sigma = max(0.01, sigma * 1.5 ** -0.25)
+            sigma = max(0.01, sigma * 1.5**-0.25)
     print('best point:', {name: round(value, 4) for name, value in point.items()})
     print('best settings:', make(point, base))
     return 0

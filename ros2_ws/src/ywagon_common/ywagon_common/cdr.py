@@ -26,9 +26,24 @@ import numpy as np
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND, time_to_ns
 
 #: ROS primitive type -> struct code (CDR aligns each primitive to its size).
-_CODES = {'boolean': '?', 'octet': 'B', 'byte': 'B', 'uint8': 'B', 'int8': 'b', 'char': 'B',
-          'uint16': 'H', 'int16': 'h', 'uint32': 'I', 'int32': 'i', 'uint64': 'Q',
-          'int64': 'q', 'float': 'f', 'float32': 'f', 'double': 'd', 'float64': 'd'}
+_CODES = {
+    'boolean': '?',
+    'octet': 'B',
+    'byte': 'B',
+    'uint8': 'B',
+    'int8': 'b',
+    'char': 'B',
+    'uint16': 'H',
+    'int16': 'h',
+    'uint32': 'I',
+    'int32': 'i',
+    'uint64': 'Q',
+    'int64': 'q',
+    'float': 'f',
+    'float32': 'f',
+    'double': 'd',
+    'float64': 'd',
+}
 #: The 4-byte encapsulation header of XCDR1 little endian (0x00 0x01 0x00 0x00).
 _ENCAPSULATION = 0x0100
 _HEADER_TYPES = ('std_msgs/Header', 'std_msgs/msg/Header')
@@ -88,17 +103,27 @@ class CdrLayout:
 
     def _decode_general(self, raw: bytes) -> tuple:
         from rclpy.serialization import deserialize_message
+
         message = deserialize_message(raw, self.msg_type)
         stamp = message.header.stamp if self._header else getattr(message, self._stamp_field)
-        return (time_to_ns(stamp),
-                *(getattr(message, name) for name in self.field_names))
+        return (time_to_ns(stamp), *(getattr(message, name) for name in self.field_names))
 
 
 #: ROS primitive type -> (array module typecode, numpy dtype) for sequences.
-_SEQUENCE_CODES = {'boolean': ('B', '?'), 'uint8': ('B', 'u1'), 'octet': ('B', 'u1'),
-                   'int8': ('b', 'i1'), 'uint16': ('H', '<u2'), 'int16': ('h', '<i2'),
-                   'uint32': ('I', '<u4'), 'int32': ('i', '<i4'), 'uint64': ('Q', '<u8'),
-                   'int64': ('q', '<i8'), 'float': ('f', '<f4'), 'double': ('d', '<f8')}
+_SEQUENCE_CODES = {
+    'boolean': ('B', '?'),
+    'uint8': ('B', 'u1'),
+    'octet': ('B', 'u1'),
+    'int8': ('b', 'i1'),
+    'uint16': ('H', '<u2'),
+    'int16': ('h', '<i2'),
+    'uint32': ('I', '<u4'),
+    'int32': ('i', '<i4'),
+    'uint64': ('Q', '<u8'),
+    'int64': ('q', '<i8'),
+    'float': ('f', '<f4'),
+    'double': ('d', '<f8'),
+}
 _SEQUENCE_PREFIX = 'sequence<'
 
 
@@ -115,23 +140,27 @@ class CdrColumns:
     def __init__(self, msg_type: type) -> None:
         fields = list(msg_type.get_fields_and_field_types().items())
         if fields[0][1] not in _HEADER_TYPES or fields[1] != ('stamp', 'sequence<int64>'):
-            raise TypeError(f'{msg_type.__name__} does not start with a Header and an '
-                            'int64[] stamp')
+            raise TypeError(
+                f'{msg_type.__name__} does not start with a Header and an ' 'int64[] stamp'
+            )
         self._codes = []
         for name, kind in fields[1:]:
-            element = kind[len(_SEQUENCE_PREFIX):-1] if kind.startswith(_SEQUENCE_PREFIX) \
-                else None
+            element = (
+                kind[len(_SEQUENCE_PREFIX) : -1] if kind.startswith(_SEQUENCE_PREFIX) else None
+            )
             if element not in _SEQUENCE_CODES:
-                raise TypeError(f'{msg_type.__name__}.{name} ({kind}) is not a sequence of '
-                                'a primitive type')
+                raise TypeError(
+                    f'{msg_type.__name__}.{name} ({kind}) is not a sequence of ' 'a primitive type'
+                )
             typecode, dtype = _SEQUENCE_CODES[element]
             self._codes.append((typecode, np.dtype(dtype)))
         self.msg_type = msg_type
         self.field_names = tuple(name for name, _ in fields[1:])
         #: A named tuple of one row, stamp_ns first (the stamp column), what
         #: decode_records returns.
-        self.record_type = namedtuple(f'{msg_type.__name__}Record',
-                                      ('stamp_ns',) + self.field_names[1:])
+        self.record_type = namedtuple(
+            f'{msg_type.__name__}Record', ('stamp_ns',) + self.field_names[1:]
+        )
 
     def encode(self, stamp_ns: int, columns: Sequence[Sequence[Any]]) -> bytes:
         """Serialized batch: the header stamp (ns, empty frame_id) and one value list per field."""

@@ -57,18 +57,33 @@ class ParameterSpec:
         return f'{text} {self.unit}' if self.unit else text
 
 
-def parameter(default: Any, description: str, *, unit: str = '',
-              minimum: float | None = None, maximum: float | None = None,
-              choices: tuple[str, ...] = (), read_only: bool = True,
-              min_length: int = 0, max_length: int | None = None) -> Any:
+def parameter(
+    default: Any,
+    description: str,
+    *,
+    unit: str = '',
+    minimum: float | None = None,
+    maximum: float | None = None,
+    choices: tuple[str, ...] = (),
+    read_only: bool = True,
+    min_length: int = 0,
+    max_length: int | None = None,
+) -> Any:
     """Declare a configuration field with its ROS parameter specification.
 
     Array parameters take a tuple default (of numbers, or of strings); ``minimum`` and
     ``maximum`` then apply to every number and ``min_length``/``max_length`` to the length.
     """
-    spec = ParameterSpec(description=description, unit=unit, minimum=minimum,
-                         maximum=maximum, choices=tuple(choices), read_only=read_only,
-                         min_length=min_length, max_length=max_length)
+    spec = ParameterSpec(
+        description=description,
+        unit=unit,
+        minimum=minimum,
+        maximum=maximum,
+        choices=tuple(choices),
+        read_only=read_only,
+        min_length=min_length,
+        max_length=max_length,
+    )
     return field(default=default, metadata={'spec': spec})
 
 
@@ -111,8 +126,9 @@ def _check_number(name: str, value: Any, spec: ParameterSpec, whole: Any) -> Non
 
 
 def _check_length(name: str, value: Any, spec: ParameterSpec) -> None:
-    if len(value) < spec.min_length or (spec.max_length is not None
-                                         and len(value) > spec.max_length):
+    if len(value) < spec.min_length or (
+        spec.max_length is not None and len(value) > spec.max_length
+    ):
         most = 'any' if spec.max_length is None else spec.max_length
         raise ParameterError(name, list(value), f'must have {spec.min_length} to {most} elements')
 
@@ -167,8 +183,12 @@ def coerce_value(name: str, value: Any, default: Any, spec: ParameterSpec) -> An
     raise TypeError(f'parameter {name}: unsupported default type {type(default).__name__}')
 
 
-def build_config(config_cls: type[ConfigT], values: Mapping[str, Any] | None = None,
-                 *, ignore_unknown: bool = False) -> ConfigT:
+def build_config(
+    config_cls: type[ConfigT],
+    values: Mapping[str, Any] | None = None,
+    *,
+    ignore_unknown: bool = False,
+) -> ConfigT:
     """Build a validated configuration from parameter values (missing ones: defaults).
 
     Raises ParameterError for an unknown name (unless ``ignore_unknown``) or a bad value.
@@ -178,10 +198,14 @@ def build_config(config_cls: type[ConfigT], values: Mapping[str, Any] | None = N
     known = {name for name, _, _ in fields_}
     unknown = sorted(set(values) - known)
     if unknown and not ignore_unknown:
-        raise ParameterError(unknown[0], values[unknown[0]],
-                             f'unknown parameter of {config_cls.__name__}')
-    kwargs = {name: coerce_value(name, values[name], default, spec)
-              for name, default, spec in fields_ if name in values}
+        raise ParameterError(
+            unknown[0], values[unknown[0]], f'unknown parameter of {config_cls.__name__}'
+        )
+    kwargs = {
+        name: coerce_value(name, values[name], default, spec)
+        for name, default, spec in fields_
+        if name in values
+    }
     return config_cls(**kwargs)
 
 

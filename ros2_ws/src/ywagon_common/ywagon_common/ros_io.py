@@ -26,8 +26,9 @@ def control_qos(reliability: str, depth: int = 10) -> QoSProfile:
     waits; in wall mode it still reaches the plant in time when it drives the next
     period (output_delay_periods 1), and sample_clock skips one that is overtaken.
     """
-    policy = (ReliabilityPolicy.RELIABLE if reliability == 'reliable'
-              else ReliabilityPolicy.BEST_EFFORT)
+    policy = (
+        ReliabilityPolicy.RELIABLE if reliability == 'reliable' else ReliabilityPolicy.BEST_EFFORT
+    )
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=policy)
 
 
@@ -36,34 +37,47 @@ def control_qos(reliability: str, depth: int = 10) -> QoSProfile:
 #: (a Python echo cannot, on 2 cores) then costs the loop no repair traffic, where a
 #: reliable one made the servo's answers stop for ~0.3 s.  The complete record is the
 #: batch topics (BATCH_QOS), which the host and the recorder take.
-LOG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=LOG_DEPTH,
-                     reliability=ReliabilityPolicy.BEST_EFFORT,
-                     durability=DurabilityPolicy.VOLATILE)
+LOG_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=LOG_DEPTH,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
 
 #: Batches of the per-cycle logs (servo_state_batch, plant_truth_batch): every record
 #: matters to the host and the bags.  Reliable and transient-local, so a subscriber that
 #: matches late (discovery takes a few ms while the sim-clock loop already runs) still
 #: gets the records it missed; with log_batch_size >= 10 the history spans at least
 #: LOG_DEPTH records.
-BATCH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+BATCH_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 #: Servo status: late joiners get the latest.
-STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATUS_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 #: Move and fault commands as published: reliable, and kept for a recorder that matches
 #: after a command went out (discovery of a new reader can lag the graph's view of it).
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+COMMAND_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=50,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 #: Move and fault commands as the servo and plant take them: volatile, so a node that
 #: (re)starts never executes commands sent before it was there.
-COMMAND_QOS_LIVE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
-                              reliability=ReliabilityPolicy.RELIABLE)
+COMMAND_QOS_LIVE = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE
+)
 
 
 def time_from_ns(nanoseconds: int) -> Time:
@@ -72,12 +86,17 @@ def time_from_ns(nanoseconds: int) -> Time:
     return Time(sec=seconds, nanosec=rest)
 
 
-def diagnostic_status(name: str, hardware_id: str, level: int, message: str,
-                      values: dict) -> DiagnosticStatus:
+def diagnostic_status(
+    name: str, hardware_id: str, level: int, message: str, values: dict
+) -> DiagnosticStatus:
     """A DiagnosticStatus with the values as key/value strings."""
-    return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
-                            values=[KeyValue(key=key, value=str(value))
-                                    for key, value in values.items()])
+    return DiagnosticStatus(
+        level=level,
+        name=name,
+        message=message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=key, value=str(value)) for key, value in values.items()],
+    )
 
 
 class PolledSubscription:
@@ -90,12 +109,14 @@ class PolledSubscription:
     graph it is an ordinary subscription of the node.  Call destroy() before the node.
     """
 
-    def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile, *,
-                 raw: bool = False) -> None:
+    def __init__(
+        self, node: Node, msg_type: type, topic: str, qos: QoSProfile, *, raw: bool = False
+    ) -> None:
         check_is_valid_msg_type(msg_type)
         with node.handle:
-            self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
-                                               qos.get_c_qos_profile())
+            self._handle = _rclpy.Subscription(
+                node.handle, msg_type, topic, qos.get_c_qos_profile()
+            )
         self.msg_type = msg_type
         self.raw = raw
         self.topic = node.resolve_topic_name(topic)

@@ -21,8 +21,13 @@ from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 import rclpy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -31,8 +36,13 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from ywagon_common.linux import PR_SET_TIMERSLACK, prctl
-from ywagon_common.parameters import ParameterError, ParameterSpec, build_config, \
-    coerce_value, parameter_fields
+from ywagon_common.parameters import (
+    ParameterError,
+    ParameterSpec,
+    build_config,
+    coerce_value,
+    parameter_fields,
+)
 
 ConfigT = TypeVar('ConfigT')
 RCLError = rclpy_implementation.RCLError
@@ -50,8 +60,9 @@ TIMER_SLACK_NS = 1_000
 
 
 def _descriptor(name: str, default: Any, spec: ParameterSpec) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(name=name, description=spec.describe(),
-                                     read_only=spec.read_only)
+    descriptor = ParameterDescriptor(
+        name=name, description=spec.describe(), read_only=spec.read_only
+    )
     if spec.choices:
         descriptor.additional_constraints = spec.allowed()
     if isinstance(default, bool):
@@ -59,15 +70,17 @@ def _descriptor(name: str, default: Any, spec: ParameterSpec) -> ParameterDescri
     elif isinstance(default, int):
         descriptor.type = ParameterType.PARAMETER_INTEGER
         if spec.minimum is not None and spec.maximum is not None:
-            descriptor.integer_range = [IntegerRange(from_value=int(spec.minimum),
-                                                     to_value=int(spec.maximum), step=1)]
+            descriptor.integer_range = [
+                IntegerRange(from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)
+            ]
     elif isinstance(default, float):
         descriptor.type = ParameterType.PARAMETER_DOUBLE
         if spec.minimum is not None or spec.maximum is not None:
             low = -float('inf') if spec.minimum is None else float(spec.minimum)
             high = float('inf') if spec.maximum is None else float(spec.maximum)
-            descriptor.floating_point_range = [FloatingPointRange(from_value=low,
-                                                                  to_value=high, step=0.0)]
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=low, to_value=high, step=0.0)
+            ]
     elif isinstance(default, str):
         descriptor.type = ParameterType.PARAMETER_STRING
     elif isinstance(default, tuple) and default and isinstance(default[0], str):
@@ -91,14 +104,18 @@ def _widen_override(node: Node, name: str, default: Any) -> None:
     value = override.value
 
     def exact(item: Any) -> bool:
-        return isinstance(item, int) and not isinstance(item, bool) and abs(item) < 2 ** 53
+        return isinstance(item, int) and not isinstance(item, bool) and abs(item) < 2**53
 
     if isinstance(default, float) and exact(value):
         overrides[name] = rclpy.Parameter(name, value=float(value))
-    elif isinstance(default, tuple) and not all(isinstance(d, str) for d in default) \
-            and isinstance(value, (list, tuple)) and value \
-            and all(exact(v) or isinstance(v, float) for v in value) \
-            and any(exact(v) for v in value):
+    elif (
+        isinstance(default, tuple)
+        and not all(isinstance(d, str) for d in default)
+        and isinstance(value, (list, tuple))
+        and value
+        and all(exact(v) or isinstance(v, float) for v in value)
+        and any(exact(v) for v in value)
+    ):
         overrides[name] = rclpy.Parameter(name, value=[float(v) for v in value])
 
 
@@ -114,8 +131,7 @@ def declare_config(node: Node, config_cls: type[ConfigT]) -> ConfigT:
         ros_default = list(default) if isinstance(default, tuple) else default
         descriptor = _descriptor(name, default, spec)
         if isinstance(default, tuple) and not default:
-            parameter = node.declare_parameter(name, rclpy.Parameter.Type.DOUBLE_ARRAY,
-                                               descriptor)
+            parameter = node.declare_parameter(name, rclpy.Parameter.Type.DOUBLE_ARRAY, descriptor)
         else:
             parameter = node.declare_parameter(name, ros_default, descriptor)
         value = parameter.value
@@ -133,11 +149,16 @@ class ConfigParameters(Generic[ConfigT]):
     before it is accepted; on_change then receives the new snapshot.
     """
 
-    def __init__(self, node: Node, config_cls: type[ConfigT],
-                 on_change: Callable[[ConfigT], None] | None = None) -> None:
+    def __init__(
+        self,
+        node: Node,
+        config_cls: type[ConfigT],
+        on_change: Callable[[ConfigT], None] | None = None,
+    ) -> None:
         self._config_cls = config_cls
-        self._specs = {name: (default, spec) for name, default, spec
-                       in parameter_fields(config_cls)}
+        self._specs = {
+            name: (default, spec) for name, default, spec in parameter_fields(config_cls)
+        }
         self.config: ConfigT = declare_config(node, config_cls)
         self._pending: ConfigT | None = None
         self._on_change = on_change
@@ -185,6 +206,7 @@ def make_executor() -> Any:
         return SingleThreadedExecutor()
     if kind == 'events':
         from rclpy.experimental import EventsExecutor
+
         return EventsExecutor()
     raise ValueError(f"YWAGON_EXECUTOR must be 'events' or 'single', got {kind!r}")
 
@@ -231,8 +253,10 @@ def use_loopback_transport(environment: dict[str, str] | os._Environ = os.enviro
     environment; raises RuntimeError if the profile is missing (running on without it
     would not be localhost-only).  Call it before rclpy.init.
     """
-    if environment.get('ROS_AUTOMATIC_DISCOVERY_RANGE') != 'LOCALHOST' \
-            or environment.get('YWAGON_SHARED_MEMORY') == '1':
+    if (
+        environment.get('ROS_AUTOMATIC_DISCOVERY_RANGE') != 'LOCALHOST'
+        or environment.get('YWAGON_SHARED_MEMORY') == '1'
+    ):
         return False
     if not LOOPBACK_PROFILE.is_file():
         raise RuntimeError(f'{LOOPBACK_PROFILE} is missing: cannot keep DDS on localhost')
@@ -263,8 +287,9 @@ def raise_priority(niceness: int) -> bool:
     return True
 
 
-def run_node(make_node: Callable[[], Node], args: list[str] | None = None,
-             niceness: int | None = None) -> int:
+def run_node(
+    make_node: Callable[[], Node], args: list[str] | None = None, niceness: int | None = None
+) -> int:
     """Create a node, spin it until a signal or its ``finished`` future, and clean up.
 
     The node may define ``finished: rclpy.task.Future``; its result (an int) becomes the
@@ -273,8 +298,12 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None,
     """
     prctl(PR_SET_TIMERSLACK, TIMER_SLACK_NS)  # before rclpy starts the middleware's threads
     if niceness is not None and not raise_priority(niceness):
-        print(f'[WARN] niceness {niceness} is not permitted here (it needs CAP_SYS_NICE): the '
-              'loop runs at the niceness it was started with', file=sys.stderr, flush=True)
+        print(
+            f'[WARN] niceness {niceness} is not permitted here (it needs CAP_SYS_NICE): the '
+            'loop runs at the niceness it was started with',
+            file=sys.stderr,
+            flush=True,
+        )
     use_loopback_transport()
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -288,8 +317,12 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None,
     try:
         try:
             node = make_node()
-        except (ParameterError, InvalidParameterValueException, ParameterException,
-                ValueError) as err:
+        except (
+            ParameterError,
+            InvalidParameterValueException,
+            ParameterException,
+            ValueError,
+        ) as err:
             print(f'[FATAL] configuration error: {err}', file=sys.stderr, flush=True)
             return EXIT_CONFIGURATION
         # Everything built so far lives as long as the node: out of the collector's way,

@@ -62,8 +62,7 @@ def _dot(x: Sequence[float], y: Sequence[float]) -> float:
     return total
 
 
-def add(a: Sequence[Sequence[float]], b: Sequence[Sequence[float]],
-        scale: float = 1.0) -> Matrix:
+def add(a: Sequence[Sequence[float]], b: Sequence[Sequence[float]], scale: float = 1.0) -> Matrix:
     """a + scale * b."""
     return [[u + scale * v for u, v in zip(row_a, row_b)] for row_a, row_b in zip(a, b)]
 
@@ -107,8 +106,9 @@ def rank(a: Sequence[Sequence[float]], tolerance: float) -> int:
     n_rows, n_columns = len(rows), len(rows[0]) if rows else 0
     found = 0
     for _ in range(min(n_rows, n_columns)):
-        candidates = [(abs(rows[r][c]), r, c) for r in range(found, n_rows)
-                      for c in range(found, n_columns)]
+        candidates = [
+            (abs(rows[r][c]), r, c) for r in range(found, n_rows) for c in range(found, n_columns)
+        ]
         size, r, c = max(candidates)
         if size <= tolerance:
             break
@@ -133,7 +133,7 @@ def expm(a: Sequence[Sequence[float]]) -> Matrix:
     n = len(matrix)
     size = norm_1(matrix) if n else 0.0
     squarings = max(0, math.frexp(size)[1] + 1) if size > 0.0 else 0
-    scaled = [[value * 2.0 ** -squarings for value in row] for row in matrix]
+    scaled = [[value * 2.0**-squarings for value in row] for row in matrix]
     result, term = identity(n), identity(n)
     for k in range(1, 30):
         term = [[value / k for value in row] for row in matmul(term, scaled)]
@@ -149,8 +149,9 @@ def polynomial_from_roots(roots: Sequence[float]) -> Vector:
     """Coefficients [1, c1, ..., cn] of prod (z - r_i), highest power first (real roots)."""
     coefficients = [1.0]
     for root in roots:
-        coefficients = [u - float(root) * v for u, v in zip(coefficients + [0.0],
-                                                            [0.0] + coefficients)]
+        coefficients = [
+            u - float(root) * v for u, v in zip(coefficients + [0.0], [0.0] + coefficients)
+        ]
     return coefficients
 
 
@@ -197,7 +198,7 @@ def spectral_radius(a: Sequence[Sequence[float]]) -> float:
         return 0.0
 
     def inside(radius: float) -> bool:
-        return schur_stable([c / radius ** i for i, c in enumerate(coefficients)])
+        return schur_stable([c / radius**i for i, c in enumerate(coefficients)])
 
     high = 1.0 + max(abs(c) for c in coefficients[1:])  # Cauchy's bound on the roots
     if high == 1.0:

@@ -26,7 +26,8 @@ class AirSupply:
         self._lift = config.air_lift_pressure
         self._decay = math.exp(-config.sample_period / config.air_pressure_time_constant)
         self._full_contact_friction = config.pad_friction_coefficient * (
-            config.magnetic_attraction + config.mass * GRAVITY)
+            config.magnetic_attraction + config.mass * GRAVITY
+        )
         self.pressure = self._supply
         self.supply_on = True
 

@@ -43,8 +43,7 @@ class Amplifier:
         self.peak_current = config.peak_current
         self.ideal = config.current_loop == 'ideal'
         self._model = config.current_loop
-        self._lsb = (2.0 * config.peak_current / 2 ** config.dac_bits
-                     if config.dac_bits else 0.0)
+        self._lsb = 2.0 * config.peak_current / 2**config.dac_bits if config.dac_bits else 0.0
         self._lowest_code = -(2 ** (config.dac_bits - 1)) if config.dac_bits else 0
         self._highest_code = 2 ** (config.dac_bits - 1) - 1 if config.dac_bits else 0
         self.current = 0.0
@@ -59,8 +58,9 @@ class Amplifier:
         self._voltage_limit = config.bus_voltage / math.sqrt(3.0)
         self._gain_p, self._gain_i = inductance * bandwidth, resistance * bandwidth
         self._winding_decay = {dt: math.exp(-resistance / inductance * dt) for dt in durations}
-        a = np.array([[-(self._gain_p + resistance) / inductance, self._gain_i / inductance],
-                      [-1.0, 0.0]])
+        a = np.array(
+            [[-(self._gain_p + resistance) / inductance, self._gain_i / inductance], [-1.0, 0.0]]
+        )
         b = np.array([[self._gain_p / inductance, -self._back_emf / inductance], [1.0, 0.0]])
         self._pi_maps = {dt: zero_order_hold(a, b, dt) for dt in durations}
 
@@ -76,8 +76,9 @@ class Amplifier:
         code = max(self._lowest_code, min(self._highest_code, round(clipped / self._lsb)))
         return code * self._lsb
 
-    def currents(self, reference: float, substeps: int, dt: float, velocity: float,
-                 enabled: bool) -> list[float]:
+    def currents(
+        self, reference: float, substeps: int, dt: float, velocity: float, enabled: bool
+    ) -> list[float]:
         """Actual current at the start and after each of substeps sub-steps of dt (A)."""
         if not enabled:
             self.current = self._integral = 0.0
@@ -96,8 +97,9 @@ class Amplifier:
         self.current = current
         return out
 
-    def _rl_pi(self, reference: float, substeps: int, dt: float, velocity: float,
-               out: list[float]) -> float:
+    def _rl_pi(
+        self, reference: float, substeps: int, dt: float, velocity: float, out: list[float]
+    ) -> float:
         (p11, p12), (p21, p22) = self._pi_maps[dt][0]
         (g11, g12), (g21, g22) = self._pi_maps[dt][1]
         decay, limit = self._winding_decay[dt], self._voltage_limit
@@ -105,10 +107,10 @@ class Amplifier:
         for _ in range(substeps):
             voltage = self._gain_p * (reference - current) + self._gain_i * integral
             if -limit <= voltage <= limit:
-                current, integral = (p11 * current + p12 * integral + g11 * reference
-                                     + g12 * velocity,
-                                     p21 * current + p22 * integral + g21 * reference
-                                     + g22 * velocity)
+                current, integral = (
+                    p11 * current + p12 * integral + g11 * reference + g12 * velocity,
+                    p21 * current + p22 * integral + g21 * reference + g22 * velocity,
+                )
             else:
                 held = limit if voltage > 0.0 else -limit
                 settled = (held - self._back_emf * velocity) / self._resistance

@@ -43,25 +43,30 @@ def bearing_modes(config: PlantConfig) -> BearingModes:
     k, d, angle = config.bearing_stiffness, config.bearing_damping, config.bearing_pad_angle
     k_z, k_x = k * math.cos(angle), k * math.sin(angle)
     d_z, d_x = d * math.cos(angle), d * math.sin(angle)
-    arm_squared = config.bearing_lever_arm ** 2
-    inertia = config.mass * (config.wagon_length ** 2 + config.wagon_width ** 2) / 12.0
+    arm_squared = config.bearing_lever_arm**2
+    inertia = config.mass * (config.wagon_length**2 + config.wagon_width**2) / 12.0
     vertical = SecondOrderMode(config.mass, 2.0 * d + 4.0 * d_z, 2.0 * k + 4.0 * k_z)
     mount = config.bearing_mount_stiffness
     if mount == 0.0:
         return BearingModes(
             vertical=vertical,
             lateral=SecondOrderMode(config.mass, 4.0 * d_x, 4.0 * k_x),
-            yaw=SecondOrderMode(inertia, 4.0 * d_x * arm_squared, 4.0 * k_x * arm_squared))
+            yaw=SecondOrderMode(inertia, 4.0 * d_x * arm_squared, 4.0 * k_x * arm_squared),
+        )
     k_x = 1.0 / (1.0 / k_x + 1.0 / mount)
     ratio = config.bearing_mount_damping_ratio
     lateral_stiffness, yaw_stiffness = 4.0 * k_x, 4.0 * k_x * arm_squared
     return BearingModes(
         vertical=vertical,
-        lateral=SecondOrderMode(config.mass,
-                                2.0 * ratio * math.sqrt(lateral_stiffness * config.mass),
-                                lateral_stiffness),
-        yaw=SecondOrderMode(inertia, 2.0 * ratio * math.sqrt(yaw_stiffness * inertia),
-                            yaw_stiffness))
+        lateral=SecondOrderMode(
+            config.mass,
+            2.0 * ratio * math.sqrt(lateral_stiffness * config.mass),
+            lateral_stiffness,
+        ),
+        yaw=SecondOrderMode(
+            inertia, 2.0 * ratio * math.sqrt(yaw_stiffness * inertia), yaw_stiffness
+        ),
+    )
 
 
 def encoder_offset(yaw_angle: float, lever_arm: float) -> float:
@@ -83,7 +88,8 @@ class WagonYaw:
     def advance(self, motor_force: float, duration: float) -> None:
         """Advance by duration (one of those given at construction) under a held force (N)."""
         self.angle, self._rate = self._maps[duration].advance(
-            self.angle, self._rate, motor_force * self._force_offset)
+            self.angle, self._rate, motor_force * self._force_offset
+        )
 
     @property
     def encoder_offset(self) -> float:

@@ -22,19 +22,28 @@ class Disturbances:
     """F_dis(t) and the prescribed frame motion s(t), s''(t)."""
 
     def __init__(self, config: PlantConfig) -> None:
-        self._forces = tuple((amplitude, 2.0 * math.pi * frequency, phase)
-                             for amplitude, frequency, phase in zip(
-                                 config.disturbance_force_amplitudes,
-                                 config.disturbance_force_frequencies,
-                                 config.disturbance_force_phases) if amplitude != 0.0)
+        self._forces = tuple(
+            (amplitude, 2.0 * math.pi * frequency, phase)
+            for amplitude, frequency, phase in zip(
+                config.disturbance_force_amplitudes,
+                config.disturbance_force_frequencies,
+                config.disturbance_force_phases,
+            )
+            if amplitude != 0.0
+        )
         pulses = sorted(zip(config.disturbance_impulse_times, config.disturbance_impulse_forces))
         self._pulse_starts = [start for start, _ in pulses]
         self._pulse_forces = [force for _, force in pulses]
         self._pulse_duration = config.disturbance_impulse_duration
-        self._frame = tuple((amplitude, 2.0 * math.pi * frequency, phase)
-                            for amplitude, frequency, phase in zip(
-                                config.frame_motion_amplitudes, config.frame_motion_frequencies,
-                                config.frame_motion_phases) if amplitude != 0.0)
+        self._frame = tuple(
+            (amplitude, 2.0 * math.pi * frequency, phase)
+            for amplitude, frequency, phase in zip(
+                config.frame_motion_amplitudes,
+                config.frame_motion_frequencies,
+                config.frame_motion_phases,
+            )
+            if amplitude != 0.0
+        )
         self.has_force = bool(self._forces or pulses)
         self.has_frame_motion = bool(self._frame)
 

@@ -38,8 +38,11 @@ class MotorForce:
         self.continuous_current = config.continuous_current
         self.peak_current = config.peak_current
         span = config.peak_current - config.continuous_current
-        self._fall_off = ((config.force_constant * config.peak_current - config.peak_force)
-                          / (span * span) if span > 0.0 else 0.0)
+        self._fall_off = (
+            (config.force_constant * config.peak_current - config.peak_force) / (span * span)
+            if span > 0.0
+            else 0.0
+        )
 
     def force(self, current: float) -> float:
         """Motor force for a current inside the amplifier limit (N)."""
@@ -53,13 +56,19 @@ class MotorForce:
 class HarmonicSeries:
     """f(x) = sum_i A_i sin(2 pi n_i x / Ec + phi_i): cogging (Eq. 4.12, 4.14), ripple (3.7)."""
 
-    def __init__(self, amplitudes: tuple, harmonics: tuple, phases: tuple,
-                 electrical_cycle: float) -> None:
+    def __init__(
+        self, amplitudes: tuple, harmonics: tuple, phases: tuple, electrical_cycle: float
+    ) -> None:
         two_pi_over_ec = 2.0 * math.pi / electrical_cycle
         #: (amplitude, wavenumber rad/m, phase rad) of each nonzero term, one row each.
-        self.terms = np.array([(amplitude, two_pi_over_ec * harmonic, phase)
-                               for amplitude, harmonic, phase in zip(amplitudes, harmonics, phases)
-                               if amplitude != 0.0], dtype=np.float64).reshape(-1, 3)
+        self.terms = np.array(
+            [
+                (amplitude, two_pi_over_ec * harmonic, phase)
+                for amplitude, harmonic, phase in zip(amplitudes, harmonics, phases)
+                if amplitude != 0.0
+            ],
+            dtype=np.float64,
+        ).reshape(-1, 3)
 
     def __bool__(self) -> bool:
         return len(self.terms) > 0
@@ -80,14 +89,22 @@ def harmonic_series(position: float, terms: np.ndarray) -> float:
 
 def cogging(config: PlantConfig) -> HarmonicSeries:
     """The cogging force F_cog(x) of the rig (N)."""
-    return HarmonicSeries(config.cogging_amplitudes, config.cogging_harmonics,
-                          config.cogging_phases, config.electrical_cycle)
+    return HarmonicSeries(
+        config.cogging_amplitudes,
+        config.cogging_harmonics,
+        config.cogging_phases,
+        config.electrical_cycle,
+    )
 
 
 def force_ripple(config: PlantConfig) -> HarmonicSeries:
     """The relative force-constant ripple Kf(x) / Kf - 1 (Eq. 3.7)."""
-    return HarmonicSeries(config.force_ripple_amplitudes, config.force_ripple_harmonics,
-                          config.force_ripple_phases, config.electrical_cycle)
+    return HarmonicSeries(
+        config.force_ripple_amplitudes,
+        config.force_ripple_harmonics,
+        config.force_ripple_phases,
+        config.electrical_cycle,
+    )
 
 
 class CableChain:
@@ -101,12 +118,14 @@ class CableChain:
 
     def __init__(self, config: PlantConfig) -> None:
         #: (peak force N, centre m) of each bump, one row each, for v > 0 and for v < 0.
-        self.positive = np.array(tuple(zip(config.cable_chain_forces_positive,
-                                           config.cable_chain_positions_positive)),
-                                 dtype=np.float64).reshape(-1, 2)
-        self.negative = np.array(tuple(zip(config.cable_chain_forces_negative,
-                                           config.cable_chain_positions_negative)),
-                                 dtype=np.float64).reshape(-1, 2)
+        self.positive = np.array(
+            tuple(zip(config.cable_chain_forces_positive, config.cable_chain_positions_positive)),
+            dtype=np.float64,
+        ).reshape(-1, 2)
+        self.negative = np.array(
+            tuple(zip(config.cable_chain_forces_negative, config.cable_chain_positions_negative)),
+            dtype=np.float64,
+        ).reshape(-1, 2)
         self.inverse_width = 1.0 / config.cable_chain_width
 
     def __bool__(self) -> bool:
@@ -139,14 +158,14 @@ class Layout(IntEnum):
 class Coefficient(Layout):
     """The row of ``friction_coefficients``."""
 
-    IS_STICK_SLIP = auto()               # 1 for the 'stick_slip' model, 0 for 'smooth'
-    BREAKAWAY = auto()                   # F_s, N (0: never sticks)
-    COULOMB_POSITIVE = auto()            # C+, N
-    COULOMB_NEGATIVE = auto()            # C-, N
-    VISCOUS_POSITIVE = auto()            # D+, N s/m
-    VISCOUS_NEGATIVE = auto()            # D-, N s/m
+    IS_STICK_SLIP = auto()  # 1 for the 'stick_slip' model, 0 for 'smooth'
+    BREAKAWAY = auto()  # F_s, N (0: never sticks)
+    COULOMB_POSITIVE = auto()  # C+, N
+    COULOMB_NEGATIVE = auto()  # C-, N
+    VISCOUS_POSITIVE = auto()  # D+, N s/m
+    VISCOUS_NEGATIVE = auto()  # D-, N s/m
     INVERSE_SMOOTHING_VELOCITY = auto()  # 1 / v_s, s/m
-    INVERSE_STRIBECK_VELOCITY = auto()   # 1 / v_str, s/m
+    INVERSE_STRIBECK_VELOCITY = auto()  # 1 / v_str, s/m
 
 
 class FrictionKind(IntEnum):
@@ -195,8 +214,9 @@ def friction_coefficients(config: PlantConfig) -> np.ndarray:
 
 
 @njit(cache=True)
-def sliding_law(coefficients: np.ndarray, chain_positive: float, chain_negative: float,
-                contact: float) -> FrictionLaw:
+def sliding_law(
+    coefficients: np.ndarray, chain_positive: float, chain_negative: float, contact: float
+) -> FrictionLaw:
     """The sliding friction law for one period.
 
     chain_*: extra Coulomb level of the cable chain per direction (N); contact: dry
@@ -211,12 +231,37 @@ def sliding_law(coefficients: np.ndarray, chain_positive: float, chain_negative:
     inverse_v_str = coefficients[Coefficient.INVERSE_STRIBECK_VELOCITY]
     if coefficients[Coefficient.IS_STICK_SLIP] == 0.0:
         kind = FrictionKind.SMOOTH if contact == 0.0 else FrictionKind.SMOOTH_ON_PADS
-        return FrictionLaw(kind, contact, c_pos + chain_positive, c_neg + chain_negative,
-                           d_pos, d_neg, contact, 0.0, 0.0, inverse_v_s, inverse_v_str)
-    kind = FrictionKind.STICK_SLIP if chain_positive == 0.0 and chain_negative == 0.0 \
+        return FrictionLaw(
+            kind,
+            contact,
+            c_pos + chain_positive,
+            c_neg + chain_negative,
+            d_pos,
+            d_neg,
+            contact,
+            0.0,
+            0.0,
+            inverse_v_s,
+            inverse_v_str,
+        )
+    kind = (
+        FrictionKind.STICK_SLIP
+        if chain_positive == 0.0 and chain_negative == 0.0
         else FrictionKind.STICK_SLIP_WITH_CHAIN
-    return FrictionLaw(kind, coefficients[Coefficient.BREAKAWAY], c_pos, c_neg, d_pos, d_neg,
-                       0.0, chain_positive, chain_negative, inverse_v_s, inverse_v_str)
+    )
+    return FrictionLaw(
+        kind,
+        coefficients[Coefficient.BREAKAWAY],
+        c_pos,
+        c_neg,
+        d_pos,
+        d_neg,
+        0.0,
+        chain_positive,
+        chain_negative,
+        inverse_v_s,
+        inverse_v_str,
+    )
 
 
 @njit(cache=True)
@@ -228,8 +273,19 @@ def sliding_friction(velocity: float, direction: float, law: FrictionLaw) -> flo
     F = dir (C_dir + (F_s - C_dir) exp(-(v / v_str)^2)) + D_dir v, plus the chain's
     C_chain,dir tanh(v / v_s) when modelled (STICK_SLIP_WITH_CHAIN).
     """
-    kind, breakaway, c_pos, c_neg, d_pos, d_neg, contact, chain_positive, chain_negative, \
-        inverse_v_s, inverse_v_str = law
+    (
+        kind,
+        breakaway,
+        c_pos,
+        c_neg,
+        d_pos,
+        d_neg,
+        contact,
+        chain_positive,
+        chain_negative,
+        inverse_v_s,
+        inverse_v_str,
+    ) = law
     if kind == FrictionKind.SMOOTH:
         if velocity >= 0.0:
             return c_pos * math.tanh(velocity * inverse_v_s) + d_pos * velocity

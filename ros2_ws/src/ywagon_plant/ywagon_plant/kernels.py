@@ -41,36 +41,46 @@ from numba import njit, typeof
 from numba.core.dispatcher import Dispatcher
 
 from ywagon_plant.config import PlantConfig
-from ywagon_plant.forces import CableChain, Coefficient, FrictionLaw, HarmonicSeries, Layout, \
-    chain_level, friction_coefficients, harmonic_series, sliding_friction, sliding_law
+from ywagon_plant.forces import (
+    CableChain,
+    Coefficient,
+    FrictionLaw,
+    HarmonicSeries,
+    Layout,
+    chain_level,
+    friction_coefficients,
+    harmonic_series,
+    sliding_friction,
+    sliding_law,
+)
 
 
 class State(Layout):
     """The kernel state: the wagon's, then the coupled bodies'."""
 
-    X = auto()          # wagon position against the frame, m
-    V = auto()          # wagon velocity, m/s
+    X = auto()  # wagon position against the frame, m
+    V = auto()  # wagon velocity, m/s
     DIRECTION = auto()  # of the motion, +1 / -1 (the friction's sign at v = 0)
-    STUCK = auto()      # 1 while the wagon sticks, else 0
-    FRICTION = auto()   # friction force, N
-    Q = auto()          # payload against the wagon, m
-    W = auto()          # q', m/s
-    S = auto()          # frame against the floor, without a prescribed motion, m
-    U = auto()          # s', m/s
-    COGGING = auto()    # out: the cogging force at the new position, N
-    ANCHOR = auto()     # where a stuck wagon's presliding spring is relaxed, m
+    STUCK = auto()  # 1 while the wagon sticks, else 0
+    FRICTION = auto()  # friction force, N
+    Q = auto()  # payload against the wagon, m
+    W = auto()  # q', m/s
+    S = auto()  # frame against the floor, without a prescribed motion, m
+    U = auto()  # s', m/s
+    COGGING = auto()  # out: the cogging force at the new position, N
+    ANCHOR = auto()  # where a stuck wagon's presliding spring is relaxed, m
 
 
 class Drive(Layout):
     """A drive row: one sub-step's inputs."""
 
     FORCE_START = auto()  # drive force (all but friction and cogging) at its start, N
-    FORCE_MID = auto()    # ... at its midpoint, N
-    FORCE_END = auto()    # ... at its end, N
-    DT = auto()           # the sub-step, s
+    FORCE_MID = auto()  # ... at its midpoint, N
+    FORCE_END = auto()  # ... at its end, N
+    DT = auto()  # the sub-step, s
     FRAME_START = auto()  # prescribed frame acceleration at its start, m/s^2
-    FRAME_MID = auto()    # ... at its midpoint, m/s^2
-    FRAME_END = auto()    # ... at its end, m/s^2
+    FRAME_MID = auto()  # ... at its midpoint, m/s^2
+    FRAME_END = auto()  # ... at its end, m/s^2
 
 
 #: The drive's force columns and prescribed frame acceleration columns.
@@ -81,26 +91,26 @@ FRAME_COLUMNS = slice(Drive.FRAME_START, Drive.FRAME_END + 1)
 class Model(Layout):
     """The rig's constants at the head of the model array (flags: 1 true, 0 false)."""
 
-    INVERSE_MASS = auto()          # 1 / m of wagon and payload, 1/kg
-    STICK_VELOCITY = auto()        # half width of the stick band, m/s
-    END_STOP_MIN = auto()          # m
-    END_STOP_MAX = auto()          # m
-    CONSTANT_DRIVE = auto()        # flag: one drive force for the period, the rows unread
-    COUPLED = auto()               # flag: a payload, frame mass or frame motion is modelled
-    HAS_PAYLOAD = auto()           # flag
-    INVERSE_WAGON_MASS = auto()    # 1 / m_w, 1/kg
+    INVERSE_MASS = auto()  # 1 / m of wagon and payload, 1/kg
+    STICK_VELOCITY = auto()  # half width of the stick band, m/s
+    END_STOP_MIN = auto()  # m
+    END_STOP_MAX = auto()  # m
+    CONSTANT_DRIVE = auto()  # flag: one drive force for the period, the rows unread
+    COUPLED = auto()  # flag: a payload, frame mass or frame motion is modelled
+    HAS_PAYLOAD = auto()  # flag
+    INVERSE_WAGON_MASS = auto()  # 1 / m_w, 1/kg
     INVERSE_PAYLOAD_MASS = auto()  # 1 / m_p, 1/kg (0: no payload)
-    PAYLOAD_STIFFNESS = auto()     # k_p, N/m
-    PAYLOAD_DAMPING = auto()       # c_p, N s/m
-    INVERSE_FRAME_MASS = auto()    # 1 / M, 1/kg (0: no frame mass)
-    FRAME_STIFFNESS = auto()       # k_f, N/m
-    FRAME_DAMPING = auto()         # c_f, N s/m
-    CHAIN_INVERSE_WIDTH = auto()   # 1 / width of the cable chain's bumps, 1/m
-    COGGING_TERMS = auto()         # rows of the cogging table
+    PAYLOAD_STIFFNESS = auto()  # k_p, N/m
+    PAYLOAD_DAMPING = auto()  # c_p, N s/m
+    INVERSE_FRAME_MASS = auto()  # 1 / M, 1/kg (0: no frame mass)
+    FRAME_STIFFNESS = auto()  # k_f, N/m
+    FRAME_DAMPING = auto()  # c_f, N s/m
+    CHAIN_INVERSE_WIDTH = auto()  # 1 / width of the cable chain's bumps, 1/m
+    COGGING_TERMS = auto()  # rows of the cogging table
     CHAIN_POSITIVE_BUMPS = auto()  # rows of the v > 0 cable-chain table
     CHAIN_NEGATIVE_BUMPS = auto()  # rows of the v < 0 cable-chain table
     PRESLIDING_STIFFNESS = auto()  # N/m (0: no presliding)
-    PRESLIDING_DAMPING = auto()    # N s/m
+    PRESLIDING_DAMPING = auto()  # N s/m
 
 
 #: After the Model fields the model array holds the rig's friction coefficients
@@ -112,8 +122,9 @@ TABLES_START = FRICTION_START + len(Coefficient)
 COGGING_COLUMNS, BUMP_COLUMNS = 3, 2
 
 
-def model_array(config: PlantConfig, cogging: HarmonicSeries, constant_drive: bool,
-                frame_motion: bool) -> np.ndarray:
+def model_array(
+    config: PlantConfig, cogging: HarmonicSeries, constant_drive: bool, frame_motion: bool
+) -> np.ndarray:
     """The model array of a rig with the given cogging; frame_motion: one is prescribed."""
     chain = CableChain(config)
     if not chain:
@@ -137,8 +148,9 @@ def model_array(config: PlantConfig, cogging: HarmonicSeries, constant_drive: bo
     model[Model.PAYLOAD_DAMPING] = 2.0 * config.payload_damping_ratio * reduced * omega
     model[Model.INVERSE_FRAME_MASS] = 1.0 / frame if frame > 0.0 else 0.0
     model[Model.FRAME_STIFFNESS] = config.frame_stiffness if frame > 0.0 else 0.0
-    model[Model.FRAME_DAMPING] = (2.0 * config.frame_damping_ratio
-                                  * math.sqrt(config.frame_stiffness * frame))
+    model[Model.FRAME_DAMPING] = (
+        2.0 * config.frame_damping_ratio * math.sqrt(config.frame_stiffness * frame)
+    )
     model[Model.CHAIN_INVERSE_WIDTH] = chain.inverse_width
     model[Model.COGGING_TERMS] = len(cogging.terms)
     model[Model.CHAIN_POSITIVE_BUMPS] = len(chain.positive)
@@ -146,11 +158,13 @@ def model_array(config: PlantConfig, cogging: HarmonicSeries, constant_drive: bo
     if config.friction_model == 'stick_slip' and config.friction_presliding_distance > 0.0:
         stiffness = config.friction_breakaway / config.friction_presliding_distance
         model[Model.PRESLIDING_STIFFNESS] = stiffness
-        model[Model.PRESLIDING_DAMPING] = (2.0 * config.friction_presliding_damping_ratio
-                                           * math.sqrt(stiffness * config.mass))
+        model[Model.PRESLIDING_DAMPING] = (
+            2.0 * config.friction_presliding_damping_ratio * math.sqrt(stiffness * config.mass)
+        )
     model[FRICTION_START:TABLES_START] = friction_coefficients(config)
-    return np.concatenate((model, cogging.terms.ravel(), chain.positive.ravel(),
-                           chain.negative.ravel()))
+    return np.concatenate(
+        (model, cogging.terms.ravel(), chain.positive.ravel(), chain.negative.ravel())
+    )
 
 
 def initial_state(position: float, model: np.ndarray) -> np.ndarray:
@@ -158,8 +172,9 @@ def initial_state(position: float, model: np.ndarray) -> np.ndarray:
     state = np.zeros(len(State))
     state[State.X] = state[State.ANCHOR] = position
     state[State.DIRECTION] = 1.0
-    state[State.STUCK] = sliding_law(model[FRICTION_START:TABLES_START],
-                                     0.0, 0.0, 0.0).breakaway > 0.0
+    state[State.STUCK] = (
+        sliding_law(model[FRICTION_START:TABLES_START], 0.0, 0.0, 0.0).breakaway > 0.0
+    )
     state[State.COGGING] = harmonic_series(position, _tables(model)[0])
     return state
 
@@ -195,9 +210,12 @@ def advance_period(state, drive, model, contact, constant_force):
     cogging, positive_bumps, negative_bumps = _tables(model)
     inverse_width = model[Model.CHAIN_INVERSE_WIDTH]
     x = state[State.X]
-    law = sliding_law(model[FRICTION_START:TABLES_START],
-                      chain_level(x, positive_bumps, inverse_width),
-                      chain_level(x, negative_bumps, inverse_width), contact)
+    law = sliding_law(
+        model[FRICTION_START:TABLES_START],
+        chain_level(x, positive_bumps, inverse_width),
+        chain_level(x, negative_bumps, inverse_width),
+        contact,
+    )
     _integrate(state, drive, model, constant_force, law, cogging)
     x, v = state[State.X], state[State.V]
     if x < model[Model.END_STOP_MIN]:
@@ -205,9 +223,15 @@ def advance_period(state, drive, model, contact, constant_force):
     elif x > model[Model.END_STOP_MAX]:
         state[State.X], state[State.V] = model[Model.END_STOP_MAX], v if v < 0.0 else 0.0
     state[State.COGGING] = harmonic_series(state[State.X], cogging)
-    return (float(state[State.X]), float(state[State.V]), float(state[State.FRICTION]),
-            float(state[State.COGGING]), float(state[State.Q]), float(state[State.S]),
-            bool(state[State.STUCK] != 0.0))
+    return (
+        float(state[State.X]),
+        float(state[State.V]),
+        float(state[State.FRICTION]),
+        float(state[State.COGGING]),
+        float(state[State.Q]),
+        float(state[State.S]),
+        bool(state[State.STUCK] != 0.0),
+    )
 
 
 @njit(cache=True, inline='always')
@@ -217,13 +241,15 @@ def _tables(model):
     positive = int(model[Model.CHAIN_POSITIVE_BUMPS])
     negative = int(model[Model.CHAIN_NEGATIVE_BUMPS])
     start = TABLES_START
-    cogging = model[start:start + COGGING_COLUMNS * terms].reshape((terms, COGGING_COLUMNS))
+    cogging = model[start : start + COGGING_COLUMNS * terms].reshape((terms, COGGING_COLUMNS))
     start += COGGING_COLUMNS * terms
-    positive_bumps = model[start:start + BUMP_COLUMNS * positive].reshape((positive,
-                                                                           BUMP_COLUMNS))
+    positive_bumps = model[start : start + BUMP_COLUMNS * positive].reshape(
+        (positive, BUMP_COLUMNS)
+    )
     start += BUMP_COLUMNS * positive
-    negative_bumps = model[start:start + BUMP_COLUMNS * negative].reshape((negative,
-                                                                           BUMP_COLUMNS))
+    negative_bumps = model[start : start + BUMP_COLUMNS * negative].reshape(
+        (negative, BUMP_COLUMNS)
+    )
     return cogging, positive_bumps, negative_bumps
 
 
@@ -231,12 +257,12 @@ class _Slide(NamedTuple):
     """The friction over one sub-step of a wagon that slides (or presslides)."""
 
     law: FrictionLaw
-    direction: float    # of the motion, +1 / -1
-    no_reversal: bool   # the law sticks: no stage velocity may pass zero against the motion
-    presliding: bool    # the stuck wagon hangs on the presliding spring and damper instead
-    anchor: float       # where that spring is relaxed, m
-    stiffness: float    # N/m
-    damping: float      # N s/m
+    direction: float  # of the motion, +1 / -1
+    no_reversal: bool  # the law sticks: no stage velocity may pass zero against the motion
+    presliding: bool  # the stuck wagon hangs on the presliding spring and damper instead
+    anchor: float  # where that spring is relaxed, m
+    stiffness: float  # N/m
+    damping: float  # N s/m
 
 
 @njit(cache=True)
@@ -295,36 +321,71 @@ def _integrate(state, drive, model, constant_force, law, cogging):
     for row in range(drive.shape[0]):
         dt = drive[row, Drive.DT]
         if not constant:
-            drive_start, drive_mid, drive_end = (drive[row, Drive.FORCE_START],
-                                                 drive[row, Drive.FORCE_MID],
-                                                 drive[row, Drive.FORCE_END])
+            drive_start, drive_mid, drive_end = (
+                drive[row, Drive.FORCE_START],
+                drive[row, Drive.FORCE_MID],
+                drive[row, Drive.FORCE_END],
+            )
         if coupled:
-            frame_start, frame_mid, frame_end = (drive[row, Drive.FRAME_START],
-                                                 drive[row, Drive.FRAME_MID],
-                                                 drive[row, Drive.FRAME_END])
+            frame_start, frame_mid, frame_end = (
+                drive[row, Drive.FRAME_START],
+                drive[row, Drive.FRAME_MID],
+                drive[row, Drive.FRAME_END],
+            )
         presliding = stuck and stiffness > 0.0
         if stuck and not presliding:
             applied = _holding_force(drive_start, frame_start, x, q, w, s, u, model, cogging)
             stuck, direction = _hold(applied, breakaway, direction)
             if stuck:
                 if coupled:
-                    q, w, s, u = _locked_step(x, q, w, s, u, dt, drive_start, drive_mid,
-                                              drive_end, frame_start, frame_mid, frame_end,
-                                              model, cogging)
+                    q, w, s, u = _locked_step(
+                        x,
+                        q,
+                        w,
+                        s,
+                        u,
+                        dt,
+                        drive_start,
+                        drive_mid,
+                        drive_end,
+                        frame_start,
+                        frame_mid,
+                        frame_end,
+                        model,
+                        cogging,
+                    )
                 friction_force = applied
                 continue
-        slide = _Slide(law, direction, sticky and not presliding, presliding, anchor,
-                       stiffness, damping)
+        slide = _Slide(
+            law, direction, sticky and not presliding, presliding, anchor, stiffness, damping
+        )
         if coupled:
             x_new, v_new, q, w, s, u, friction_force = _coupled_step(
-                x, v, q, w, s, u, dt, drive_start, drive_mid, drive_end, frame_start,
-                frame_mid, frame_end, slide, model, cogging)
+                x,
+                v,
+                q,
+                w,
+                s,
+                u,
+                dt,
+                drive_start,
+                drive_mid,
+                drive_end,
+                frame_start,
+                frame_mid,
+                frame_end,
+                slide,
+                model,
+                cogging,
+            )
         else:
-            x_new, v_new, friction_force = _rigid_step(x, v, dt, drive_start, drive_mid,
-                                                       drive_end, slide, inverse_mass, cogging)
+            x_new, v_new, friction_force = _rigid_step(
+                x, v, dt, drive_start, drive_mid, drive_end, slide, inverse_mass, cogging
+            )
         if presliding:
-            stuck, direction = _hold(stiffness * (x_new - anchor) + damping * v_new, breakaway,
-                                     direction)
+            stuck, direction = _hold(
+                stiffness * (x_new - anchor) + damping * v_new, breakaway, direction
+            )
         elif sticky and (v_new * direction <= 0.0 or -stick_velocity < v_new < stick_velocity):
             applied = _holding_force(drive_end, frame_end, x_new, q, w, s, u, model, cogging)
             if -breakaway <= applied <= breakaway:
@@ -353,16 +414,13 @@ def _rigid_step(x, v, dt, drive_start, drive_mid, drive_end, slide, inverse_mass
     a1 = (drive_start - friction_force - harmonic_series(x, cogging)) * inverse_mass
     v2 = _stage_velocity(v + a1 * half_dt, slide)
     x2 = x + v * half_dt
-    a2 = (drive_mid - _stage_friction(x2, v2, slide) - harmonic_series(x2, cogging)) \
-        * inverse_mass
+    a2 = (drive_mid - _stage_friction(x2, v2, slide) - harmonic_series(x2, cogging)) * inverse_mass
     v3 = _stage_velocity(v + a2 * half_dt, slide)
     x3 = x + v2 * half_dt
-    a3 = (drive_mid - _stage_friction(x3, v3, slide) - harmonic_series(x3, cogging)) \
-        * inverse_mass
+    a3 = (drive_mid - _stage_friction(x3, v3, slide) - harmonic_series(x3, cogging)) * inverse_mass
     v4 = _stage_velocity(v + a3 * dt, slide)
     x4 = x + v3 * dt
-    a4 = (drive_end - _stage_friction(x4, v4, slide) - harmonic_series(x4, cogging)) \
-        * inverse_mass
+    a4 = (drive_end - _stage_friction(x4, v4, slide) - harmonic_series(x4, cogging)) * inverse_mass
     return _rk4(x, v, v2, v3, v4, sixth_dt), _rk4(v, a1, a2, a3, a4, sixth_dt), friction_force
 
 
@@ -374,11 +432,13 @@ def _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, coggin
         return free
     inverse_wagon = model[Model.INVERSE_WAGON_MASS]
     inverse_frame = model[Model.INVERSE_FRAME_MASS]
-    return ((free + model[Model.PAYLOAD_STIFFNESS] * q + model[Model.PAYLOAD_DAMPING] * w)
-            * inverse_wagon
-            + (free + model[Model.FRAME_STIFFNESS] * s + model[Model.FRAME_DAMPING] * u)
-            * inverse_frame
-            - frame_acceleration) * (1.0 / (inverse_wagon + inverse_frame))
+    return (
+        (free + model[Model.PAYLOAD_STIFFNESS] * q + model[Model.PAYLOAD_DAMPING] * w)
+        * inverse_wagon
+        + (free + model[Model.FRAME_STIFFNESS] * s + model[Model.FRAME_DAMPING] * u)
+        * inverse_frame
+        - frame_acceleration
+    ) * (1.0 / (inverse_wagon + inverse_frame))
 
 
 @njit(cache=True)
@@ -387,10 +447,15 @@ def _rates(drive_force, frame_acceleration, friction, x, q, w, s, u, model, cogg
     internal = drive_force - friction - harmonic_series(x, cogging)
     spring = model[Model.PAYLOAD_STIFFNESS] * q + model[Model.PAYLOAD_DAMPING] * w
     wagon = (internal + spring) * model[Model.INVERSE_WAGON_MASS]
-    frame = -(internal + model[Model.FRAME_STIFFNESS] * s + model[Model.FRAME_DAMPING] * u) \
+    frame = (
+        -(internal + model[Model.FRAME_STIFFNESS] * s + model[Model.FRAME_DAMPING] * u)
         * model[Model.INVERSE_FRAME_MASS]
-    payload = -spring * model[Model.INVERSE_PAYLOAD_MASS] - wagon \
-        if model[Model.HAS_PAYLOAD] != 0.0 else 0.0
+    )
+    payload = (
+        -spring * model[Model.INVERSE_PAYLOAD_MASS] - wagon
+        if model[Model.HAS_PAYLOAD] != 0.0
+        else 0.0
+    )
     return wagon - frame - frame_acceleration, payload, frame
 
 
@@ -398,14 +463,29 @@ def _rates(drive_force, frame_acceleration, friction, x, q, w, s, u, model, cogg
 def _locked(drive_force, frame_acceleration, x, q, w, s, u, model, cogging):
     """(q'', s'') while the wagon is held at rest on the frame (m/s^2)."""
     held = _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, cogging)
-    _, payload, frame = _rates(drive_force, frame_acceleration, held, x, q, w, s, u, model,
-                               cogging)
+    _, payload, frame = _rates(
+        drive_force, frame_acceleration, held, x, q, w, s, u, model, cogging
+    )
     return payload, frame
 
 
 @njit(cache=True, inline='always')
-def _locked_step(x, q, w, s, u, dt, drive_start, drive_mid, drive_end, frame_start,
-                 frame_mid, frame_end, model, cogging):
+def _locked_step(
+    x,
+    q,
+    w,
+    s,
+    u,
+    dt,
+    drive_start,
+    drive_mid,
+    drive_end,
+    frame_start,
+    frame_mid,
+    frame_end,
+    model,
+    cogging,
+):
     """RK4 over dt (s) of payload and frame, the wagon held at x: the new (q, w, s, u)."""
     half_dt, sixth_dt = 0.5 * dt, dt / 6.0
     aq1, as1 = _locked(drive_start, frame_start, x, q, w, s, u, model, cogging)
@@ -415,34 +495,71 @@ def _locked_step(x, q, w, s, u, dt, drive_start, drive_mid, drive_end, frame_sta
     aq3, as3 = _locked(drive_mid, frame_mid, x, q3, w3, s3, u3, model, cogging)
     q4, w4, s4, u4 = q + w3 * dt, w + aq3 * dt, s + u3 * dt, u + as3 * dt
     aq4, as4 = _locked(drive_end, frame_end, x, q4, w4, s4, u4, model, cogging)
-    return (_rk4(q, w, w2, w3, w4, sixth_dt), _rk4(w, aq1, aq2, aq3, aq4, sixth_dt),
-            _rk4(s, u, u2, u3, u4, sixth_dt), _rk4(u, as1, as2, as3, as4, sixth_dt))
+    return (
+        _rk4(q, w, w2, w3, w4, sixth_dt),
+        _rk4(w, aq1, aq2, aq3, aq4, sixth_dt),
+        _rk4(s, u, u2, u3, u4, sixth_dt),
+        _rk4(u, as1, as2, as3, as4, sixth_dt),
+    )
 
 
 @njit(cache=True, inline='always')
-def _coupled_step(x, v, q, w, s, u, dt, drive_start, drive_mid, drive_end, frame_start,
-                  frame_mid, frame_end, slide, model, cogging):
+def _coupled_step(
+    x,
+    v,
+    q,
+    w,
+    s,
+    u,
+    dt,
+    drive_start,
+    drive_mid,
+    drive_end,
+    frame_start,
+    frame_mid,
+    frame_end,
+    slide,
+    model,
+    cogging,
+):
     """RK4 over dt (s) of the sliding wagon with payload and frame: the new
     (x, v, q, w, s, u) and the friction at the start (N)."""
     half_dt, sixth_dt = 0.5 * dt, dt / 6.0
     friction_force = _stage_friction(x, v, slide)
-    ax1, aq1, as1 = _rates(drive_start, frame_start, friction_force, x, q, w, s, u, model,
-                           cogging)
+    ax1, aq1, as1 = _rates(drive_start, frame_start, friction_force, x, q, w, s, u, model, cogging)
     v2 = _stage_velocity(v + ax1 * half_dt, slide)
-    x2, q2, w2, s2, u2 = (x + v * half_dt, q + w * half_dt, w + aq1 * half_dt,
-                          s + u * half_dt, u + as1 * half_dt)
-    ax2, aq2, as2 = _rates(drive_mid, frame_mid, _stage_friction(x2, v2, slide),
-                           x2, q2, w2, s2, u2, model, cogging)
+    x2, q2, w2, s2, u2 = (
+        x + v * half_dt,
+        q + w * half_dt,
+        w + aq1 * half_dt,
+        s + u * half_dt,
+        u + as1 * half_dt,
+    )
+    ax2, aq2, as2 = _rates(
+        drive_mid, frame_mid, _stage_friction(x2, v2, slide), x2, q2, w2, s2, u2, model, cogging
+    )
     v3 = _stage_velocity(v + ax2 * half_dt, slide)
-    x3, q3, w3, s3, u3 = (x + v2 * half_dt, q + w2 * half_dt, w + aq2 * half_dt,
-                          s + u2 * half_dt, u + as2 * half_dt)
-    ax3, aq3, as3 = _rates(drive_mid, frame_mid, _stage_friction(x3, v3, slide),
-                           x3, q3, w3, s3, u3, model, cogging)
+    x3, q3, w3, s3, u3 = (
+        x + v2 * half_dt,
+        q + w2 * half_dt,
+        w + aq2 * half_dt,
+        s + u2 * half_dt,
+        u + as2 * half_dt,
+    )
+    ax3, aq3, as3 = _rates(
+        drive_mid, frame_mid, _stage_friction(x3, v3, slide), x3, q3, w3, s3, u3, model, cogging
+    )
     v4 = _stage_velocity(v + ax3 * dt, slide)
     x4, q4, w4, s4, u4 = x + v3 * dt, q + w3 * dt, w + aq3 * dt, s + u3 * dt, u + as3 * dt
-    ax4, aq4, as4 = _rates(drive_end, frame_end, _stage_friction(x4, v4, slide),
-                           x4, q4, w4, s4, u4, model, cogging)
-    return (_rk4(x, v, v2, v3, v4, sixth_dt), _rk4(v, ax1, ax2, ax3, ax4, sixth_dt),
-            _rk4(q, w, w2, w3, w4, sixth_dt), _rk4(w, aq1, aq2, aq3, aq4, sixth_dt),
-            _rk4(s, u, u2, u3, u4, sixth_dt), _rk4(u, as1, as2, as3, as4, sixth_dt),
-            friction_force)
+    ax4, aq4, as4 = _rates(
+        drive_end, frame_end, _stage_friction(x4, v4, slide), x4, q4, w4, s4, u4, model, cogging
+    )
+    return (
+        _rk4(x, v, v2, v3, v4, sixth_dt),
+        _rk4(v, ax1, ax2, ax3, ax4, sixth_dt),
+        _rk4(q, w, w2, w3, w4, sixth_dt),
+        _rk4(w, aq1, aq2, aq3, aq4, sixth_dt),
+        _rk4(s, u, u2, u3, u4, sixth_dt),
+        _rk4(u, as1, as2, as3, as4, sixth_dt),
+        friction_force,
+    )

@@ -21,11 +21,15 @@ Matrix = tuple[tuple[float, ...], ...]
 def zero_order_hold(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[Matrix, Matrix]:
     """(Phi, Gamma) of x' = A x + B u over dt, u held: Phi = e^{A dt}, Gamma = int e^{As} ds B."""
     n, m = b.shape
-    augmented = [[float(v) * dt for v in row_a] + [float(v) * dt for v in row_b]
-                 for row_a, row_b in zip(a.tolist(), b.tolist())] + [[0.0] * (n + m)] * m
+    augmented = [
+        [float(v) * dt for v in row_a] + [float(v) * dt for v in row_b]
+        for row_a, row_b in zip(a.tolist(), b.tolist())
+    ] + [[0.0] * (n + m)] * m
     exponential = expm(augmented)
-    return (tuple(tuple(row[:n]) for row in exponential[:n]),
-            tuple(tuple(row[n:]) for row in exponential[:n]))
+    return (
+        tuple(tuple(row[:n]) for row in exponential[:n]),
+        tuple(tuple(row[n:]) for row in exponential[:n]),
+    )
 
 
 @dataclass(frozen=True)
@@ -62,8 +66,10 @@ class DiscreteMode:
 
     def advance(self, displacement: float, rate: float, force: float) -> tuple[float, float]:
         """The state one step later under a constant force."""
-        return (self._a11 * displacement + self._a12 * rate + self._b1 * force,
-                self._a21 * displacement + self._a22 * rate + self._b2 * force)
+        return (
+            self._a11 * displacement + self._a12 * rate + self._b1 * force,
+            self._a21 * displacement + self._a22 * rate + self._b2 * force,
+        )
 
     def step_response(self, force: float, steps: int) -> list[float]:
         """Displacement after each of steps steps of a constant force, from rest."""

@@ -61,18 +61,26 @@ from ywagon_plant.bearings import WagonYaw
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.disturbances import Disturbances
 from ywagon_plant.forces import MotorForce, cogging, force_ripple
-from ywagon_plant.kernels import FORCE_COLUMNS, FRAME_COLUMNS, State, advance_period, \
-    drive_array, entry_point, initial_state, model_array
+from ywagon_plant.kernels import (
+    FORCE_COLUMNS,
+    FRAME_COLUMNS,
+    State,
+    advance_period,
+    drive_array,
+    entry_point,
+    initial_state,
+    model_array,
+)
 from ywagon_plant.noise import GaussianNoise
 
 
 class FaultKind(IntEnum):
     """Faults the rig can be given; values equal ywagon_msgs/FaultCommand FAULT_*."""
 
-    ENCODER_SIGNAL_LOST = 1   # status SIGNAL_LOST; the counter stops (counts are lost)
-    ENCODER_FROZEN = 2        # the counter stops but the status stays OK
-    AIR_PRESSURE_LOSS = 3     # the air supply is cut: the pressure falls, the pads touch down
-    AMPLIFIER_DISABLED = 4    # the output stage is off: no current
+    ENCODER_SIGNAL_LOST = 1  # status SIGNAL_LOST; the counter stops (counts are lost)
+    ENCODER_FROZEN = 2  # the counter stops but the status stays OK
+    AIR_PRESSURE_LOSS = 3  # the air supply is cut: the pressure falls, the pads touch down
+    AMPLIFIER_DISABLED = 4  # the output stage is off: no current
 
 
 _ENCODER_FAULTS = frozenset((FaultKind.ENCODER_SIGNAL_LOST, FaultKind.ENCODER_FROZEN))
@@ -148,8 +156,10 @@ def _segments(config: PlantConfig) -> tuple[_Segment, ...]:
         return (_Segment(substeps, period / substeps, 0.0, True),)
     before = max(1, round(substeps * delay / period))
     after = max(1, substeps - before)
-    return (_Segment(before, delay / before, 0.0, False),
-            _Segment(after, (period - delay) / after, delay, True))
+    return (
+        _Segment(before, delay / before, 0.0, False),
+        _Segment(after, (period - delay) / after, delay, True),
+    )
 
 
 def _sub_step_triples(samples: list[float]) -> list[tuple[float, float, float]]:
@@ -170,31 +180,42 @@ class WagonPlant:
         self._ripple = force_ripple(config)
         self._disturbances = Disturbances(config)
         self._air = AirSupply(config) if config.air_bearings else None
-        self._yaw = (WagonYaw(config, tuple(s.substeps * s.dt for s in self._segments))
-                     if config.motor_force_offset != 0.0 else None)
-        self._time_varying_drive = (not self._amplifier.ideal or bool(self._ripple)
-                                    or self._disturbances.has_force)
+        self._yaw = (
+            WagonYaw(config, tuple(s.substeps * s.dt for s in self._segments))
+            if config.motor_force_offset != 0.0
+            else None
+        )
+        self._time_varying_drive = (
+            not self._amplifier.ideal or bool(self._ripple) or self._disturbances.has_force
+        )
         # one drive force for the whole period: the kernel then reads no drive rows
-        self._constant_drive = (not self._time_varying_drive and len(self._segments) == 1
-                                and not self._disturbances.has_frame_motion)
-        self._sampled_sub_models = (self._disturbances.has_frame_motion
-                                    or self._disturbances.has_force)
+        self._constant_drive = (
+            not self._time_varying_drive
+            and len(self._segments) == 1
+            and not self._disturbances.has_frame_motion
+        )
+        self._sampled_sub_models = (
+            self._disturbances.has_frame_motion or self._disturbances.has_force
+        )
         self._resolution = config.encoder_resolution
         self._current_noise = GaussianNoise(config.current_noise, config.noise_seed, 'current')
         self._encoder_noise = GaussianNoise(config.encoder_noise, config.noise_seed, 'encoder')
         # the kernel's arrays (ywagon_plant.kernels)
-        self._model = model_array(config, self._cogging, self._constant_drive,
-                                  self._disturbances.has_frame_motion)
+        self._model = model_array(
+            config, self._cogging, self._constant_drive, self._disturbances.has_frame_motion
+        )
         self._drive = drive_array([s.dt for s in self._segments for _ in range(s.substeps)])
         self._state = initial_state(config.initial_position, self._model)
-        self._advance_period = entry_point(advance_period, self._state, self._drive,
-                                           self._model, 0.0, 0.0)
+        self._advance_period = entry_point(
+            advance_period, self._state, self._drive, self._model, 0.0, 0.0
+        )
         self._step = 0
         # the references of the last periods, newest last: the period's new one is
         # whole delay periods old, the one before it holds until the rest has passed
         self._delay_periods = delay_split(config)[0]
-        self._references = collections.deque([0.0] * (self._delay_periods + 2),
-                                             maxlen=self._delay_periods + 2)
+        self._references = collections.deque(
+            [0.0] * (self._delay_periods + 2), maxlen=self._delay_periods + 2
+        )
         self._motor_force = 0.0
         # faults and encoder
         self._pending: list[tuple[int, int, FaultKind, bool]] = []
@@ -206,9 +227,16 @@ class WagonPlant:
         self._held_ticks: int | None = None
         self._lost_ticks = 0
         self._encoder_offset = 0.0 if self._yaw is None else self._yaw.encoder_offset  # m
-        self._enter_instant(config.initial_position, 0.0, 0.0, 0.0,
-                            float(self._state[State.COGGING]), 0.0, 0.0,
-                            bool(self._state[State.STUCK]))
+        self._enter_instant(
+            config.initial_position,
+            0.0,
+            0.0,
+            0.0,
+            float(self._state[State.COGGING]),
+            0.0,
+            0.0,
+            bool(self._state[State.STUCK]),
+        )
 
     # --------------------------------------------------------------- read-out
     @property
@@ -247,13 +275,28 @@ class WagonPlant:
         held = self._held_ticks
         ticks = held if held is not None else self._scale_count + self._lost_ticks
         # tuple.__new__: a named tuple's own constructor costs twice as much
-        return tuple.__new__(LatchedInputs, (self._step, ticks, not self._signal_lost,
-                                             not self._output_disabled,
-                                             self._amplifier.current))
+        return tuple.__new__(
+            LatchedInputs,
+            (
+                self._step,
+                ticks,
+                not self._signal_lost,
+                not self._output_disabled,
+                self._amplifier.current,
+            ),
+        )
 
-    def _enter_instant(self, position: float, velocity: float, acceleration: float,
-                       friction_force: float, cogging_force: float, payload_displacement: float,
-                       frame_displacement: float, stuck: bool) -> PlantSample:
+    def _enter_instant(
+        self,
+        position: float,
+        velocity: float,
+        acceleration: float,
+        friction_force: float,
+        cogging_force: float,
+        payload_displacement: float,
+        frame_displacement: float,
+        stuck: bool,
+    ) -> PlantSample:
         """Make the wagon state (SI units) that of instant self._step: scale, faults, truth.
 
         The scale count is floor((x + head offset + jitter) / resolution); frame_displacement is s
@@ -272,9 +315,21 @@ class WagonPlant:
             if disturbances.has_force:
                 disturbance = disturbances.force(time)
         self._truth = truth = PlantSample(
-            step, position, velocity, acceleration, self._amplifier.current, self._motor_force,
-            friction_force, cogging_force, disturbance, payload_displacement,
-            frame_displacement, offset, stuck, self._reference_late)
+            step,
+            position,
+            velocity,
+            acceleration,
+            self._amplifier.current,
+            self._motor_force,
+            friction_force,
+            cogging_force,
+            disturbance,
+            payload_displacement,
+            frame_displacement,
+            offset,
+            stuck,
+            self._reference_late,
+        )
         return truth
 
     # --------------------------------------------------------------- faults
@@ -301,8 +356,9 @@ class WagonPlant:
             if kind is FaultKind.AIR_PRESSURE_LOSS:
                 assert self._air is not None  # (schedule_fault refuses it without air)
                 self._air.supply_on = not inject
-            self._output_disabled = (FaultKind.AMPLIFIER_DISABLED in self._active
-                                     or self._watchdog_tripped)
+            self._output_disabled = (
+                FaultKind.AMPLIFIER_DISABLED in self._active or self._watchdog_tripped
+            )
             self._signal_lost = FaultKind.ENCODER_SIGNAL_LOST in self._active
             if not holding and self._active & _ENCODER_FAULTS:
                 self._held_ticks = self._scale_count + self._lost_ticks
@@ -323,8 +379,9 @@ class WagonPlant:
         return self._watchdog_tripped
 
     # --------------------------------------------------------------- one period
-    def update(self, current_reference: float, amplifier_enable: bool = True,
-               reference_late: bool = False) -> PlantSample:
+    def update(
+        self, current_reference: float, amplifier_enable: bool = True, reference_late: bool = False
+    ) -> PlantSample:
         """Apply the current reference (A) for one sample period; return the new truth.
 
         amplifier_enable false (the servo's enable line) or an AMPLIFIER_DISABLED fault
@@ -353,15 +410,32 @@ class WagonPlant:
             self._fill_drive(reference, held, output_on)
         if self._yaw is not None:
             self._encoder_offset = self._yaw.encoder_offset
-        position, velocity, friction_force, cogging_force, payload_displacement, \
-            frame_displacement, stuck = self._advance_period(
-                self._state, self._drive, self._model,
-                0.0 if self._air is None else self._air.advance(), force)
+        (
+            position,
+            velocity,
+            friction_force,
+            cogging_force,
+            payload_displacement,
+            frame_displacement,
+            stuck,
+        ) = self._advance_period(
+            self._state,
+            self._drive,
+            self._model,
+            0.0 if self._air is None else self._air.advance(),
+            force,
+        )
         self._step += 1
-        return self._enter_instant(position, velocity,
-                                   (velocity - self._truth.velocity) / self._period,
-                                   friction_force, cogging_force, payload_displacement,
-                                   frame_displacement, stuck)
+        return self._enter_instant(
+            position,
+            velocity,
+            (velocity - self._truth.velocity) / self._period,
+            friction_force,
+            cogging_force,
+            payload_displacement,
+            frame_displacement,
+            stuck,
+        )
 
     def _fill_drive(self, reference: float, held: float, output_on: bool) -> None:
         """The drive rows of the period's sub-steps, segment by segment (held: the
@@ -371,9 +445,9 @@ class WagonPlant:
         row = 0
         for segment in self._segments:
             segment_reference = reference if segment.new_reference else held
-            drive, mean_motor_force = self._segment_drive(segment, segment_reference,
-                                                          output_on, period_start,
-                                                          x_start, v_start)
+            drive, mean_motor_force = self._segment_drive(
+                segment, segment_reference, output_on, period_start, x_start, v_start
+            )
             rows = slice(row, row + segment.substeps)
             self._drive[rows, FORCE_COLUMNS] = drive
             if self._disturbances.has_frame_motion:
@@ -382,9 +456,15 @@ class WagonPlant:
                 self._yaw.advance(mean_motor_force, segment.substeps * segment.dt)
             row += segment.substeps
 
-    def _segment_drive(self, segment: _Segment, reference: float, output_on: bool,
-                       period_start: float, x_start: float,
-                       v_start: float) -> tuple[tuple | list, float]:
+    def _segment_drive(
+        self,
+        segment: _Segment,
+        reference: float,
+        output_on: bool,
+        period_start: float,
+        x_start: float,
+        v_start: float,
+    ) -> tuple[tuple | list, float]:
         """(start, midpoint, end) drive force of each sub-step (N) and the mean motor force (N).
 
         The drive is the motor force (with the force ripple along the path predicted from
@@ -396,16 +476,18 @@ class WagonPlant:
             self._amplifier.current = reference if output_on else 0.0
             self._motor_force = force
             return ((force, force, force),) * substeps, force
-        currents = self._amplifier.currents(reference, 2 * substeps, 0.5 * segment.dt,
-                                            v_start, output_on)
+        currents = self._amplifier.currents(
+            reference, 2 * substeps, 0.5 * segment.dt, v_start, output_on
+        )
         motor_force, offsets = self._motor.force, segment.offsets
         motor = [motor_force(current) for current in currents]
         if self._ripple:
             ripple, half_acceleration = self._ripple.value, 0.5 * self._truth.acceleration
-            motor = [force * (1.0 + ripple(x_start + (v_start + half_acceleration * t) * t))
-                     for force, t in zip(motor, offsets)]
-        mean = (sum(motor[0:-1:2]) + 4.0 * sum(motor[1::2]) + sum(motor[2::2])) \
-            / (6.0 * substeps)
+            motor = [
+                force * (1.0 + ripple(x_start + (v_start + half_acceleration * t) * t))
+                for force, t in zip(motor, offsets)
+            ]
+        mean = (sum(motor[0:-1:2]) + 4.0 * sum(motor[1::2]) + sum(motor[2::2])) / (6.0 * substeps)
         self._motor_force = motor[-1]
         drive = motor
         if self._disturbances.has_force:

@@ -58,17 +58,35 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import FluidPressure
-from ywagon_msgs.msg import CurrentReference, EncoderSample, FaultCommand, PlantTruth, \
-    PlantTruthBatch
+from ywagon_msgs.msg import (
+    CurrentReference,
+    EncoderSample,
+    FaultCommand,
+    PlantTruth,
+    PlantTruthBatch,
+)
 
 from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
-from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
-    STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status, \
-    time_from_ns
-from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
-    run_node, scheduling
+from ywagon_common.ros_io import (
+    BATCH_FLUSH_PERIOD,
+    COMMAND_QOS_LIVE,
+    LOG_QOS,
+    STATUS_QOS,
+    BatchPublisher,
+    control_qos,
+    deliver_before_exit,
+    diagnostic_status,
+    time_from_ns,
+)
+from ywagon_common.ros_runtime import (
+    LOOP_NICENESS,
+    ConfigParameters,
+    declare_config,
+    run_node,
+    scheduling,
+)
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase, time_to_ns
 from ywagon_plant.config import PlantConfig, PlantLoopConfig
 from ywagon_plant.plant_model import FaultKind, WagonPlant
@@ -91,10 +109,12 @@ class PlantNode(Node):
         self._resends = 0
 
         self._encoder_pub = self.create_publisher(
-            EncoderSample, 'encoder', control_qos(self._loop.control_reliability))
+            EncoderSample, 'encoder', control_qos(self._loop.control_reliability)
+        )
         self._truth_pub = self.create_publisher(PlantTruth, 'plant_truth', LOG_QOS)
-        self._truth_batch = BatchPublisher(self, PlantTruthBatch, 'plant_truth_batch',
-                                           self._loop.log_batch_size)
+        self._truth_batch = BatchPublisher(
+            self, PlantTruthBatch, 'plant_truth_batch', self._loop.log_batch_size
+        )
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._encoder_layout = CdrLayout(EncoderSample)
         self._truth_layout = CdrLayout(PlantTruth)
@@ -102,21 +122,29 @@ class PlantNode(Node):
         self._reference_layout = CdrLayout(CurrentReference)
         self._pressure_pub = None
         if config.air_bearings:
-            self._pressure_pub = self.create_publisher(FluidPressure, 'air_pressure',
-                                                       STATUS_QOS)
+            self._pressure_pub = self.create_publisher(FluidPressure, 'air_pressure', STATUS_QOS)
             self._pressure_msg = FluidPressure()
             self._pressure_msg.header.frame_id = 'air_supply'
-            self._pressure_every = max(1, round(self._plant_loop.air_pressure_period
-                                                / config.sample_period))
+            self._pressure_every = max(
+                1, round(self._plant_loop.air_pressure_period / config.sample_period)
+            )
             self._next_pressure_step = 0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_subscription(CurrentReference, 'current_reference', self._on_reference,
-                                 control_qos(self._loop.control_reliability), raw=True)
-        self.create_subscription(FaultCommand, 'fault_command', self._on_fault_command,
-                                 COMMAND_QOS_LIVE)
+        self.create_subscription(
+            CurrentReference,
+            'current_reference',
+            self._on_reference,
+            control_qos(self._loop.control_reliability),
+            raw=True,
+        )
+        self.create_subscription(
+            FaultCommand, 'fault_command', self._on_fault_command, COMMAND_QOS_LIVE
+        )
         self._started = False
-        self._schedule = PeriodSchedule(config.output_delay_periods, max(1, round(
-            self._plant_loop.reference_timeout / config.sample_period)))
+        self._schedule = PeriodSchedule(
+            config.output_delay_periods,
+            max(1, round(self._plant_loop.reference_timeout / config.sample_period)),
+        )
         self._published: int | None = None  # step of the sample published last
         self._sample_raw = self._clock_raw = b''  # its messages, for a resend
         self._integration_time = 0.0  # s integrating periods since the last cycle record
@@ -125,35 +153,45 @@ class PlantNode(Node):
             self._clock_pub = self.create_publisher(ClockMessage, '/clock', 10)
             self._clock_layout = CdrLayout(ClockMessage)
             self._progress_seen = -1
-            self.create_timer(self._plant_loop.lockstep_timeout, self._on_lockstep_watchdog,
-                              clock=steady)
+            self.create_timer(
+                self._plant_loop.lockstep_timeout, self._on_lockstep_watchdog, clock=steady
+            )
             self._start_when_subscribed()
         else:
             self._last_tick: float | None = None
-            self.create_timer((self._timebase.period_ns + 0.5) / NANOSECONDS_PER_SECOND,
-                              self._on_wall_tick, clock=steady)
+            self.create_timer(
+                (self._timebase.period_ns + 0.5) / NANOSECONDS_PER_SECOND,
+                self._on_wall_tick,
+                clock=steady,
+            )
         self._window_start = (time.monotonic(), self._plant.step)
         self.create_timer(BATCH_FLUSH_PERIOD, self._truth_batch.flush, clock=steady)
-        self.create_timer(self._loop.diagnostics_period, self._publish_diagnostics,
-                          clock=steady)
+        self.create_timer(self._loop.diagnostics_period, self._publish_diagnostics, clock=steady)
         self.get_logger().info(
             f'plant ready: clock_mode={self._loop.clock_mode}, friction={config.friction_model}, '
             f'mass={config.mass} kg, period={config.sample_period * 1e6:.0f} us, '
-            f'{config.substeps} sub-steps, scheduling {scheduling()}')
+            f'{config.substeps} sub-steps, scheduling {scheduling()}'
+        )
 
     # --------------------------------------------------------------- publishing
     def _publish_sample(self) -> None:
         """Publish the encoder latch of the plant's instant, /clock a period ahead (sim),
         then the truth; the sample is then the one published last."""
         truth = self._plant.truth()
-        stamp_ns = (self._timebase.time_ns(truth.step) if self._sim
-                    else self.get_clock().now().nanoseconds)
+        stamp_ns = (
+            self._timebase.time_ns(truth.step) if self._sim else self.get_clock().now().nanoseconds
+        )
         reading = self._plant.latch()
-        status = EncoderSample.STATUS_OK if reading.signal_ok \
-            else EncoderSample.STATUS_SIGNAL_LOST
+        status = EncoderSample.STATUS_OK if reading.signal_ok else EncoderSample.STATUS_SIGNAL_LOST
         self._sample_raw = self._encoder_layout.encode(
-            stamp_ns, reading.step, reading.ticks, status, reading.amplifier_ready,
-            reading.current, self._applied_step)
+            stamp_ns,
+            reading.step,
+            reading.ticks,
+            status,
+            reading.amplifier_ready,
+            reading.current,
+            self._applied_step,
+        )
         self._encoder_pub.publish(self._sample_raw)
         if self._sim:
             self._clock_raw = self._clock_layout.encode(self._timebase.time_ns(truth.step + 1))
@@ -166,8 +204,9 @@ class PlantNode(Node):
             self._pressure_msg.header.stamp = time_from_ns(stamp_ns)
             self._pressure_msg.fluid_pressure = self._plant.air_pressure
             self._pressure_pub.publish(self._pressure_msg)
-            self._next_pressure_step = (truth.step // self._pressure_every + 1) \
-                * self._pressure_every
+            self._next_pressure_step = (
+                truth.step // self._pressure_every + 1
+            ) * self._pressure_every
 
     # --------------------------------------------------------------- faults
     def _on_fault_command(self, msg: FaultCommand) -> None:
@@ -185,7 +224,8 @@ class PlantNode(Node):
                 if wanted < step:
                     self.get_logger().warning(
                         f'fault command {kind.name} for step {wanted} arrived at step {step}: '
-                        'applied late (a sim run with it is not reproducible)')
+                        'applied late (a sim run with it is not reproducible)'
+                    )
                 step = max(step, wanted)
             else:
                 delay_ns = start_ns - self.get_clock().now().nanoseconds
@@ -196,7 +236,8 @@ class PlantNode(Node):
             self.get_logger().warning(f'fault command {kind.name} ignored: {err}')
             return
         self.get_logger().info(
-            f"fault {kind.name} {'injected' if msg.inject else 'cleared'} at step {step}")
+            f"fault {kind.name} {'injected' if msg.inject else 'cleared'} at step {step}"
+        )
 
     def _advance(self, reference: Reference | None, late: bool = False) -> None:
         """Integrate the plant's next period with reference (None: amplifier off).
@@ -220,8 +261,9 @@ class PlantNode(Node):
                 return
             if tripped:
                 plant.trip_reference_watchdog(False)
-                self.get_logger().warning(f'current references again at step {plant.step}: '
-                                          'amplifier watchdog reset')
+                self.get_logger().warning(
+                    f'current references again at step {plant.step}: ' 'amplifier watchdog reset'
+                )
             self._advance(reference)
 
     def _on_reference(self, raw: bytes) -> None:
@@ -243,10 +285,14 @@ class PlantNode(Node):
 
     def _subscribed(self) -> bool:
         """True once the encoder and the truth log have their expected subscribers."""
-        truth_subscribers = (self._truth_pub.get_subscription_count()
-                             + self._truth_batch.publisher.get_subscription_count())
-        return (self._encoder_pub.get_subscription_count() >= self._loop.wait_for_subscribers
-                and truth_subscribers >= self._loop.wait_for_log_subscribers)
+        truth_subscribers = (
+            self._truth_pub.get_subscription_count()
+            + self._truth_batch.publisher.get_subscription_count()
+        )
+        return (
+            self._encoder_pub.get_subscription_count() >= self._loop.wait_for_subscribers
+            and truth_subscribers >= self._loop.wait_for_log_subscribers
+        )
 
     def _start_when_subscribed(self) -> None:
         """Sim mode: publish step 0 once the subscribers are there."""
@@ -276,8 +322,9 @@ class PlantNode(Node):
         now = time.perf_counter()
         integration, self._integration_time = self._integration_time, 0.0
         if self._last_tick is not None:  # (the first tick publishes sample 0 as it is)
-            self._stats.missed += max(0, round((now - self._last_tick)
-                                               / self._timebase.period) - 1)
+            self._stats.missed += max(
+                0, round((now - self._last_tick) / self._timebase.period) - 1
+            )
             self._integrate_late()
         self._last_tick = now
         self._publish_sample()
@@ -297,7 +344,8 @@ class PlantNode(Node):
                 self._plant.trip_reference_watchdog(True)
                 self.get_logger().error(
                     f'no current reference for {self._plant_loop.reference_timeout * 1e3:g} '
-                    f'ms at step {self._plant.step}: amplifier watchdog, output off')
+                    f'ms at step {self._plant.step}: amplifier watchdog, output off'
+                )
             self._advance(reference, late=True)
 
     # --------------------------------------------------------------- diagnostics
@@ -309,8 +357,9 @@ class PlantNode(Node):
         values = self._stats.report()
         elapsed = now - wall_start
         values['step'] = self._plant.step
-        values['real_time_factor'] = round(steps * self._timebase.period / elapsed, 4) \
-            if elapsed > 0 else 0.0
+        values['real_time_factor'] = (
+            round(steps * self._timebase.period / elapsed, 4) if elapsed > 0 else 0.0
+        )
         if self._sim:
             values['lockstep_resends'] = self._resends
         values['faults'] = ','.join(sorted(f.name for f in self._plant.faults)) or 'none'
@@ -329,8 +378,9 @@ class PlantNode(Node):
             level, message = DiagnosticStatus.WARN, f"faults injected: {values['faults']}"
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [diagnostic_status('ywagon plant: loop', 'ywagon_plant', level,
-                                          message, values)]
+        array.status = [
+            diagnostic_status('ywagon plant: loop', 'ywagon_plant', level, message, values)
+        ]
         self._diagnostics_pub.publish(array)
 
     def destroy_node(self) -> None:

@@ -38,10 +38,8 @@ def discrete_double_integrator(period: float, gain: float) -> tuple[np.ndarray, 
 def augmented_model(period: float, gain: float) -> tuple[np.ndarray, np.ndarray]:
     """ZOH model of [x, v, x_N] with x_N' = -x (Eq. 5.3 discretised, thesis Sec. 5.2)."""
     h = period
-    phi = np.array([[1.0, h, 0.0],
-                    [0.0, 1.0, 0.0],
-                    [-h, -h * h / 2.0, 1.0]])
-    gamma = gain * np.array([h * h / 2.0, h, -h ** 3 / 6.0])
+    phi = np.array([[1.0, h, 0.0], [0.0, 1.0, 0.0], [-h, -h * h / 2.0, 1.0]])
+    gamma = gain * np.array([h * h / 2.0, h, -(h**3) / 6.0])
     return phi, gamma
 
 
@@ -62,8 +60,9 @@ def discrete_poles(poles_hz: Sequence[float], period: float) -> np.ndarray:
     return np.array([math.exp(2.0 * math.pi * pole * period) for pole in poles.tolist()])
 
 
-def ackermann(phi: np.ndarray, gamma: np.ndarray,
-              z_poles: Sequence[float] | np.ndarray) -> np.ndarray:
+def ackermann(
+    phi: np.ndarray, gamma: np.ndarray, z_poles: Sequence[float] | np.ndarray
+) -> np.ndarray:
     """State-feedback gain L placing eig(Phi - Gamma L) at z_poles (single input).
 
     Computed in plain Python floats (ywagon_common.small_matrix), so the gains have the
@@ -79,35 +78,46 @@ def ackermann(phi: np.ndarray, gamma: np.ndarray,
         columns.append(small_matrix.matvec(phi_rows, columns[-1]))
     # Scale columns before the rank test: the entries range over powers of h.
     norms = [math.sqrt(sum(v * v for v in column)) for column in columns]
-    if not all(math.isfinite(norm) and norm > 0.0 for norm in norms) or small_matrix.rank(
-            small_matrix.transpose([[v / norm for v in column]
-                                    for column, norm in zip(columns, norms)]), 1e-9) < n:
+    if (
+        not all(math.isfinite(norm) and norm > 0.0 for norm in norms)
+        or small_matrix.rank(
+            small_matrix.transpose(
+                [[v / norm for v in column] for column, norm in zip(columns, norms)]
+            ),
+            1e-9,
+        )
+        < n
+    ):
         raise ValueError('the model is not reachable: its poles cannot be placed')
     characteristic = small_matrix.polynomial_from_roots([float(z) for z in z_poles])
     alpha = [[0.0] * n for _ in range(n)]
     for coefficient in characteristic:
-        alpha = small_matrix.add(small_matrix.matmul(alpha, phi_rows),
-                                 small_matrix.identity(n), coefficient)
+        alpha = small_matrix.add(
+            small_matrix.matmul(alpha, phi_rows), small_matrix.identity(n), coefficient
+        )
     # The last row of the inverse reachability matrix W^-1: W^T x = e_n, W = columns.
     last_row = small_matrix.solve(columns, [0.0] * (n - 1) + [1.0])
     return np.array(small_matrix.vecmat(last_row, alpha))
 
 
-def state_feedback_gains(poles_hz: Sequence[float], period: float, force_constant: float,
-                         mass: float) -> np.ndarray:
+def state_feedback_gains(
+    poles_hz: Sequence[float], period: float, force_constant: float, mass: float
+) -> np.ndarray:
     """Gains [L1, L2, L3] of u = -L [x, v, x_N] for the augmented model (A/m, A s/m, A/(m s)).
 
     poles_hz: three continuous closed-loop poles in Hz, e.g. (-70, -50, -40).
     """
     if len(poles_hz) != 3:
-        raise ValueError('state feedback with integral action needs 3 poles, got '
-                         f'{list(poles_hz)}')
+        raise ValueError(
+            'state feedback with integral action needs 3 poles, got ' f'{list(poles_hz)}'
+        )
     phi, gamma = augmented_model(period, force_constant / mass)
     return ackermann(phi, gamma, discrete_poles(poles_hz, period))
 
 
-def observer_gains(poles_hz: Sequence[float], period: float, force_constant: float,
-                   mass: float) -> np.ndarray:
+def observer_gains(
+    poles_hz: Sequence[float], period: float, force_constant: float, mass: float
+) -> np.ndarray:
     """Gains [K1, K2] of the predictive observer x^(k+1) = Phi x^ + Gamma u + K (y - x^_1).
 
     poles_hz: two continuous observer poles in Hz, e.g. (-100, -100).  Placed on the dual

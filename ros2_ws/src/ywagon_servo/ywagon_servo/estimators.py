@@ -27,8 +27,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ywagon_common import small_matrix
-from ywagon_servo.config import BLEND_POINTS, ServoConfig, default_integral_gains, \
-    naming_parameter
+from ywagon_servo.config import BLEND_POINTS, ServoConfig, default_integral_gains, naming_parameter
 from ywagon_servo.control_design import discrete_double_integrator, observer_gains
 
 
@@ -82,19 +81,21 @@ def _spectral_radius(matrix: np.ndarray) -> float:
 class _Predictor(NamedTuple):
     """The sampled design model and a state-observer gain: h, Gamma, K."""
 
-    h: float     # s
-    g1: float    # m/A, position gained in one period per ampere
-    g2: float    # m/(s A)
-    k1: float    # 1
-    k2: float    # 1/s
+    h: float  # s
+    g1: float  # m/A, position gained in one period per ampere
+    g2: float  # m/(s A)
+    k1: float  # 1
+    k2: float  # 1/s
 
     @classmethod
-    def design(cls, period: float, force_constant: float, mass: float,
-               poles_hz: tuple[float, ...]) -> '_Predictor':
+    def design(
+        cls, period: float, force_constant: float, mass: float, poles_hz: tuple[float, ...]
+    ) -> '_Predictor':
         phi, gamma = discrete_double_integrator(period, force_constant / mass)
         gain = observer_gains(poles_hz, period, force_constant, mass)
-        return cls(float(phi[0, 1]), float(gamma[0]), float(gamma[1]), float(gain[0]),
-                   float(gain[1]))
+        return cls(
+            float(phi[0, 1]), float(gamma[0]), float(gamma[1]), float(gain[0]), float(gain[1])
+        )
 
     def error_matrix(self) -> np.ndarray:
         """Phi - K C with C = [1, 0]."""
@@ -108,8 +109,9 @@ class LuenbergerObserver(Estimator):
     used at step k is the prediction x^(k|k-1), made before y(k) was known.
     """
 
-    def __init__(self, period: float, force_constant: float, mass: float,
-                 poles_hz: tuple[float, ...]) -> None:
+    def __init__(
+        self, period: float, force_constant: float, mass: float, poles_hz: tuple[float, ...]
+    ) -> None:
         self._design = _Predictor.design(period, force_constant, mass, poles_hz)
         self._k1, self._k2 = self._design.k1, self._design.k2
         self._poles_hz = tuple(poles_hz)
@@ -150,8 +152,11 @@ class LuenbergerObserver(Estimator):
 
     def describe(self) -> dict:
         """Kind, poles (Hz) and gains."""
-        return {'kind': 'luenberger', 'observer_poles_hz': list(self._poles_hz),
-                'observer_gains': [self._k1, self._k2]}
+        return {
+            'kind': 'luenberger',
+            'observer_poles_hz': list(self._poles_hz),
+            'observer_gains': [self._k1, self._k2],
+        }
 
 
 class DualObserver(LuenbergerObserver):
@@ -176,34 +181,46 @@ class DualObserver(LuenbergerObserver):
         Corner frequency of Q, w_c = 2 pi cutoff_hz (rad/s).
     """
 
-    def __init__(self, period: float, force_constant: float, mass: float,
-                 poles_hz: tuple[float, ...], cutoff_hz: float) -> None:
+    def __init__(
+        self,
+        period: float,
+        force_constant: float,
+        mass: float,
+        poles_hz: tuple[float, ...],
+        cutoff_hz: float,
+    ) -> None:
         super().__init__(period, force_constant, mass, poles_hz)
         h = period
-        self._d1, self._d2 = h * h / (2.0 * mass), h / mass      # Gamma_D, m/N and m/(s N)
+        self._d1, self._d2 = h * h / (2.0 * mass), h / mass  # Gamma_D, m/N and m/(s N)
         # Gamma_D^+ K: the Moore-Penrose inverse of Gamma_D is m [h/2, 1] / (h (1 + h^2/4)).
-        self._innovation_to_force = (mass * (h * self._k1 / 2.0 + self._k2)
-                                     / (h * (1.0 + h * h / 4.0)))
+        self._innovation_to_force = (
+            mass * (h * self._k1 / 2.0 + self._k2) / (h * (1.0 + h * h / 4.0))
+        )
         w = 2.0 * math.pi * cutoff_hz
         self._q_pole = (2.0 - w * h) / (2.0 + w * h)
         self._q_gain = w * h / (2.0 + w * h)
         self._cutoff_hz = cutoff_hz
         radius = _spectral_radius(self.error_matrix())
         if radius >= 1.0:
-            raise ValueError(f'the dual observer is unstable with a {cutoff_hz:g} Hz '
-                             f'perturbation filter at h = {h * 1e6:g} us (spectral radius '
-                             f'{radius:.4f}); lower the cutoff')
+            raise ValueError(
+                f'the dual observer is unstable with a {cutoff_hz:g} Hz '
+                f'perturbation filter at h = {h * 1e6:g} us (spectral radius '
+                f'{radius:.4f}); lower the cutoff'
+            )
         self._disturbance = self._previous_equivalent = 0.0
 
     def error_matrix(self) -> np.ndarray:
         """Error dynamics of [e_x, e_v, d - d^, d - d_eq(k-1)] for a constant force d."""
         a, b, g = self._q_pole, self._q_gain, self._innovation_to_force
         phi_kc = super().error_matrix()
-        return np.array([
-            [phi_kc[0, 0], phi_kc[0, 1], -self._d1, 0.0],
-            [phi_kc[1, 0], phi_kc[1, 1], -self._d2, 0.0],
-            [b * g, 0.0, a + b, b],
-            [g, 0.0, 1.0, 0.0]])
+        return np.array(
+            [
+                [phi_kc[0, 0], phi_kc[0, 1], -self._d1, 0.0],
+                [phi_kc[1, 0], phi_kc[1, 1], -self._d2, 0.0],
+                [b * g, 0.0, a + b, b],
+                [g, 0.0, 1.0, 0.0],
+            ]
+        )
 
     def reset(self, position: float, velocity: float = 0.0) -> None:
         """Start from a known state (m, m/s) with no disturbance."""
@@ -219,21 +236,23 @@ class DualObserver(LuenbergerObserver):
         h, g1, g2, k1, k2 = self._design
         position, velocity, disturbance = self._position, self._velocity, self._disturbance
         innovation = measured_position - position
-        self._position = (position + h * velocity + g1 * model_current + k1 * innovation
-                          - self._d1 * disturbance)
-        self._velocity = (velocity + g2 * model_current + k2 * innovation
-                          - self._d2 * disturbance)
+        self._position = (
+            position + h * velocity + g1 * model_current + k1 * innovation - self._d1 * disturbance
+        )
+        self._velocity = velocity + g2 * model_current + k2 * innovation - self._d2 * disturbance
         equivalent = disturbance - self._innovation_to_force * innovation
-        self._disturbance = (self._q_pole * disturbance
-                             + self._q_gain * (equivalent + self._previous_equivalent))
+        self._disturbance = self._q_pole * disturbance + self._q_gain * (
+            equivalent + self._previous_equivalent
+        )
         self._previous_equivalent = equivalent
 
     def coast(self, model_current: float, periods: int) -> None:
         """Predict through the model with the disturbance estimate held."""
         h, g1, g2, _, _ = self._design
         for _ in range(periods):
-            self._position += (h * self._velocity + g1 * model_current
-                               - self._d1 * self._disturbance)
+            self._position += (
+                h * self._velocity + g1 * model_current - self._d1 * self._disturbance
+            )
             self._velocity += g2 * model_current - self._d2 * self._disturbance
 
     @property
@@ -243,8 +262,11 @@ class DualObserver(LuenbergerObserver):
 
     def describe(self) -> dict:
         """Kind, state-observer design and the perturbation filter's cutoff (Hz)."""
-        return {**super().describe(), 'kind': 'dual_observer',
-                'disturbance_observer_cutoff_hz': self._cutoff_hz}
+        return {
+            **super().describe(),
+            'kind': 'dual_observer',
+            'disturbance_observer_cutoff_hz': self._cutoff_hz,
+        }
 
 
 class IntegralObserver(LuenbergerObserver):
@@ -258,26 +280,39 @@ class IntegralObserver(LuenbergerObserver):
     reported as the force that would cause it, d^ = -Gamma_D^+ K_i alpha (N).
     """
 
-    def __init__(self, period: float, force_constant: float, mass: float,
-                 poles_hz: tuple[float, ...], integral_gains: tuple[float, float]) -> None:
+    def __init__(
+        self,
+        period: float,
+        force_constant: float,
+        mass: float,
+        poles_hz: tuple[float, ...],
+        integral_gains: tuple[float, float],
+    ) -> None:
         super().__init__(period, force_constant, mass, poles_hz)
         h = period
         self._ki1, self._ki2 = (float(g) for g in integral_gains)
-        self._integral_to_force = (-mass * (h / 2.0 * self._ki1 + self._ki2)
-                                   / (h * (1.0 + h * h / 4.0)))
+        self._integral_to_force = (
+            -mass * (h / 2.0 * self._ki1 + self._ki2) / (h * (1.0 + h * h / 4.0))
+        )
         radius = _spectral_radius(self.error_matrix())
         if radius >= 1.0:
-            raise ValueError(f'the integral observer is unstable with K_i = '
-                             f'{list(integral_gains)} at h = {h * 1e6:g} us (spectral radius '
-                             f'{radius:.4f})')
+            raise ValueError(
+                f'the integral observer is unstable with K_i = '
+                f'{list(integral_gains)} at h = {h * 1e6:g} us (spectral radius '
+                f'{radius:.4f})'
+            )
         self._integral = 0.0
 
     def error_matrix(self) -> np.ndarray:
         """Error dynamics of [e_x, e_v, alpha] (e = x - x^)."""
         phi_kc = super().error_matrix()
-        return np.array([[phi_kc[0, 0], phi_kc[0, 1], -self._ki1],
-                         [phi_kc[1, 0], phi_kc[1, 1], -self._ki2],
-                         [1.0, 0.0, 1.0]])
+        return np.array(
+            [
+                [phi_kc[0, 0], phi_kc[0, 1], -self._ki1],
+                [phi_kc[1, 0], phi_kc[1, 1], -self._ki2],
+                [1.0, 0.0, 1.0],
+            ]
+        )
 
     def reset(self, position: float, velocity: float = 0.0) -> None:
         """Start from a known state (m, m/s) with an empty integral."""
@@ -292,24 +327,26 @@ class IntegralObserver(LuenbergerObserver):
         h, g1, g2, k1, k2 = self._design
         position, velocity, integral = self._position, self._velocity, self._integral
         innovation = measured_position - position
-        self._position = (position + h * velocity + g1 * model_current + k1 * innovation
-                          + self._ki1 * integral)
-        self._velocity = (velocity + g2 * model_current + k2 * innovation
-                          + self._ki2 * integral)
+        self._position = (
+            position + h * velocity + g1 * model_current + k1 * innovation + self._ki1 * integral
+        )
+        self._velocity = velocity + g2 * model_current + k2 * innovation + self._ki2 * integral
         self._integral = integral + innovation
 
     def coast(self, model_current: float, periods: int) -> None:
         """Predict through the model with the innovation integral's correction held."""
         h, g1, g2, _, _ = self._design
         for _ in range(periods):
-            self._position += (h * self._velocity + g1 * model_current
-                               + self._ki1 * self._integral)
+            self._position += h * self._velocity + g1 * model_current + self._ki1 * self._integral
             self._velocity += g2 * model_current + self._ki2 * self._integral
 
     def describe(self) -> dict:
         """Kind, state-observer design and K_i."""
-        return {**super().describe(), 'kind': 'integral_observer',
-                'integral_observer_gains': [self._ki1, self._ki2]}
+        return {
+            **super().describe(),
+            'kind': 'integral_observer',
+            'integral_observer_gains': [self._ki1, self._ki2],
+        }
 
 
 class DifferencedVelocity(Estimator):
@@ -370,23 +407,29 @@ class WindowedVelocity(Estimator):
         Encoder counts the window should span.
     """
 
-    def __init__(self, period: float, resolution: float, min_samples: int, max_samples: int,
-                 window_counts: float) -> None:
+    def __init__(
+        self,
+        period: float,
+        resolution: float,
+        min_samples: int,
+        max_samples: int,
+        window_counts: float,
+    ) -> None:
         if not 1 <= min_samples <= max_samples:
-            raise ValueError(f'need 1 <= min_samples <= max_samples, got {min_samples}, '
-                             f'{max_samples}')
+            raise ValueError(
+                f'need 1 <= min_samples <= max_samples, got {min_samples}, ' f'{max_samples}'
+            )
         self._h = period
         self._min, self._max = min_samples, max_samples
         self._window_counts = window_counts
-        self._span = window_counts * resolution      # distance the window should span, m
-        self._history = [0.0] * max_samples           # y(k-1) ... y(k-max), a ring
+        self._span = window_counts * resolution  # distance the window should span, m
+        self._history = [0.0] * max_samples  # y(k-1) ... y(k-max), a ring
         self._newest = 0
-        self._missed = 0                              # periods since y(k-1) without a sample
+        self._missed = 0  # periods since y(k-1) without a sample
 
     def reset(self, position: float, velocity: float = 0.0) -> None:
         """Start from a known state (m, m/s): the history is filled as if it had moved so."""
-        self._history = [position - velocity * self._h * (self._max - i)
-                         for i in range(self._max)]
+        self._history = [position - velocity * self._h * (self._max - i) for i in range(self._max)]
         self._newest = self._max - 1
 
     def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
@@ -394,7 +437,7 @@ class WindowedVelocity(Estimator):
         if self._missed:
             self._fill_missed(measured_position)
         history, newest, longest = self._history, self._newest, self._max
-        moved = abs(measured_position - history[(newest + 1) % longest])   # over max periods
+        moved = abs(measured_position - history[(newest + 1) % longest])  # over max periods
         if moved * self._min >= self._span * longest:
             n = self._min
         elif moved <= self._span:
@@ -422,8 +465,12 @@ class WindowedVelocity(Estimator):
 
     def describe(self) -> dict:
         """Kind and window settings."""
-        return {'kind': 'filtered_difference', 'velocity_window_min': self._min,
-                'velocity_window_max': self._max, 'velocity_window_counts': self._window_counts}
+        return {
+            'kind': 'filtered_difference',
+            'velocity_window_min': self._min,
+            'velocity_window_max': self._max,
+            'velocity_window_counts': self._window_counts,
+        }
 
 
 def make_estimator(config: ServoConfig) -> Estimator:
@@ -438,32 +485,50 @@ def make_estimator(config: ServoConfig) -> Estimator:
         if kind == 'luenberger':
             return LuenbergerObserver(*design, config.observer_poles_hz)
     if kind == 'dual_observer':
-        with naming_parameter('disturbance_observer_cutoff',
-                              config.disturbance_observer_cutoff):
-            return DualObserver(*design, config.observer_poles_hz,
-                                config.disturbance_observer_cutoff)
+        with naming_parameter('disturbance_observer_cutoff', config.disturbance_observer_cutoff):
+            return DualObserver(
+                *design, config.observer_poles_hz, config.disturbance_observer_cutoff
+            )
     if kind == 'integral_observer':
         gains = config.integral_observer_gains or default_integral_gains(config.sample_period)
         with naming_parameter('integral_observer_gains', list(gains)):
             return IntegralObserver(*design, config.observer_poles_hz, gains)
     if kind == 'kalman':
         from ywagon_servo.kalman import KalmanObserver
+
         delay = config.kalman_input_delay or config.output_delay_periods * config.sample_period
-        moving = (config.kalman_force_noise, config.kalman_disturbance_noise,
-                  config.kalman_measurement_noise)
+        moving = (
+            config.kalman_force_noise,
+            config.kalman_disturbance_noise,
+            config.kalman_measurement_noise,
+        )
         standstill = None
         if config.standstill_poles_hz:
-            standstill = (config.standstill_kalman_force_noise or moving[0],
-                          config.standstill_kalman_disturbance_noise or moving[1],
-                          config.standstill_kalman_measurement_noise or moving[2])
+            standstill = (
+                config.standstill_kalman_force_noise or moving[0],
+                config.standstill_kalman_disturbance_noise or moving[1],
+                config.standstill_kalman_measurement_noise or moving[2],
+            )
         with naming_parameter('kalman_input_delay', delay):
-            return KalmanObserver(*design, delay, config.output_delay_periods, *moving,
-                                  config.kalman_disturbance_order, config.kalman_predict,
-                                  config.kalman_gain_uncertainty, standstill, BLEND_POINTS)
+            return KalmanObserver(
+                *design,
+                delay,
+                config.output_delay_periods,
+                *moving,
+                config.kalman_disturbance_order,
+                config.kalman_predict,
+                config.kalman_gain_uncertainty,
+                standstill,
+                BLEND_POINTS,
+            )
     if kind == 'raw_difference':
         return DifferencedVelocity(config.sample_period)
     if kind == 'filtered_difference':
-        return WindowedVelocity(config.sample_period, config.encoder_resolution,
-                                config.velocity_window_min, config.velocity_window_max,
-                                config.velocity_window_counts)
+        return WindowedVelocity(
+            config.sample_period,
+            config.encoder_resolution,
+            config.velocity_window_min,
+            config.velocity_window_max,
+            config.velocity_window_counts,
+        )
     raise ValueError(f'unknown velocity estimator {kind!r}')

@@ -31,8 +31,14 @@ class CoggingTable:
     feedforward current that cancels it is +F / Kf.
     """
 
-    def __init__(self, amplitudes: Sequence[float], harmonics: Sequence[float],
-                 phases: Sequence[float], electrical_cycle: float, size: int) -> None:
+    def __init__(
+        self,
+        amplitudes: Sequence[float],
+        harmonics: Sequence[float],
+        phases: Sequence[float],
+        electrical_cycle: float,
+        size: int,
+    ) -> None:
         if not len(amplitudes) == len(harmonics) == len(phases):
             raise ValueError('amplitudes, harmonics and phases must have the same length')
         if size < 1 or electrical_cycle <= 0.0:
@@ -40,8 +46,10 @@ class CoggingTable:
         terms = list(zip(amplitudes, harmonics, phases))
         self._size = size
         self._entries_per_metre = size / electrical_cycle
-        table = [sum(a * math.sin(2.0 * math.pi * n * k / size + phi) for a, n, phi in terms)
-                 for k in range(size)]
+        table = [
+            sum(a * math.sin(2.0 * math.pi * n * k / size + phi) for a, n, phi in terms)
+            for k in range(size)
+        ]
         #: (force, rise to the next entry) per entry, in N; the last rises to the first.
         self._entries = [(low, high - low) for low, high in zip(table, table[1:] + table[:1])]
 

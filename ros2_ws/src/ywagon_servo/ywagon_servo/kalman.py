@@ -40,14 +40,18 @@ from ywagon_servo.estimators import Estimator
 def _inverse(a: Sequence[Sequence[float]]) -> list[list[float]]:
     """a^-1 by Gaussian elimination, one column at a time."""
     n = len(a)
-    columns = [small_matrix.solve(a, [1.0 if i == j else 0.0 for i in range(n)])
-               for j in range(n)]
+    columns = [small_matrix.solve(a, [1.0 if i == j else 0.0 for i in range(n)]) for j in range(n)]
     return small_matrix.transpose(columns)
 
 
-def solve_dare_filter(a: Sequence[Sequence[float]], c: Sequence[float], q: Sequence[
-        Sequence[float]], r: float, tolerance: float = 1e-13,
-        max_iterations: int = 200) -> list[list[float]]:
+def solve_dare_filter(
+    a: Sequence[Sequence[float]],
+    c: Sequence[float],
+    q: Sequence[Sequence[float]],
+    r: float,
+    tolerance: float = 1e-13,
+    max_iterations: int = 200,
+) -> list[list[float]]:
     """The a-priori error covariance P of the steady-state Kalman filter of
     x(k+1) = A x(k) + w, y = C x + v, E[w w^T] = Q, E[v^2] = r:
 
@@ -65,12 +69,16 @@ def solve_dare_filter(a: Sequence[Sequence[float]], c: Sequence[float], q: Seque
         w = _inverse(small_matrix.add(eye, small_matrix.matmul(gk, hk)))
         aw = small_matrix.matmul(ak, w)
         a_next = small_matrix.matmul(aw, ak)
-        g_next = small_matrix.add(gk, small_matrix.matmul(small_matrix.matmul(aw, gk),
-                                                          small_matrix.transpose(ak)))
-        h_next = small_matrix.add(hk, small_matrix.matmul(
-            small_matrix.matmul(small_matrix.transpose(ak), hk), small_matrix.matmul(w, ak)))
-        change = max(abs(x - y) for row_x, row_y in zip(h_next, hk)
-                     for x, y in zip(row_x, row_y))
+        g_next = small_matrix.add(
+            gk, small_matrix.matmul(small_matrix.matmul(aw, gk), small_matrix.transpose(ak))
+        )
+        h_next = small_matrix.add(
+            hk,
+            small_matrix.matmul(
+                small_matrix.matmul(small_matrix.transpose(ak), hk), small_matrix.matmul(w, ak)
+            ),
+        )
+        change = max(abs(x - y) for row_x, row_y in zip(h_next, hk) for x, y in zip(row_x, row_y))
         scale = max(abs(x) for row in h_next for x in row)
         ak, gk, hk = a_next, g_next, h_next
         if not math.isfinite(scale):
@@ -78,15 +86,19 @@ def solve_dare_filter(a: Sequence[Sequence[float]], c: Sequence[float], q: Seque
         if change <= tolerance * scale:
             # symmetrise against rounding
             return [[0.5 * (hk[i][j] + hk[j][i]) for j in range(n)] for i in range(n)]
-    raise ValueError('the Kalman filter\'s Riccati equation did not converge (is the '
-                     'model detectable and the noise positive?)')
+    raise ValueError(
+        'the Kalman filter\'s Riccati equation did not converge (is the '
+        'model detectable and the noise positive?)'
+    )
 
 
 def _error_matrix(a: list[list[float]], gain: Sequence[float]) -> list[list[float]]:
     """A (I - K C) for a position measurement C = [1, 0, ...]."""
     n = len(a)
-    i_kc = [[(1.0 if i == j else 0.0) - (gain[i] if j == 0 else 0.0) for j in range(n)]
-            for i in range(n)]
+    i_kc = [
+        [(1.0 if i == j else 0.0) - (gain[i] if j == 0 else 0.0) for j in range(n)]
+        for i in range(n)
+    ]
     return small_matrix.matmul(a, i_kc)
 
 
@@ -123,18 +135,30 @@ class KalmanObserver(Estimator):
         recursion runs every period (quiet at standstill, fast while the current moves).
     """
 
-    def __init__(self, period: float, force_constant: float, mass: float, input_delay: float,
-                 received_delay_periods: int, force_noise: float, disturbance_noise: float,
-                 measurement_noise: float, disturbance_order: int = 1,
-                 predict: bool = False, gain_uncertainty: float = 0.0,
-                 standstill_noise: tuple[float, float, float] | None = None,
-                 blend_points: int = 2) -> None:
+    def __init__(
+        self,
+        period: float,
+        force_constant: float,
+        mass: float,
+        input_delay: float,
+        received_delay_periods: int,
+        force_noise: float,
+        disturbance_noise: float,
+        measurement_noise: float,
+        disturbance_order: int = 1,
+        predict: bool = False,
+        gain_uncertainty: float = 0.0,
+        standstill_noise: tuple[float, float, float] | None = None,
+        blend_points: int = 2,
+    ) -> None:
         h = period
         if disturbance_order not in (1, 2):
             raise ValueError(f'disturbance order must be 1 or 2, got {disturbance_order}')
         if input_delay < received_delay_periods * h - 1e-12 * h:
-            raise ValueError(f'input delay {input_delay:g} s is shorter than the '
-                             f'{received_delay_periods} period(s) the servo feeds back')
+            raise ValueError(
+                f'input delay {input_delay:g} s is shorter than the '
+                f'{received_delay_periods} period(s) the servo feeds back'
+            )
         whole = math.floor(input_delay / h + 1e-9)
         fraction = max(0.0, input_delay - whole * h)
         self._h, self._mass, self._kf = h, mass, force_constant
@@ -153,42 +177,57 @@ class KalmanObserver(Estimator):
         #: the process-noise directions: the force noise and the disturbance's increment
         self._force_path = [h * h / (2.0 * mass), h / mass] + [0.0] * (n - 2)
         if disturbance_order == 1:
-            self._increment_path = [-h ** 3 / (6.0 * mass), -h * h / (2.0 * mass), h]
+            self._increment_path = [-(h**3) / (6.0 * mass), -h * h / (2.0 * mass), h]
         else:
-            self._increment_path = [-h ** 4 / (24.0 * mass), -h ** 3 / (6.0 * mass),
-                                    h * h / 2.0, h]
+            self._increment_path = [
+                -(h**4) / (24.0 * mass),
+                -(h**3) / (6.0 * mass),
+                h * h / 2.0,
+                h,
+            ]
         #: (Q, r, P, K) of the moving noise set and, if given, of the family from it to
         #: the standstill set (blend_points of them, each noise value geometric)
         self._sets = [self._design(*self._noise)]
         if standstill_noise is not None:
             for point in range(1, blend_points):
                 a = point / (blend_points - 1)
-                self._sets.append(self._design(*(
-                    moving ** (1.0 - a) * still ** a
-                    for moving, still in zip(self._noise, standstill_noise))))
+                self._sets.append(
+                    self._design(
+                        *(
+                            moving ** (1.0 - a) * still**a
+                            for moving, still in zip(self._noise, standstill_noise)
+                        )
+                    )
+                )
         self._q, self._r, self._covariance, self._steady_gain = self._sets[0]
         self._gain = list(self._steady_gain)
         self._set_index = 0
-        self._disturbance_path = self._increment_path if disturbance_order == 1 else [
-            -h ** 3 / (6.0 * mass), -h * h / (2.0 * mass), h, 0.0]
+        self._disturbance_path = (
+            self._increment_path
+            if disturbance_order == 1
+            else [-(h**3) / (6.0 * mass), -h * h / (2.0 * mass), h, 0.0]
+        )
         self._gain_uncertainty = gain_uncertainty
         #: the time-varying filter's a-priori covariance (starts at the steady state)
         self._p = [list(row) for row in self._covariance]
-        self._state = [0.0] * n                     # x^(k|k-1)
-        self._inputs = [0.0] * (whole + 2)          # u(k-received), u(k-received-1), ...
+        self._state = [0.0] * n  # x^(k|k-1)
+        self._inputs = [0.0] * (whole + 2)  # u(k-received), u(k-received-1), ...
 
     def _transition(self, t: float) -> list[list[float]]:
         """Exact transition over t seconds of [x, v, d(, d')] with the input held at 0."""
         m = self._mass
         if self._order == 1:
             return [[1.0, t, -t * t / (2.0 * m)], [0.0, 1.0, -t / m], [0.0, 0.0, 1.0]]
-        return [[1.0, t, -t * t / (2.0 * m), -t ** 3 / (6.0 * m)],
-                [0.0, 1.0, -t / m, -t * t / (2.0 * m)],
-                [0.0, 0.0, 1.0, t], [0.0, 0.0, 0.0, 1.0]]
+        return [
+            [1.0, t, -t * t / (2.0 * m), -(t**3) / (6.0 * m)],
+            [0.0, 1.0, -t / m, -t * t / (2.0 * m)],
+            [0.0, 0.0, 1.0, t],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
 
-    def _design(self, force_noise: float, disturbance_noise: float,
-                measurement_noise: float) -> tuple[list[list[float]], float,
-                                                   list[list[float]], list[float]]:
+    def _design(
+        self, force_noise: float, disturbance_noise: float, measurement_noise: float
+    ) -> tuple[list[list[float]], float, list[list[float]], list[float]]:
         """(Q, r, P, K_f) of one noise set: the process noise per period (force_noise N
         RMS held over the period, the random walk's increment disturbance_noise per
         period, entering over it), the a-priori covariance from the Riccati equation and
@@ -197,10 +236,15 @@ class KalmanObserver(Estimator):
             raise ValueError('the noise RMS values must be positive')
         h, n = self._h, len(self._a)
         force_path, increment_path = self._force_path, self._increment_path
-        q = [[force_noise ** 2 * force_path[i] * force_path[j]
-              + (disturbance_noise / h) ** 2 * increment_path[i] * increment_path[j]
-              for j in range(n)] for i in range(n)]
-        r = measurement_noise ** 2
+        q = [
+            [
+                force_noise**2 * force_path[i] * force_path[j]
+                + (disturbance_noise / h) ** 2 * increment_path[i] * increment_path[j]
+                for j in range(n)
+            ]
+            for i in range(n)
+        ]
+        r = measurement_noise**2
         p = solve_dare_filter(self._a, [1.0] + [0.0] * (n - 1), q, r)
         innovation_variance = p[0][0] + r
         gain = [p[i][0] / innovation_variance for i in range(n)]
@@ -318,12 +362,18 @@ class KalmanObserver(Estimator):
         n = len(p)
         top = p[0]
         posterior = [[p[i][j] - gain[i] * top[j] for j in range(n)] for i in range(n)]
-        ap = [[sum(a[i][m] * posterior[m][j] for m in range(n)) for j in range(n)]
-              for i in range(n)]
+        ap = [
+            [sum(a[i][m] * posterior[m][j] for m in range(n)) for j in range(n)] for i in range(n)
+        ]
         path, extra = self._disturbance_path, force_change * force_change
         q = self._q
-        p = [[sum(ap[i][m] * a[j][m] for m in range(n)) + q[i][j]
-              + extra * path[i] * path[j] for j in range(n)] for i in range(n)]
+        p = [
+            [
+                sum(ap[i][m] * a[j][m] for m in range(n)) + q[i][j] + extra * path[i] * path[j]
+                for j in range(n)
+            ]
+            for i in range(n)
+        ]
         self._p = p
         variance = p[0][0] + self._r
         self._gain = [p[i][0] / variance for i in range(n)]
@@ -350,12 +400,15 @@ class KalmanObserver(Estimator):
     def describe(self) -> dict:
         """Kind, model and noise, gains."""
         force_noise, disturbance_noise, measurement_noise = self._noise
-        return {'kind': 'kalman', 'kalman_input_delay': self._delay[0] * self._h
-                + self._delay[1], 'kalman_force_noise': force_noise,
-                'kalman_disturbance_noise': disturbance_noise,
-                'kalman_measurement_noise': measurement_noise,
-                'kalman_disturbance_order': self._order, 'kalman_predict': self._predict,
-                'kalman_gain_uncertainty': self._gain_uncertainty,
-                'kalman_gain': list(self._sets[0][3]),
-                **({'kalman_standstill_gain': list(self._sets[-1][3])}
-                   if len(self._sets) > 1 else {})}
+        return {
+            'kind': 'kalman',
+            'kalman_input_delay': self._delay[0] * self._h + self._delay[1],
+            'kalman_force_noise': force_noise,
+            'kalman_disturbance_noise': disturbance_noise,
+            'kalman_measurement_noise': measurement_noise,
+            'kalman_disturbance_order': self._order,
+            'kalman_predict': self._predict,
+            'kalman_gain_uncertainty': self._gain_uncertainty,
+            'kalman_gain': list(self._sets[0][3]),
+            **({'kalman_standstill_gain': list(self._sets[-1][3])} if len(self._sets) > 1 else {}),
+        }

@@ -41,7 +41,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, NamedTuple, Sequence
 
-_EPS = 2.220446049250313e-16    # float64 machine epsilon
+_EPS = 2.220446049250313e-16  # float64 machine epsilon
 
 
 class InfeasibleMove(ValueError):
@@ -90,9 +90,9 @@ class Segment:
 def _advance(state: KinematicState, duration: float, jerk: float) -> KinematicState:
     p, v, a = state
     t = duration
-    return KinematicState(p + t * (v + t * (a / 2.0 + t * jerk / 6.0)),
-                          v + t * (a + t * jerk / 2.0),
-                          a + t * jerk)
+    return KinematicState(
+        p + t * (v + t * (a / 2.0 + t * jerk / 6.0)), v + t * (a + t * jerk / 2.0), a + t * jerk
+    )
 
 
 class JerkProfile:
@@ -105,8 +105,12 @@ class JerkProfile:
     only to rounding, and a cruise must neither drift nor look accelerated.
     """
 
-    def __init__(self, start: KinematicState, segments: Sequence[Segment],
-                 final_position: float | None = None) -> None:
+    def __init__(
+        self,
+        start: KinematicState,
+        segments: Sequence[Segment],
+        final_position: float | None = None,
+    ) -> None:
         self.segments = tuple(s for s in segments if s.duration > 0.0)
         state = KinematicState(*start)
         t = 0.0
@@ -114,8 +118,12 @@ class JerkProfile:
         #: (start time, position, velocity, acceleration, jerk) of each segment.
         self._segment_starts: list[tuple[float, float, float, float, float]] = []
         for segment in self.segments:
-            if (t > 0.0 and segment.jerk == 0.0 and state.acceleration != 0.0
-                    and abs(state.acceleration) <= 64.0 * _EPS * acceleration_scale):
+            if (
+                t > 0.0
+                and segment.jerk == 0.0
+                and state.acceleration != 0.0
+                and abs(state.acceleration) <= 64.0 * _EPS * acceleration_scale
+            ):
                 state = state._replace(acceleration=0.0)
             self._segment_starts.append((t, *state, segment.jerk))
             state = _advance(state, segment.duration, segment.jerk)
@@ -149,10 +157,12 @@ class JerkProfile:
         self._cursor = index
         t0, p, v, a, jerk = starts[index]
         dt = t - t0
-        return (p + dt * (v + dt * (a / 2.0 + dt * jerk / 6.0)),
-                v + dt * (a + dt * jerk / 2.0),
-                a + dt * jerk,
-                jerk)
+        return (
+            p + dt * (v + dt * (a / 2.0 + dt * jerk / 6.0)),
+            v + dt * (a + dt * jerk / 2.0),
+            a + dt * jerk,
+            jerk,
+        )
 
     def peak(self) -> tuple[float, float, float]:
         """Largest |velocity|, |acceleration| and |jerk| over the profile."""
@@ -184,8 +194,11 @@ class JerkProfile:
             # Position extrema lie where v + a t + j t^2 / 2 = 0 inside the segment.
             if j != 0.0:
                 discriminant = a * a - 2.0 * j * v
-                roots = () if discriminant < 0.0 else tuple(
-                    (-a + sign * math.sqrt(discriminant)) / j for sign in (1.0, -1.0))
+                roots = (
+                    ()
+                    if discriminant < 0.0
+                    else tuple((-a + sign * math.sqrt(discriminant)) / j for sign in (1.0, -1.0))
+                )
             else:
                 roots = (-v / a,) if a != 0.0 else ()
             for t in roots:
@@ -231,15 +244,22 @@ def rest_to_rest(start: float, target: float, limits: MotionLimits) -> JerkProfi
             peak_velocity = (0.5 * distance * math.sqrt(j_max)) ** (2.0 / 3.0)
         t_jerk, t_acc = _velocity_change(peak_velocity, limits)
     j = direction * j_max
-    segments = (Segment(t_jerk, j), Segment(t_acc, 0.0), Segment(t_jerk, -j),
-                Segment(t_cruise, 0.0),
-                Segment(t_jerk, -j), Segment(t_acc, 0.0), Segment(t_jerk, j))
+    segments = (
+        Segment(t_jerk, j),
+        Segment(t_acc, 0.0),
+        Segment(t_jerk, -j),
+        Segment(t_cruise, 0.0),
+        Segment(t_jerk, -j),
+        Segment(t_acc, 0.0),
+        Segment(t_jerk, j),
+    )
     return JerkProfile(KinematicState(start), segments, final_position=target)
 
 
 # ----------------------------------------------------------------------------- moving starts
 # Internally a stretch of constant jerk is a plain (duration, jerk) tuple: the root search
 # below evaluates candidate profiles by the dozen, and these are cheap to build.
+
 
 def _ramp(a_start: float, a_end: float, jerk_limit: float) -> tuple[float, float]:
     """The stretch taking the acceleration from a_start to a_end at the jerk limit."""
@@ -251,8 +271,9 @@ def _coasting(velocity: float, acceleration: float, jerk_limit: float) -> float:
     return velocity + acceleration * abs(acceleration) / (2.0 * jerk_limit)
 
 
-def _change(acceleration: float, sign: float, excess: float,
-            limits: MotionLimits) -> list[tuple[float, float]]:
+def _change(
+    acceleration: float, sign: float, excess: float, limits: MotionLimits
+) -> list[tuple[float, float]]:
     """Time-optimal stretches from an acceleration to zero acceleration, ending ``excess``
     (m/s, >= 0) beyond the coasting velocity in the direction ``sign`` (+-1).
 
@@ -262,28 +283,29 @@ def _change(acceleration: float, sign: float, excess: float,
     small changes exact: their duration grows with the square root of their size.
     """
     a_max, j_max = limits.acceleration, limits.jerk
-    a0 = sign * acceleration                        # mirrored: the change is upward
+    a0 = sign * acceleration  # mirrored: the change is upward
     peak_squared = j_max * excess + max(a0, 0.0) ** 2
     if peak_squared <= a_max * a_max:
         peak = math.sqrt(peak_squared)
         stretches = [_ramp(a0, peak, j_max), _ramp(peak, 0.0, j_max)]
     else:
-        hold = (excess / a_max if a0 > a_max
-                else (peak_squared - a_max * a_max) / (j_max * a_max))
+        hold = excess / a_max if a0 > a_max else (peak_squared - a_max * a_max) / (j_max * a_max)
         stretches = [_ramp(a0, a_max, j_max), (hold, 0.0), _ramp(a_max, 0.0, j_max)]
     return [(duration, sign * jerk) for duration, jerk in stretches]
 
 
-def _to_velocity(velocity: float, acceleration: float, target_velocity: float,
-                 limits: MotionLimits) -> list[tuple[float, float]]:
+def _to_velocity(
+    velocity: float, acceleration: float, target_velocity: float, limits: MotionLimits
+) -> list[tuple[float, float]]:
     """Time-optimal stretches from (velocity, acceleration) to (target_velocity, 0)."""
     coasting = _coasting(velocity, acceleration, limits.jerk)
     sign = 1.0 if target_velocity >= coasting else -1.0
     return _change(acceleration, sign, sign * (target_velocity - coasting), limits)
 
 
-def _distance(velocity: float, acceleration: float,
-              stretches: Sequence[tuple[float, float]]) -> float:
+def _distance(
+    velocity: float, acceleration: float, stretches: Sequence[tuple[float, float]]
+) -> float:
     """Distance covered by the stretches from (velocity, acceleration) (m)."""
     p, v, a = 0.0, velocity, acceleration
     for t, j in stretches:
@@ -293,8 +315,9 @@ def _distance(velocity: float, acceleration: float,
     return p
 
 
-def _via_peak(start: KinematicState, peak_velocity: float, end_velocity: float,
-              limits: MotionLimits) -> tuple[list, list, float]:
+def _via_peak(
+    start: KinematicState, peak_velocity: float, end_velocity: float, limits: MotionLimits
+) -> tuple[list, list, float]:
     """Changes start -> (peak, 0) and (peak, 0) -> (end, 0), and the distance they cover."""
     rise = _to_velocity(start.velocity, start.acceleration, peak_velocity, limits)
     fall = _to_velocity(peak_velocity, 0.0, end_velocity, limits)
@@ -305,8 +328,14 @@ def _via_peak(start: KinematicState, peak_velocity: float, end_velocity: float,
 _MAX_ITERATIONS = 200
 
 
-def _cover(start: KinematicState, distance: float, end_velocity: float, lowest: float,
-           highest: float, limits: MotionLimits) -> tuple[list[tuple[float, float]], bool]:
+def _cover(
+    start: KinematicState,
+    distance: float,
+    end_velocity: float,
+    lowest: float,
+    highest: float,
+    limits: MotionLimits,
+) -> tuple[list[tuple[float, float]], bool]:
     """Stretches from start covering distance (m) and ending at (end_velocity, 0).
 
     The peak velocity v_p lies in [lowest, highest]; beyond the distances these two
@@ -339,8 +368,9 @@ def _cover(start: KinematicState, distance: float, end_velocity: float, lowest: 
 _Piece = Callable[[float], tuple[list, float]]
 
 
-def _search_pieces(start: KinematicState, end_velocity: float, lowest: float, highest: float,
-                   limits: MotionLimits) -> list[tuple[_Piece, float]]:
+def _search_pieces(
+    start: KinematicState, end_velocity: float, lowest: float, highest: float, limits: MotionLimits
+) -> list[tuple[_Piece, float]]:
     """The pieces of the peak-velocity range [lowest, highest] the search runs on, in
     order, each with its length.
 
@@ -365,11 +395,13 @@ def _search_pieces(start: KinematicState, end_velocity: float, lowest: float, hi
         return stretches, _distance(velocity, acceleration, stretches)
 
     def at_peak(peak: float) -> tuple[list, float]:
-        return measured(_to_velocity(velocity, acceleration, peak, limits)
-                        + _to_velocity(peak, 0.0, end_velocity, limits))
+        return measured(
+            _to_velocity(velocity, acceleration, peak, limits)
+            + _to_velocity(peak, 0.0, end_velocity, limits)
+        )
 
     def dented(depth: float) -> tuple[list, float]:
-        a1 = acceleration * (1.0 - depth)          # depth 0: the direct change
+        a1 = acceleration * (1.0 - depth)  # depth 0: the direct change
         ramp = _ramp(acceleration, a1, j_max)
         v1 = velocity + 0.5 * (acceleration + a1) * ramp[0]
         return measured([ramp] + _to_velocity(v1, a1, end_velocity, limits))
@@ -377,14 +409,16 @@ def _search_pieces(start: KinematicState, end_velocity: float, lowest: float, hi
     # Beyond a hump edge the peak is v_p = edge + outward s^2, and the small change at
     # the edge is built from s^2 itself (D is smooth in s, exact near the edge).
     def beyond_coasting(outward: float):
-        return lambda s: measured(_change(acceleration, outward, s * s, limits)
-                                  + _to_velocity(coasting + outward * s * s, 0.0,
-                                                 end_velocity, limits))
+        return lambda s: measured(
+            _change(acceleration, outward, s * s, limits)
+            + _to_velocity(coasting + outward * s * s, 0.0, end_velocity, limits)
+        )
 
     def beyond_end(outward: float):
         return lambda s: measured(
             _to_velocity(velocity, acceleration, end_velocity + outward * s * s, limits)
-            + _change(0.0, -outward, s * s, limits))
+            + _change(0.0, -outward, s * s, limits)
+        )
 
     def reach(edge: float, outward: float) -> float:
         return math.sqrt(max(0.0, highest - edge if outward > 0.0 else edge - lowest))
@@ -403,8 +437,14 @@ def _search_pieces(start: KinematicState, end_velocity: float, lowest: float, hi
     return pieces
 
 
-def _solve(evaluate, length: float, error_start: float, error_end: float, distance: float,
-           tolerance: float) -> list[tuple[float, float]]:
+def _solve(
+    evaluate,
+    length: float,
+    error_start: float,
+    error_end: float,
+    distance: float,
+    tolerance: float,
+) -> list[tuple[float, float]]:
     """Illinois (modified regula falsi) on x in [0, length] for evaluate(x)[1] = distance."""
     low, high, error_low, error_high = 0.0, length, error_start, error_end
     stretches = evaluate(low if abs(error_low) <= abs(error_high) else high)[0]
@@ -469,8 +509,7 @@ def stop(start: KinematicState, limits: MotionLimits) -> JerkProfile:
     return JerkProfile(start, _segments(stretches))
 
 
-def constant_velocity(start: KinematicState, target: float,
-                      limits: MotionLimits) -> JerkProfile:
+def constant_velocity(start: KinematicState, target: float, limits: MotionLimits) -> JerkProfile:
     """Move to rest at target that cruises at exactly limits.velocity on the way.
 
     Raises InfeasibleMove when the distance is too short to reach the cruise velocity and
@@ -481,13 +520,20 @@ def constant_velocity(start: KinematicState, target: float,
     v_max = limits.velocity
     stretches, cruises = _cover(start, target - start.position, 0.0, -v_max, v_max, limits)
     if not cruises:
-        raise InfeasibleMove(f'{abs(target - start.position):.6f} m is too short to reach '
-                             f'{v_max:g} m/s and stop')
+        raise InfeasibleMove(
+            f'{abs(target - start.position):.6f} m is too short to reach '
+            f'{v_max:g} m/s and stop'
+        )
     return JerkProfile(start, _segments(stretches), final_position=target)
 
 
-def cat_ear(start: KinematicState, target: float, window: tuple[float, float],
-            slow_velocity: float, limits: MotionLimits) -> JerkProfile:
+def cat_ear(
+    start: KinematicState,
+    target: float,
+    window: tuple[float, float],
+    slow_velocity: float,
+    limits: MotionLimits,
+) -> JerkProfile:
     """Fast, exactly slow_velocity (m/s) over the position window (m), fast again, stop.
 
     The window is an interval; the order of its ends does not matter.  Outside it the
@@ -502,31 +548,50 @@ def cat_ear(start: KinematicState, target: float, window: tuple[float, float],
         raise InfeasibleMove('the target equals the start: there is nothing to pass')
     direction = 1.0 if distance > 0.0 else -1.0
     if not 0.0 < slow_velocity <= limits.velocity:
-        raise InfeasibleMove(f'the slow velocity {slow_velocity:g} m/s must be positive and '
-                             f'at most the velocity limit {limits.velocity:g} m/s')
+        raise InfeasibleMove(
+            f'the slow velocity {slow_velocity:g} m/s must be positive and '
+            f'at most the velocity limit {limits.velocity:g} m/s'
+        )
     entry, exit_ = sorted(window, reverse=direction < 0.0)
     if entry == exit_:
         raise InfeasibleMove('the window has no length')
-    if not (direction * (entry - start.position) >= 0.0
-            and direction * (target - exit_) >= 0.0):
-        raise InfeasibleMove(f'the window [{min(window):.6f}, {max(window):.6f}] m must lie '
-                             f'between the start {start.position:.6f} m and the target '
-                             f'{target:.6f} m')
+    if not (direction * (entry - start.position) >= 0.0 and direction * (target - exit_) >= 0.0):
+        raise InfeasibleMove(
+            f'the window [{min(window):.6f}, {max(window):.6f}] m must lie '
+            f'between the start {start.position:.6f} m and the target '
+            f'{target:.6f} m'
+        )
     # Plan in the frame where the move goes forward, then mirror the jerks back.
     forward = KinematicState(0.0, direction * start.velocity, direction * start.acceleration)
     v_max = limits.velocity
     try:
-        approach, _ = _cover(forward, direction * (entry - start.position), slow_velocity,
-                             slow_velocity, v_max, limits)
+        approach, _ = _cover(
+            forward,
+            direction * (entry - start.position),
+            slow_velocity,
+            slow_velocity,
+            v_max,
+            limits,
+        )
     except InfeasibleMove as err:
-        raise InfeasibleMove(f'cannot be at {slow_velocity:g} m/s when the window begins at '
-                             f'{entry:.6f} m: {err}') from err
+        raise InfeasibleMove(
+            f'cannot be at {slow_velocity:g} m/s when the window begins at '
+            f'{entry:.6f} m: {err}'
+        ) from err
     passage = (direction * (exit_ - entry) / slow_velocity, 0.0)
     try:
-        departure, _ = _cover(KinematicState(0.0, slow_velocity, 0.0),
-                              direction * (target - exit_), 0.0, slow_velocity, v_max, limits)
+        departure, _ = _cover(
+            KinematicState(0.0, slow_velocity, 0.0),
+            direction * (target - exit_),
+            0.0,
+            slow_velocity,
+            v_max,
+            limits,
+        )
     except InfeasibleMove as err:
-        raise InfeasibleMove(f'cannot stop from {slow_velocity:g} m/s between the window end '
-                             f'{exit_:.6f} m and the target {target:.6f} m: {err}') from err
+        raise InfeasibleMove(
+            f'cannot stop from {slow_velocity:g} m/s between the window end '
+            f'{exit_:.6f} m and the target {target:.6f} m: {err}'
+        ) from err
     segments = _segments(approach + [passage] + departure, direction)
     return JerkProfile(start, segments, final_position=target)

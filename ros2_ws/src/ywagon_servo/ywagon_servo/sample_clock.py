@@ -104,9 +104,7 @@ class Lockstep:
 
 
 class WallSampleClock:
-    """The plant's sample clock as the servo sees it in wall mode; see the module docstring.
-
-    """
+    """The plant's sample clock as the servo sees it in wall mode; see the module docstring."""
 
     def __init__(self) -> None:
         #: The step run last (None before the first sample).

@@ -68,15 +68,24 @@ from ywagon_servo.config import BLEND_POINTS, ServoConfig, naming_parameter
 from ywagon_servo.control_design import state_feedback_gains
 from ywagon_servo.estimators import make_estimator
 from ywagon_servo.feedforward import CoggingTable
-from ywagon_servo.planner import InfeasibleMove, JerkProfile, KinematicState, MotionLimits, \
-    cat_ear, constant_velocity, stop, to_rest
+from ywagon_servo.planner import (
+    InfeasibleMove,
+    JerkProfile,
+    KinematicState,
+    MotionLimits,
+    cat_ear,
+    constant_velocity,
+    stop,
+    to_rest,
+)
 
 #: Rounding allowed when a planned profile is checked against the travel, m.
 _TRAVEL_SLACK = 1e-9
 
 #: Parameters that cannot change while the servo runs (from their specs).
-READ_ONLY_PARAMETERS = tuple(name for name, _, spec in parameter_fields(ServoConfig)
-                             if spec.read_only)
+READ_ONLY_PARAMETERS = tuple(
+    name for name, _, spec in parameter_fields(ServoConfig) if spec.read_only
+)
 
 
 class MotionState(IntEnum):
@@ -167,14 +176,17 @@ COMMAND_FIELDS = tuple(field.name for field in fields(MoveRequest) if field.name
 def move_request(command, start_step: int) -> MoveRequest:
     """The request for a ywagon_msgs/MoveCommand (any object with its fields) starting at
     start_step (0: as soon as possible)."""
-    return MoveRequest(start_step=start_step,
-                       **{name: getattr(command, name) for name in COMMAND_FIELDS})
+    return MoveRequest(
+        start_step=start_step, **{name: getattr(command, name) for name in COMMAND_FIELDS}
+    )
 
 
 def command_fields(request: MoveRequest) -> dict:
     """The MoveCommand fields of a request (all but its start time), as plain numbers."""
-    return {name: int(value) if name == 'profile' else value
-            for name, value in ((name, getattr(request, name)) for name in COMMAND_FIELDS)}
+    return {
+        name: int(value) if name == 'profile' else value
+        for name, value in ((name, getattr(request, name)) for name in COMMAND_FIELDS)
+    }
 
 
 @dataclass(frozen=True)
@@ -258,36 +270,47 @@ class MoveChecker:
     @classmethod
     def of(cls, config: ServoConfig) -> 'MoveChecker':
         """The checker of a servo configuration."""
-        return cls(MotionLimits(config.max_velocity, config.max_acceleration, config.max_jerk),
-                   (config.travel_min, config.travel_max), config.max_move_duration)
+        return cls(
+            MotionLimits(config.max_velocity, config.max_acceleration, config.max_jerk),
+            (config.travel_min, config.travel_max),
+            config.max_move_duration,
+        )
 
     def check_fields(self, request: MoveRequest) -> Profile:
         """The request's profile; CommandRejected for a field no plan can take."""
-        numbers = (request.target_position, request.max_velocity, request.max_acceleration,
-                   request.max_jerk, request.cruise_velocity, request.window_start,
-                   request.window_end)
+        numbers = (
+            request.target_position,
+            request.max_velocity,
+            request.max_acceleration,
+            request.max_jerk,
+            request.cruise_velocity,
+            request.window_start,
+            request.window_end,
+        )
         if not all(math.isfinite(x) for x in numbers):
             raise CommandRejected(Reason.NOT_FINITE, 'a command field is NaN or infinite')
         try:
             profile = Profile(request.profile)
         except ValueError as err:
-            raise CommandRejected(Reason.UNKNOWN_PROFILE,
-                                  f'unknown profile {request.profile}') from err
-        if any(x < 0.0 for x in (request.max_velocity, request.max_acceleration,
-                                 request.max_jerk)):
-            raise CommandRejected(Reason.INVALID_LIMIT, 'velocity, acceleration and jerk '
-                                  'limits must be positive (0: rig maximum)')
+            raise CommandRejected(
+                Reason.UNKNOWN_PROFILE, f'unknown profile {request.profile}'
+            ) from err
+        if any(
+            x < 0.0 for x in (request.max_velocity, request.max_acceleration, request.max_jerk)
+        ):
+            raise CommandRejected(
+                Reason.INVALID_LIMIT,
+                'velocity, acceleration and jerk ' 'limits must be positive (0: rig maximum)',
+            )
         return profile
 
-    def limits_for(self, request: MoveRequest,
-                   profile: Profile) -> tuple[MotionLimits, list[str]]:
+    def limits_for(self, request: MoveRequest, profile: Profile) -> tuple[MotionLimits, list[str]]:
         """The limits of the move (0: the rig's; above it: capped) and what was capped."""
         wanted = [request.max_velocity, request.max_acceleration, request.max_jerk]
         if profile is Profile.CONSTANT_VELOCITY:
             wanted[0] = request.cruise_velocity
         limits, capped = [], []
-        for name, value, maximum in zip(('velocity', 'acceleration', 'jerk'), wanted,
-                                        self.limits):
+        for name, value, maximum in zip(('velocity', 'acceleration', 'jerk'), wanted, self.limits):
             if value == 0.0:
                 limits.append(maximum)
             elif value > maximum:
@@ -297,28 +320,37 @@ class MoveChecker:
                 limits.append(value)
         return MotionLimits(*limits), capped
 
-    def plan(self, request: MoveRequest, profile: Profile, start: KinematicState,
-             limits: MotionLimits) -> JerkProfile:
+    def plan(
+        self, request: MoveRequest, profile: Profile, start: KinematicState, limits: MotionLimits
+    ) -> JerkProfile:
         """The move from the reference state start; CommandRejected with the reason
         (outside the travel, a reversed window, infeasible, too long)."""
         low_travel, high_travel = self.travel
         travel = f'[{low_travel}, {high_travel}] m'
         target = request.target_position
         if not low_travel <= target <= high_travel:
-            raise CommandRejected(Reason.OUT_OF_TRAVEL,
-                                  f'target {target:.6f} m outside travel {travel}')
-        if profile in (Profile.CONSTANT_VELOCITY, Profile.CAT_EAR) \
-                and request.cruise_velocity <= 0.0:
+            raise CommandRejected(
+                Reason.OUT_OF_TRAVEL, f'target {target:.6f} m outside travel {travel}'
+            )
+        if (
+            profile in (Profile.CONSTANT_VELOCITY, Profile.CAT_EAR)
+            and request.cruise_velocity <= 0.0
+        ):
             raise CommandRejected(Reason.INVALID_LIMIT, 'cruise_velocity must be positive')
         window = (request.window_start, request.window_end)
         if profile is Profile.CAT_EAR:
             if not all(low_travel <= x <= high_travel for x in window):
-                raise CommandRejected(Reason.OUT_OF_TRAVEL, f'window [{min(window):.6f}, '
-                                      f'{max(window):.6f}] m outside travel {travel}')
+                raise CommandRejected(
+                    Reason.OUT_OF_TRAVEL,
+                    f'window [{min(window):.6f}, ' f'{max(window):.6f}] m outside travel {travel}',
+                )
             if (window[1] - window[0]) * (target - start.position) <= 0.0:
-                raise CommandRejected(Reason.INFEASIBLE, f'window_start {window[0]:.6f} m must '
-                                      f'come before window_end {window[1]:.6f} m along the '
-                                      f'move to {target:.6f} m')
+                raise CommandRejected(
+                    Reason.INFEASIBLE,
+                    f'window_start {window[0]:.6f} m must '
+                    f'come before window_end {window[1]:.6f} m along the '
+                    f'move to {target:.6f} m',
+                )
         try:
             if profile is Profile.POINT_TO_POINT:
                 plan = to_rest(start, target, limits)
@@ -329,15 +361,23 @@ class MoveChecker:
         except InfeasibleMove as err:
             raise CommandRejected(Reason.INFEASIBLE, str(err)) from err
         if plan.duration > self.max_duration:
-            raise CommandRejected(Reason.INFEASIBLE, f'with these limits the move would take '
-                                  f'{plan.duration:.4g} s, more than max_move_duration '
-                                  f'{self.max_duration:g} s')
+            raise CommandRejected(
+                Reason.INFEASIBLE,
+                f'with these limits the move would take '
+                f'{plan.duration:.4g} s, more than max_move_duration '
+                f'{self.max_duration:g} s',
+            )
         low, high = plan.position_range()
-        if low < min(low_travel, start.position) - _TRAVEL_SLACK \
-                or high > max(high_travel, start.position) + _TRAVEL_SLACK:
-            raise CommandRejected(Reason.OUT_OF_TRAVEL, f'from the current motion the move '
-                                  f'would reach [{low:.6f}, {high:.6f}] m, outside travel '
-                                  f'{travel}')
+        if (
+            low < min(low_travel, start.position) - _TRAVEL_SLACK
+            or high > max(high_travel, start.position) + _TRAVEL_SLACK
+        ):
+            raise CommandRejected(
+                Reason.OUT_OF_TRAVEL,
+                f'from the current motion the move '
+                f'would reach [{low:.6f}, {high:.6f}] m, outside travel '
+                f'{travel}',
+            )
         return plan
 
 
@@ -356,8 +396,9 @@ def blend_poles(moving: tuple, standstill: tuple) -> list[tuple[float, float, fl
 def _gains_of(poles: tuple, period: float, config: ServoConfig) -> tuple[float, float, float]:
     """State-feedback gains (L1 A/m, L2 A s/m, L3 A/(m s)) placing poles (Hz) at period (s)
     for the believed Kf and mass."""
-    l1, l2, l3 = (float(g) for g in state_feedback_gains(poles, period, config.force_constant,
-                                                         config.mass))
+    l1, l2, l3 = (
+        float(g) for g in state_feedback_gains(poles, period, config.force_constant, config.mass)
+    )
     return l1, l2, l3
 
 
@@ -395,15 +436,19 @@ class ServoController:
         if config.standstill_poles_hz:
             with naming_parameter('standstill_poles_hz', list(config.standstill_poles_hz)):
                 self._gain_table = [self._gains] + [
-                    _gains_of(poles, self._h, config) for poles in blend_poles(
-                        config.controller_poles_hz, config.standstill_poles_hz)[1:]]
+                    _gains_of(poles, self._h, config)
+                    for poles in blend_poles(
+                        config.controller_poles_hz, config.standstill_poles_hz
+                    )[1:]
+                ]
         #: where in the family the servo is; periods it has stood in position; the
         #: periods before the blend starts and per point of the family during it
         self._schedule_index = 0
         self._standstill_steps = 0
         self._standstill_delay_steps = _periods(config.standstill_delay, self._h)
-        self._blend_steps = max(1, _periods(config.standstill_blend_time, self._h)
-                                // (BLEND_POINTS - 1))
+        self._blend_steps = max(
+            1, _periods(config.standstill_blend_time, self._h) // (BLEND_POINTS - 1)
+        )
         self._estimator = make_estimator(config)
         self._estimate = self._estimator.estimate_values
         self._advance = self._estimator.advance
@@ -411,7 +456,7 @@ class ServoController:
         self._force_constant = config.force_constant
         self._current_limit = config.current_limit
         #: Integral-state update of the design model: x_N -= h e_p + h^2/2 e_v + c u_fb.
-        self._int_c = self._h ** 3 / 6.0 * config.force_constant / config.mass
+        self._int_c = self._h**3 / 6.0 * config.force_constant / config.mass
         self._half_h2 = 0.5 * self._h * self._h
         self._delay = config.output_delay_periods
         self._position_feedback_estimated = config.position_feedback == 'estimated'
@@ -431,10 +476,10 @@ class ServoController:
         self._fault_clear_requested = False
         # supervision of the inputs
         self._last_ticks: int | None = None
-        self._reference_travel = 0.0    # m the reference moved since the count changed
-        self._pushing_steps = 0         # samples since then with more current than holds
-        self._last_reference = 0.0      # m
-        self._last_command = 0.0        # A, computed at the previous step
+        self._reference_travel = 0.0  # m the reference moved since the count changed
+        self._pushing_steps = 0  # samples since then with more current than holds
+        self._last_reference = 0.0  # m
+        self._last_command = 0.0  # A, computed at the previous step
         self._last_enable = False
         #: (command A, enable) sent at each of the last _SENT_KEPT steps, for the monitor.
         self._sent: dict[int, tuple[float, bool]] = {}
@@ -471,32 +516,50 @@ class ServoController:
     def describe(self) -> dict:
         """The active configuration and the fault record, flat, for diagnostics."""
         config = self._config
-        values: dict = {'sample_period_us': round(self._h * 1e6, 3),
-                        'controller_poles_hz': list(config.controller_poles_hz),
-                        'gains': list(self._gains)}
+        values: dict = {
+            'sample_period_us': round(self._h * 1e6, 3),
+            'controller_poles_hz': list(config.controller_poles_hz),
+            'gains': list(self._gains),
+        }
         if self._gain_table is not None:
-            values.update({'standstill_poles_hz': list(config.standstill_poles_hz),
-                           'gains': list(self._gain_table[0]),
-                           'standstill_gains': list(self._gain_table[-1])})
+            values.update(
+                {
+                    'standstill_poles_hz': list(config.standstill_poles_hz),
+                    'gains': list(self._gain_table[0]),
+                    'standstill_gains': list(self._gain_table[-1]),
+                }
+            )
         for key, value in self._estimator.describe().items():
             values['estimator' if key == 'kind' else f'estimator.{key}'] = value
         if self._estimator.estimates_disturbance:
             values['estimator.disturbance_compensation'] = config.disturbance_compensation
-        values.update({'feedforward.acceleration': config.feedforward_acceleration,
-                       'feedforward.friction': config.feedforward_friction,
-                       'feedforward.cogging': config.feedforward_cogging})
+        values.update(
+            {
+                'feedforward.acceleration': config.feedforward_acceleration,
+                'feedforward.friction': config.feedforward_friction,
+                'feedforward.cogging': config.feedforward_cogging,
+            }
+        )
         if config.feedforward_cogging:
-            values.update({'feedforward.cogging_amplitudes': list(config.cogging_amplitudes),
-                           'feedforward.cogging_harmonics': list(config.cogging_harmonics),
-                           'feedforward.cogging_phases': list(config.cogging_phases),
-                           'feedforward.cogging_table_size': config.cogging_table_size})
+            values.update(
+                {
+                    'feedforward.cogging_amplitudes': list(config.cogging_amplitudes),
+                    'feedforward.cogging_harmonics': list(config.cogging_harmonics),
+                    'feedforward.cogging_phases': list(config.cogging_phases),
+                    'feedforward.cogging_table_size': config.cogging_table_size,
+                }
+            )
         values['air_pressure_min'] = config.air_pressure_min
         values['missed_periods'] = self.missed_periods
         last_fault, last_fault_step = self._last_fault or (Fault.NONE, -1)
-        values.update({'fault': self._fault.name.lower(),
-                       'faults_since_start': self._fault_count,
-                       'last_fault': last_fault.name.lower(),
-                       'last_fault_step': last_fault_step})
+        values.update(
+            {
+                'fault': self._fault.name.lower(),
+                'faults_since_start': self._fault_count,
+                'last_fault': last_fault.name.lower(),
+                'last_fault_step': last_fault_step,
+            }
+        )
         return values
 
     def _apply_writable(self, config: ServoConfig) -> None:
@@ -506,35 +569,52 @@ class ServoController:
         self._following_error_limit = config.following_error_limit
         self._air_pressure_min = config.air_pressure_min
         self._in_position_window = config.in_position_window
-        self._acc_gain = (config.mass / config.force_constant
-                          if config.feedforward_acceleration else 0.0)
+        self._acc_gain = (
+            config.mass / config.force_constant if config.feedforward_acceleration else 0.0
+        )
         #: Coulomb (N) and viscous (N s/m) friction for v > 0, then for v < 0; None: off.
-        self._friction = ((config.friction_coulomb_positive, config.friction_viscous_positive,
-                           config.friction_coulomb_negative, config.friction_viscous_negative)
-                          if config.feedforward_friction else None)
+        self._friction = (
+            (
+                config.friction_coulomb_positive,
+                config.friction_viscous_positive,
+                config.friction_coulomb_negative,
+                config.friction_viscous_negative,
+            )
+            if config.feedforward_friction
+            else None
+        )
         #: Cogging force (N) at a position (m); None: no cogging feedforward.
         self._cogging_force = None
         if config.feedforward_cogging:
             self._cogging_force = CoggingTable(
-                config.cogging_amplitudes, config.cogging_harmonics, config.cogging_phases,
-                config.electrical_cycle, config.cogging_table_size).force
-        self._compensate = (config.disturbance_compensation
-                            and self._estimator.estimates_disturbance)
+                config.cogging_amplitudes,
+                config.cogging_harmonics,
+                config.cogging_phases,
+                config.electrical_cycle,
+                config.cogging_table_size,
+            ).force
+        self._compensate = (
+            config.disturbance_compensation and self._estimator.estimates_disturbance
+        )
         self._window_steps = _periods(config.in_position_time, self._h)
         self._frozen_distance = config.encoder_frozen_distance
         self._frozen_steps = _periods(config.encoder_frozen_time, self._h)
         #: |current| (A) a resting wagon cannot hold against: 1.5 x static friction and
         #: the cogging the servo believes in.
-        self._unexplained_current = 1.5 * (config.static_friction + sum(
-            config.cogging_amplitudes)) / config.force_constant
+        self._unexplained_current = (
+            1.5 * (config.static_friction + sum(config.cogging_amplitudes)) / config.force_constant
+        )
         self._timeout_steps = _periods(config.encoder_timeout, self._h)
         self._amplifier_tolerance = config.amplifier_current_tolerance
         self._amplifier_periods = config.amplifier_fault_periods
 
     def reconfigure(self, config: ServoConfig) -> None:
         """Swap in a new snapshot whose read-only fields are unchanged (between periods)."""
-        changed = [name for name in READ_ONLY_PARAMETERS
-                   if getattr(config, name) != getattr(self._config, name)]
+        changed = [
+            name
+            for name in READ_ONLY_PARAMETERS
+            if getattr(config, name) != getattr(self._config, name)
+        ]
         if changed:
             raise ValueError(f'read-only servo parameters cannot change at run time: {changed}')
         self._config = config
@@ -550,11 +630,14 @@ class ServoController:
         try:
             profile = self._checker.check_fields(request)
             if self._last_step is None:
-                raise CommandRejected(Reason.NOT_READY,
-                                      'no encoder sample yet: the servo is not running')
+                raise CommandRejected(
+                    Reason.NOT_READY, 'no encoder sample yet: the servo is not running'
+                )
             if self._fault is not Fault.NONE and profile is not Profile.STOP:
-                raise CommandRejected(Reason.FAULT_ACTIVE, f'servo in fault '
-                                      f'({self._fault.name}); send STOP to clear it')
+                raise CommandRejected(
+                    Reason.FAULT_ACTIVE,
+                    f'servo in fault ' f'({self._fault.name}); send STOP to clear it',
+                )
             now = self._last_step if current_step is None else current_step
             start_step = max(request.start_step, self._last_step + 1)
             limits, capped = self._checker.limits_for(request, profile)
@@ -562,52 +645,63 @@ class ServoController:
             if capped:
                 messages.append('capped at the rig maximum: ' + ', '.join(capped))
             if 0 < request.start_step <= now:
-                messages.append(f'start step {request.start_step} already passed '
-                                f'(now {now}); starts late')
+                messages.append(
+                    f'start step {request.start_step} already passed ' f'(now {now}); starts late'
+                )
             if profile is Profile.STOP:
                 return self._submit_stop(request, start_step, limits, messages)
             if request.move_id in [m.request.move_id for m in self._queue] or (
-                    self._move is not None and request.move_id == self._move_id):
-                raise CommandRejected(Reason.DUPLICATE_ID, f'move_id {request.move_id} is '
-                                      'already active or queued: give each command its own id')
+                self._move is not None and request.move_id == self._move_id
+            ):
+                raise CommandRejected(
+                    Reason.DUPLICATE_ID,
+                    f'move_id {request.move_id} is '
+                    'already active or queued: give each command its own id',
+                )
             kept = [m for m in self._queue if m.start_step < start_step]
             start = self._reference_at(start_step, kept)
             plan = self._checker.plan(request, profile, start, limits)
         except CommandRejected as rejected:
-            return CommandResponse(request.move_id, CommandResult.REJECTED, rejected.reason,
-                                   rejected.message)
+            return CommandResponse(
+                request.move_id, CommandResult.REJECTED, rejected.reason, rejected.message
+            )
         superseded = [m.request.move_id for m in self._queue if m.start_step >= start_step]
         if superseded:
             messages.append(f'supersedes queued moves {superseded}')
         if start.velocity != 0.0 or start.acceleration != 0.0:
-            messages.append(f'replanned from {start.velocity:.6g} m/s, '
-                            f'{start.acceleration:.6g} m/s^2')
+            messages.append(
+                f'replanned from {start.velocity:.6g} m/s, ' f'{start.acceleration:.6g} m/s^2'
+            )
         self._queue = kept + [_PlannedMove(request, plan, start_step)]
         return self._accepted(request, capped, messages)
 
-    def _submit_stop(self, request: MoveRequest, start_step: int, limits: MotionLimits,
-                     messages: list[str]) -> CommandResponse:
+    def _submit_stop(
+        self, request: MoveRequest, start_step: int, limits: MotionLimits, messages: list[str]
+    ) -> CommandResponse:
         self._queue.clear()
         messages.insert(0, 'pending moves cleared')
         if self._fault is not Fault.NONE:
             self._fault_clear_requested = True
-            messages.append('the fault clears at the next period (and latches again if '
-                            'its cause persists)')
+            messages.append(
+                'the fault clears at the next period (and latches again if ' 'its cause persists)'
+            )
         else:
             start = self._reference_at(start_step, [])
             if start.velocity != 0.0 or start.acceleration != 0.0:
                 plan = stop(start, limits)
                 self._queue.append(_PlannedMove(request, plan, start_step))
-                messages.append(f'stopping from {start.velocity:.6g} m/s in '
-                                f'{plan.duration * 1e3:.1f} ms at {plan.final_position:.6f} m')
+                messages.append(
+                    f'stopping from {start.velocity:.6g} m/s in '
+                    f'{plan.duration * 1e3:.1f} ms at {plan.final_position:.6f} m'
+                )
         return self._accepted(request, [], messages)
 
     @staticmethod
-    def _accepted(request: MoveRequest, capped: list[str],
-                  messages: list[str]) -> CommandResponse:
+    def _accepted(request: MoveRequest, capped: list[str], messages: list[str]) -> CommandResponse:
         reason = Reason.LIMIT_CAPPED if capped else Reason.NONE
-        return CommandResponse(request.move_id, CommandResult.ACCEPTED, reason,
-                               '; '.join(messages))
+        return CommandResponse(
+            request.move_id, CommandResult.ACCEPTED, reason, '; '.join(messages)
+        )
 
     def _reference_at(self, step: int, queued: list[_PlannedMove]) -> KinematicState:
         """The reference state at a step (this one or a later), given the moves queued
@@ -616,13 +710,21 @@ class ServoController:
         if move is None:
             return KinematicState(self._hold_position)
         position, velocity, acceleration, _ = move.profile.sample(
-            (step - move.start_step) * self._h)
+            (step - move.start_step) * self._h
+        )
         return KinematicState(position, velocity, acceleration)
 
     # ---------------------------------------------------------------- control step
-    def update(self, step: int, encoder_ticks: int, encoder_ok: bool = True,
-               air_pressure: float | None = None, amplifier_ready: bool = True,
-               current_monitor: float | None = None, applied_step: int = -1) -> ServoCycle:
+    def update(
+        self,
+        step: int,
+        encoder_ticks: int,
+        encoder_ok: bool = True,
+        air_pressure: float | None = None,
+        amplifier_ready: bool = True,
+        current_monitor: float | None = None,
+        applied_step: int = -1,
+    ) -> ServoCycle:
         """Run the control step of sample period ``step`` from the latched inputs.
 
         encoder_ticks, encoder_ok: the counter and its signal status.  air_pressure: the
@@ -639,8 +741,9 @@ class ServoController:
         if last_step is None or step != last_step + 1 or self._fault_clear_requested:
             self._advance_time_base(step, measured)
         self._last_step = step
-        driving = self._supervise_inputs(step, encoder_ok, air_pressure, amplifier_ready,
-                                         current_monitor, applied_step)
+        driving = self._supervise_inputs(
+            step, encoder_ok, air_pressure, amplifier_ready, current_monitor, applied_step
+        )
         p_ref, v_ref, a_ref, j_ref = self._reference(step)
         self._watch_counter(encoder_ticks, p_ref)
         if self._gain_table is not None:
@@ -652,9 +755,11 @@ class ServoController:
         i_ff = i_acc + i_fric + i_cog
         # Supervision first, so that the period that detects a fault outputs nothing.  The
         # output stays on without a fault and during an air-pressure fault's stop.
-        if driving and (abs(e_p) > self._following_error_limit
-                        or self._reference_travel > self._frozen_distance
-                        or self._pushing_steps >= self._frozen_steps):
+        if driving and (
+            abs(e_p) > self._following_error_limit
+            or self._reference_travel > self._frozen_distance
+            or self._pushing_steps >= self._frozen_steps
+        ):
             self._supervision_fault(step, e_p)
             driving = False
         if driving:
@@ -663,14 +768,38 @@ class ServoController:
             i_fb, i_comp, command, saturated = 0.0, 0.0, 0.0, False
         self._output(step, measured, command, driving, command - i_fric - i_cog)
         target, in_position = self._in_position(measured)
-        return ServoCycle(step, self._move_id, self._state, p_ref, v_ref, a_ref, j_ref,
-                          measured, estimated_position, estimated_velocity, disturbance,
-                          -e_p, -e_v, self._integral, i_acc, i_fric, i_cog,
-                          i_comp, i_fb,
-                          command, saturated, driving, encoder_ticks, encoder_ok,
-                          amplifier_ready, math.nan if current_monitor is None
-                          else current_monitor, applied_step, in_position, self._fault,
-                          target)
+        return ServoCycle(
+            step,
+            self._move_id,
+            self._state,
+            p_ref,
+            v_ref,
+            a_ref,
+            j_ref,
+            measured,
+            estimated_position,
+            estimated_velocity,
+            disturbance,
+            -e_p,
+            -e_v,
+            self._integral,
+            i_acc,
+            i_fric,
+            i_cog,
+            i_comp,
+            i_fb,
+            command,
+            saturated,
+            driving,
+            encoder_ticks,
+            encoder_ok,
+            amplifier_ready,
+            math.nan if current_monitor is None else current_monitor,
+            applied_step,
+            in_position,
+            self._fault,
+            target,
+        )
 
     def _advance_time_base(self, step: int, measured: float) -> None:
         """The rare cases of the time base: the first step starts the estimator at the
@@ -689,9 +818,15 @@ class ServoController:
                 self._clear_fault(measured)
             self._fault_clear_requested = False
 
-    def _supervise_inputs(self, step: int, encoder_ok: bool, air_pressure: float | None,
-                          amplifier_ready: bool, current_monitor: float | None,
-                          applied_step: int) -> bool:
+    def _supervise_inputs(
+        self,
+        step: int,
+        encoder_ok: bool,
+        air_pressure: float | None,
+        amplifier_ready: bool,
+        current_monitor: float | None,
+        applied_step: int,
+    ) -> bool:
         """Check the encoder signal, the amplifier against what was sent and the air
         supply; latch what they show.  Returns whether the output drives this period."""
         driving = self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
@@ -701,16 +836,19 @@ class ServoController:
         if current_monitor is not None and driving:
             sent = _POWER_UP if applied_step < 0 else self._sent.get(applied_step)
             if sent is not None and sent[1]:  # (the monitor shows a period we drove)
-                if amplifier_ready and abs(current_monitor - sent[0]) \
-                        <= self._amplifier_tolerance:
+                if amplifier_ready and abs(current_monitor - sent[0]) <= self._amplifier_tolerance:
                     self._amplifier_off_samples = 0
                 else:
                     self._amplifier_off_samples += 1
                     if self._amplifier_off_samples >= self._amplifier_periods:
                         self._amplifier_fault(step, amplifier_ready, current_monitor, sent[0])
                         driving = False
-        if air_pressure is not None and not air_pressure >= self._air_pressure_min \
-                and self._air_pressure_min > 0.0 and self._fault is _NO_FAULT:
+        if (
+            air_pressure is not None
+            and not air_pressure >= self._air_pressure_min
+            and self._air_pressure_min > 0.0
+            and self._fault is _NO_FAULT
+        ):
             self._stop_for_air_pressure(step, air_pressure)
         return driving
 
@@ -759,8 +897,11 @@ class ServoController:
         if self._state is _STANDSTILL:
             self._standstill_steps += 1
             blended = self._standstill_steps - self._standstill_delay_steps
-            index = 0 if blended <= 0 else min(BLEND_POINTS - 1,
-                                               1 + (blended - 1) // self._blend_steps)
+            index = (
+                0
+                if blended <= 0
+                else min(BLEND_POINTS - 1, 1 + (blended - 1) // self._blend_steps)
+            )
         else:
             self._standstill_steps = index = 0
         if index == self._schedule_index or self._gain_table is None:
@@ -772,8 +913,9 @@ class ServoController:
         self._estimator.schedule(index / (BLEND_POINTS - 1))
         self._schedule_index = index
 
-    def _feedforward(self, p_ref: float, v_ref: float, a_ref: float,
-                     j_ref: float) -> tuple[float, float, float]:
+    def _feedforward(
+        self, p_ref: float, v_ref: float, a_ref: float, j_ref: float
+    ) -> tuple[float, float, float]:
         """Acceleration, friction and cogging feedforward (A) for the period the current
         will drive: with the output delay that is k+1, so the reference moves on one."""
         if self._delay:
@@ -786,8 +928,7 @@ class ServoController:
         force_constant = self._force_constant
         i_fric = 0.0
         if v_ff != 0.0 and self._friction is not None:
-            coulomb_positive, viscous_positive, coulomb_negative, viscous_negative = \
-                self._friction
+            coulomb_positive, viscous_positive, coulomb_negative, viscous_negative = self._friction
             if v_ff > 0.0:
                 force = coulomb_positive + viscous_positive * v_ff
             else:
@@ -798,8 +939,9 @@ class ServoController:
             i_cog = self._cogging_force(p_ff) / force_constant
         return self._acc_gain * a_ff, i_fric, i_cog
 
-    def _feedback(self, e_p: float, e_v: float, i_ff: float,
-                  disturbance: float) -> tuple[float, float, float, bool]:
+    def _feedback(
+        self, e_p: float, e_v: float, i_ff: float, disturbance: float
+    ) -> tuple[float, float, float, bool]:
         """State feedback with integral action, disturbance compensation and saturation:
         (feedback A, compensation A, command A, saturated).  The integral winds only while
         the command is not saturated."""
@@ -815,12 +957,14 @@ class ServoController:
         limit = self._current_limit
         if abs(total) > limit:
             return i_fb, i_comp, math.copysign(limit, total), True
-        self._integral = integral - (self._h * e_p + self._half_h2 * e_v
-                                     + self._int_c * (total - i_ff - i_comp))
+        self._integral = integral - (
+            self._h * e_p + self._half_h2 * e_v + self._int_c * (total - i_ff - i_comp)
+        )
         return i_fb, i_comp, total, False
 
-    def _output(self, step: int, measured: float, command: float, driving: bool,
-                model_current: float) -> None:
+    def _output(
+        self, step: int, measured: float, command: float, driving: bool, model_current: float
+    ) -> None:
         """Send the command: the estimator takes the measurement (m) and the model current
         (A) of the period it now knows; the monitor keeps what was sent."""
         self._advance(measured, self._last_model_current if self._delay else model_current)
@@ -848,11 +992,15 @@ class ServoController:
         latch the encoder fault, output off, if periods reach encoder_timeout.  Returns
         True when the fault latched now; the caller then switches the output off."""
         if periods < self._timeout_steps or not (
-                self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE):
+            self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
+        ):
             return False
-        self._enter_fault(Fault.ENCODER, (self._last_step or 0) + periods,
-                          f'no encoder sample for {periods} periods '
-                          f'({periods * self._h * 1e3:.1f} ms): output off')
+        self._enter_fault(
+            Fault.ENCODER,
+            (self._last_step or 0) + periods,
+            f'no encoder sample for {periods} periods '
+            f'({periods * self._h * 1e3:.1f} ms): output off',
+        )
         self._last_command, self._last_enable = 0.0, False
         return True
 
@@ -861,36 +1009,55 @@ class ServoController:
         current held; as many as encoder_timeout are an encoder fault."""
         self.missed_periods += missed
         self._estimator.coast(self._last_model_current, missed)
-        if missed >= self._timeout_steps and (self._fault is _NO_FAULT
-                                              or self._fault is _AIR_PRESSURE):
-            self._enter_fault(Fault.ENCODER, step, f'no encoder sample for {missed} periods '
-                              f'({missed * self._h * 1e3:.1f} ms): output off')
+        if missed >= self._timeout_steps and (
+            self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
+        ):
+            self._enter_fault(
+                Fault.ENCODER,
+                step,
+                f'no encoder sample for {missed} periods '
+                f'({missed * self._h * 1e3:.1f} ms): output off',
+            )
 
-    def _amplifier_fault(self, step: int, ready: bool, monitor: float,
-                         expected: float) -> None:
-        cause = ('the amplifier is not ready' if not ready else
-                 f'the current monitor reads {monitor:.3g} A where {expected:.3g} A was '
-                 'commanded')
-        self._enter_fault(Fault.AMPLIFIER, step, f'{cause} for {self._amplifier_off_samples} '
-                          'periods: output off')
+    def _amplifier_fault(self, step: int, ready: bool, monitor: float, expected: float) -> None:
+        cause = (
+            'the amplifier is not ready'
+            if not ready
+            else f'the current monitor reads {monitor:.3g} A where {expected:.3g} A was '
+            'commanded'
+        )
+        self._enter_fault(
+            Fault.AMPLIFIER,
+            step,
+            f'{cause} for {self._amplifier_off_samples} ' 'periods: output off',
+        )
 
     def _supervision_fault(self, step: int, e_p: float) -> None:
         """The following-error or frozen-counter fault this step's values show."""
         if abs(e_p) > self._following_error_limit:
-            self._enter_fault(Fault.FOLLOWING_ERROR, step,
-                              f'|position error| {abs(e_p):.3g} m above following_error_limit '
-                              f'{self._following_error_limit:g} m: output off')
+            self._enter_fault(
+                Fault.FOLLOWING_ERROR,
+                step,
+                f'|position error| {abs(e_p):.3g} m above following_error_limit '
+                f'{self._following_error_limit:g} m: output off',
+            )
         elif self._reference_travel > self._frozen_distance:
-            self._enter_fault(Fault.ENCODER, step,
-                              f'encoder counter frozen: the reference moved '
-                              f'{self._reference_travel * 1e6:.1f} um since the count last '
-                              'changed: output off')
+            self._enter_fault(
+                Fault.ENCODER,
+                step,
+                f'encoder counter frozen: the reference moved '
+                f'{self._reference_travel * 1e6:.1f} um since the count last '
+                'changed: output off',
+            )
         else:
-            self._enter_fault(Fault.ENCODER, step,
-                              f'encoder counter frozen: no count for {self._pushing_steps} '
-                              f'periods while the current ({self._last_command:.3g} A now) '
-                              'asked for more force than static friction and cogging hold: '
-                              'output off')
+            self._enter_fault(
+                Fault.ENCODER,
+                step,
+                f'encoder counter frozen: no count for {self._pushing_steps} '
+                f'periods while the current ({self._last_command:.3g} A now) '
+                'asked for more force than static friction and cogging hold: '
+                'output off',
+            )
 
     def _latch(self, fault: Fault, step: int, message: str) -> None:
         self._fault = fault
@@ -910,9 +1077,12 @@ class ServoController:
         """Latch the air-pressure fault and replace the reference by a stop from its state
         at this step (nothing to plan when it is at rest: the servo holds it)."""
         start = self._reference_at(step, [])
-        cause = ('the air-pressure readings stopped' if math.isnan(air_pressure) else
-                 f'air supply {air_pressure:.0f} Pa below air_pressure_min '
-                 f'{self._air_pressure_min:.0f} Pa')
+        cause = (
+            'the air-pressure readings stopped'
+            if math.isnan(air_pressure)
+            else f'air supply {air_pressure:.0f} Pa below air_pressure_min '
+            f'{self._air_pressure_min:.0f} Pa'
+        )
         self._latch(Fault.AIR_PRESSURE, step, cause + ': stopping and holding the wagon')
         if self._move is not None:
             self._hold_position = start.position

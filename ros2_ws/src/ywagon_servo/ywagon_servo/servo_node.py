@@ -63,23 +63,49 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import FluidPressure
-from ywagon_msgs.msg import CommandHorizon, CurrentReference, EncoderSample, MoveCommand, \
-    ServoState, ServoStateBatch, ServoStatus
+from ywagon_msgs.msg import (
+    CommandHorizon,
+    CurrentReference,
+    EncoderSample,
+    MoveCommand,
+    ServoState,
+    ServoStateBatch,
+    ServoStatus,
+)
 
 from ywagon_common.cdr import CdrLayout
 from ywagon_common.loop_config import LoopConfig
 from ywagon_common.loop_statistics import LoopStatistics
-from ywagon_common.ros_io import BATCH_FLUSH_PERIOD, COMMAND_QOS_LIVE, LOG_QOS, \
-    STATUS_QOS, BatchPublisher, control_qos, deliver_before_exit, diagnostic_status
-from ywagon_common.ros_runtime import LOOP_NICENESS, ConfigParameters, declare_config, \
-    run_node, scheduling
-from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase, seconds_to_ns, \
-    time_to_ns
+from ywagon_common.ros_io import (
+    BATCH_FLUSH_PERIOD,
+    COMMAND_QOS_LIVE,
+    LOG_QOS,
+    STATUS_QOS,
+    BatchPublisher,
+    control_qos,
+    deliver_before_exit,
+    diagnostic_status,
+)
+from ywagon_common.ros_runtime import (
+    LOOP_NICENESS,
+    ConfigParameters,
+    declare_config,
+    run_node,
+    scheduling,
+)
+from ywagon_common.timebase import NANOSECONDS_PER_SECOND, TimeBase, seconds_to_ns, time_to_ns
 from ywagon_servo.config import ServoConfig, ServoLoopConfig
 from ywagon_servo.sample_clock import Lockstep, Wait, WallSampleClock
 from ywagon_servo.sampled_input import SampledInput
-from ywagon_servo.servo_core import CommandResponse, CommandResult, Fault, Reason, \
-    ServoController, ServoCycle, move_request
+from ywagon_servo.servo_core import (
+    CommandResponse,
+    CommandResult,
+    Fault,
+    Reason,
+    ServoController,
+    ServoCycle,
+    move_request,
+)
 
 #: Period of the unconditional status message (wall clock), s.
 STATUS_PERIOD = 0.1
@@ -109,29 +135,37 @@ class ServoNode(Node):
         self._overruns = 0
 
         reliability = self._loop.control_reliability
-        self._reference_pub = self.create_publisher(CurrentReference, 'current_reference',
-                                                    control_qos(reliability))
+        self._reference_pub = self.create_publisher(
+            CurrentReference, 'current_reference', control_qos(reliability)
+        )
         self._state_pub = self.create_publisher(ServoState, 'servo_state', LOG_QOS)
-        self._state_batch = BatchPublisher(self, ServoStateBatch, 'servo_state_batch',
-                                           self._loop.log_batch_size)
+        self._state_batch = BatchPublisher(
+            self, ServoStateBatch, 'servo_state_batch', self._loop.log_batch_size
+        )
         self._status_pub = self.create_publisher(ServoStatus, 'servo_status', STATUS_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(EncoderSample, 'encoder', self._on_encoder,
-                                 control_qos(reliability),
-                                 raw=True)
-        self.create_subscription(MoveCommand, 'move_command', self._on_move_command,
-                                 COMMAND_QOS_LIVE)
+        self.create_subscription(
+            EncoderSample, 'encoder', self._on_encoder, control_qos(reliability), raw=True
+        )
+        self.create_subscription(
+            MoveCommand, 'move_command', self._on_move_command, COMMAND_QOS_LIVE
+        )
         if self._wait_for_host:
-            self.create_subscription(CommandHorizon, 'command_horizon', self._on_horizon,
-                                     STATUS_QOS)
+            self.create_subscription(
+                CommandHorizon, 'command_horizon', self._on_horizon, STATUS_QOS
+            )
         self._air_pressure = SampledInput(seconds_to_ns(self._servo_loop.air_pressure_timeout))
         # Wall mode: best effort (the sensor-data profile), a lost reading is replaced by
         # the next one an air_pressure_period later, while a reliable one holds back the
         # readings behind it until it is repaired -- measured: ~340 ms, once in six
         # --realtime wall runs.  Sim mode: reliable, every reading arrives (in the lockstep
         # before the next sample) and the run stays reproducible.
-        self.create_subscription(FluidPressure, 'air_pressure', self._on_air_pressure,
-                                 STATUS_QOS if self._sim else qos_profile_sensor_data)
+        self.create_subscription(
+            FluidPressure,
+            'air_pressure',
+            self._on_air_pressure,
+            STATUS_QOS if self._sim else qos_profile_sensor_data,
+        )
 
         self._encoder_layout = CdrLayout(EncoderSample)
         self._reference_layout = CdrLayout(CurrentReference)
@@ -140,8 +174,9 @@ class ServoNode(Node):
             raise TypeError('ServoState must end with compute_time (filled by the node)')
         self._state_values = operator.attrgetter(*self._state_layout.field_names[:-1])
         self._reference_raw = b''
-        self._subscribers_ready = (self._loop.wait_for_subscribers == 0
-                                   and self._loop.wait_for_log_subscribers == 0)
+        self._subscribers_ready = (
+            self._loop.wait_for_subscribers == 0 and self._loop.wait_for_log_subscribers == 0
+        )
         self._tick_ns = 0
         self._last_cycle: ServoCycle | None = None
         self._status_key: tuple | None = None
@@ -150,17 +185,20 @@ class ServoNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(STATUS_PERIOD, self._publish_status, clock=steady)
         self.create_timer(BATCH_FLUSH_PERIOD, self._state_batch.flush, clock=steady)
-        self.create_timer(self._loop.diagnostics_period, self._publish_diagnostics,
-                          clock=steady)
+        self.create_timer(self._loop.diagnostics_period, self._publish_diagnostics, clock=steady)
         l1, l2, l3 = self._core.gains
-        feedforward = [name for name in ('acceleration', 'friction', 'cogging')
-                       if getattr(config, f'feedforward_{name}')]
+        feedforward = [
+            name
+            for name in ('acceleration', 'friction', 'cogging')
+            if getattr(config, f'feedforward_{name}')
+        ]
         self.get_logger().info(
             f'servo ready: clock_mode={self._loop.clock_mode}, '
             f'period={config.sample_period * 1e6:.0f} us, '
             f'poles={list(config.controller_poles_hz)} Hz, '
             f'gains L=[{l1:.6g}, {l2:.6g}, {l3:.6g}], estimator={config.velocity_estimator}, '
-            f'feedforward={feedforward}, scheduling {scheduling()}')
+            f'feedforward={feedforward}, scheduling {scheduling()}'
+        )
 
     def _reconfigure(self, config: ServoConfig) -> None:
         self._core.reconfigure(config)
@@ -168,8 +206,9 @@ class ServoNode(Node):
     # --------------------------------------------------------------- inputs
     def _on_air_pressure(self, msg: FluidPressure) -> None:
         step = self._wall.step if self._wall.step is not None else -1
-        instant_ns = time_to_ns(msg.header.stamp) if self._sim \
-            else step * self._period_ns  # after this step, before the next
+        instant_ns = (
+            time_to_ns(msg.header.stamp) if self._sim else step * self._period_ns
+        )  # after this step, before the next
         self._air_pressure.add(instant_ns, msg.fluid_pressure)
 
     def _on_encoder(self, raw: bytes) -> None:
@@ -195,7 +234,8 @@ class ServoNode(Node):
             # The plant holds its last reference: tell it to switch the output off.
             step = self._wall.step + periods
             self._reference_raw = self._reference_layout.encode(
-                self.get_clock().now().nanoseconds, step, 0.0, False)
+                self.get_clock().now().nanoseconds, step, 0.0, False
+            )
             self._reference_pub.publish(self._reference_raw)
             self.get_logger().error(f'fault encoder at step {step}: {self._core.fault_message}')
             self._publish_status()
@@ -216,12 +256,15 @@ class ServoNode(Node):
                 self.get_logger().warning(
                     f'step {self._lockstep.sample[1]} waits for a move command: '
                     f'{self._lockstep.commands_missing} the host sent have not arrived',
-                    throttle_duration_sec=1.0)
+                    throttle_duration_sec=1.0,
+                )
             return  # the horizon or the command that completes it will call again
         if wait is Wait.OUT_OF_ORDER:
             self.get_logger().error(
                 f'encoder sample {self._lockstep.sample[1]} does not follow '
-                f'{self._lockstep.answered_step}; ignored', throttle_duration_sec=1.0)
+                f'{self._lockstep.answered_step}; ignored',
+                throttle_duration_sec=1.0,
+            )
             return
         sample = self._lockstep.answer()
         stamp_ns, step = sample[0], sample[1]
@@ -231,12 +274,15 @@ class ServoNode(Node):
 
     def _check_subscribers(self) -> bool:
         """True once our per-cycle topics are matched and the host's commands can reach us."""
-        log_subscribers = (self._state_pub.get_subscription_count()
-                           + self._state_batch.publisher.get_subscription_count())
+        log_subscribers = (
+            self._state_pub.get_subscription_count()
+            + self._state_batch.publisher.get_subscription_count()
+        )
         self._subscribers_ready = (
             self._reference_pub.get_subscription_count() >= self._loop.wait_for_subscribers
             and log_subscribers >= self._loop.wait_for_log_subscribers
-            and self.count_publishers(self.resolve_topic_name('move_command')) >= 1)
+            and self.count_publishers(self.resolve_topic_name('move_command')) >= 1
+        )
         return self._subscribers_ready
 
     def _on_horizon(self, msg: CommandHorizon) -> None:
@@ -248,9 +294,12 @@ class ServoNode(Node):
         start_ns = time_to_ns(msg.start_time)
         current = self._last_cycle.step if self._last_cycle is not None else None
         if current is None:
-            self._response = CommandResponse(msg.move_id, CommandResult.REJECTED,
-                                             Reason.NOT_READY,
-                                             'no encoder sample yet: the servo is not running')
+            self._response = CommandResponse(
+                msg.move_id,
+                CommandResult.REJECTED,
+                Reason.NOT_READY,
+                'no encoder sample yet: the servo is not running',
+            )
         else:
             start_step = 0
             if start_ns > 0:
@@ -261,25 +310,32 @@ class ServoNode(Node):
                     start_step = current + max(0, -(-delay_ns // self._period_ns))
             self._response = self._core.submit(move_request(msg, start_step), current)
         if self._response.result is CommandResult.REJECTED:
-            self.get_logger().warning(
-                f'move {msg.move_id} rejected: {self._response.message}')
+            self.get_logger().warning(f'move {msg.move_id} rejected: {self._response.message}')
         self._publish_status()
         if self._wait_for_host:
             self._try_sim_step()
 
     # --------------------------------------------------------------- control step
-    def _run_cycle(self, step: int, sample: tuple[int, int, int, int], stamp_ns: int,
-                   started: float) -> None:
+    def _run_cycle(
+        self, step: int, sample: tuple[int, int, int, int], stamp_ns: int, started: float
+    ) -> None:
         """The control step; stamp_ns stamps its output (the sample instant in sim mode)."""
         instant_ns = sample[0] if self._sim else step * self._period_ns
-        cycle = self._core.update(step, sample[2], sample[3] == EncoderSample.STATUS_OK,
-                                  self._air_pressure.value_at(instant_ns), sample[4],
-                                  sample[5], sample[6])
+        cycle = self._core.update(
+            step,
+            sample[2],
+            sample[3] == EncoderSample.STATUS_OK,
+            self._air_pressure.value_at(instant_ns),
+            sample[4],
+            sample[5],
+            sample[6],
+        )
         compute = time.perf_counter() - started
         if compute > self._period_s:
             self._overruns += 1
         self._reference_raw = self._reference_layout.encode(
-            stamp_ns, sample[1], cycle.current_command, cycle.amplifier_enable)
+            stamp_ns, sample[1], cycle.current_command, cycle.amplifier_enable
+        )
         self._reference_pub.publish(self._reference_raw)
         self._stats.cycle(started, compute)
         self._last_cycle = cycle
@@ -288,12 +344,14 @@ class ServoNode(Node):
         self._state_batch.add((stamp_ns, *values, compute))
         key = (cycle.state, cycle.in_position, cycle.fault, cycle.move_id)
         if key != self._status_key:
-            if cycle.fault is not Fault.NONE and (self._status_key is None
-                                                  or self._status_key[2] is not cycle.fault):
+            if cycle.fault is not Fault.NONE and (
+                self._status_key is None or self._status_key[2] is not cycle.fault
+            ):
                 self.get_logger().error(
                     f'fault {cycle.fault.name.lower()} at step {step}: '
                     f'{self._core.fault_message}; position error '
-                    f'{cycle.position_error:.3g} m, current {cycle.current_command:.3g} A')
+                    f'{cycle.position_error:.3g} m, current {cycle.current_command:.3g} A'
+                )
             self._status_key = key
             self._publish_status()
 
@@ -324,10 +382,14 @@ class ServoNode(Node):
         air_pressure = self._air_pressure.newest
         if not self._sim:
             self._stats.late, self._stats.missed = self._wall.late, self._wall.missed
-        values = {'clock_mode': self._loop.clock_mode, 'step': cycle.step if cycle else -1,
-                  **self._stats.report(), 'compute_overruns': self._overruns,
-                  **self._core.describe(),
-                  'air_pressure': 'none' if air_pressure is None else air_pressure}
+        values = {
+            'clock_mode': self._loop.clock_mode,
+            'step': cycle.step if cycle else -1,
+            **self._stats.report(),
+            'compute_overruns': self._overruns,
+            **self._core.describe(),
+            'air_pressure': 'none' if air_pressure is None else air_pressure,
+        }
         if self._wait_for_host:
             values['host_waits'] = self._lockstep.host_waits
 
@@ -335,15 +397,20 @@ class ServoNode(Node):
         if cycle is None:
             level, message = DiagnosticStatus.WARN, 'waiting for encoder samples'
         elif self._core.fault is not Fault.NONE:
-            level, message = DiagnosticStatus.ERROR, \
-                f'fault: {self._core.fault.name.lower()}: {self._core.fault_message}'
+            level, message = (
+                DiagnosticStatus.ERROR,
+                f'fault: {self._core.fault.name.lower()}: {self._core.fault_message}',
+            )
         elif values['late_inputs'] or values['missed_cycles'] or values['compute_overruns']:
-            level, message = DiagnosticStatus.WARN, \
-                'late inputs, missed cycles or control steps longer than the period'
+            level, message = (
+                DiagnosticStatus.WARN,
+                'late inputs, missed cycles or control steps longer than the period',
+            )
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [diagnostic_status('ywagon servo: control loop', 'ywagon_servo', level,
-                                          message, values)]
+        array.status = [
+            diagnostic_status('ywagon servo: control loop', 'ywagon_servo', level, message, values)
+        ]
         self._diagnostics_pub.publish(array)
 
     def destroy_node(self) -> None:
