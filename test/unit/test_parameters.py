@@ -450,6 +450,29 @@ def test_time_base_between_samples(step, offset):
     assert base.first_step_at_or_after(t) == step + 1
 
 
+@given(
+    step=st.integers(min_value=0, max_value=10**9),
+    ahead=st.integers(min_value=-(10**9), max_value=10**9),
+)
+def test_start_step_in_sim_time_is_the_first_instant_at_or_after(step, ahead):
+    """In sim time a command's start stamp is on the time base, whatever the step now."""
+    base = TimeBase(420_000, 1_000_000_000)
+    start_ns = base.time_ns(step) + ahead
+    assert base.start_step(start_ns, 7, None) == base.first_step_at_or_after(start_ns)
+
+
+@pytest.mark.parametrize(
+    'ahead_ns, periods',
+    [(-5_000_000, 0), (0, 0), (1, 1), (420_000, 1), (420_001, 2), (4_200_000, 10)],
+)
+def test_start_step_on_the_wall_clock_counts_whole_periods_from_now(ahead_ns, periods):
+    """On the wall clock: the current step plus the periods (rounded up) until the stamp,
+    none for a stamp already passed."""
+    base = TimeBase(420_000, 0)
+    now_ns = 123_456_789_000
+    assert base.start_step(now_ns + ahead_ns, 500, now_ns) == 500 + periods
+
+
 def test_time_base_seconds():
     """time(step) is epoch + step * period in seconds."""
     base = TimeBase(420_000, 1_000_000_000)

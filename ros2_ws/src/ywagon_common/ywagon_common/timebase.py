@@ -60,3 +60,15 @@ class TimeBase:
     def first_step_at_or_after(self, time_ns: int) -> int:
         """Index of the first sample instant at or after time_ns."""
         return -((self.epoch_ns - time_ns) // self.period_ns)
+
+    def start_step(self, start_ns: int, current_step: int, now_ns: int | None) -> int:
+        """The step a command stamped to start at start_ns (ROS time) takes effect at.
+
+        In sim time (now_ns None) the stamp is on this time base: the first sample instant
+        at or after it.  On the wall clock the steps are the plant's and ROS time is the
+        host's: current_step plus the whole periods from now_ns to the stamp (none for a
+        stamp that has passed).
+        """
+        if now_ns is None:
+            return self.first_step_at_or_after(start_ns)
+        return current_step + max(0, -((now_ns - start_ns) // self.period_ns))

@@ -219,17 +219,14 @@ class PlantNode(Node):
         step = self._plant.step
         start_ns = time_to_ns(msg.start_time)
         if start_ns > 0:
-            if self._sim:
-                wanted = self._timebase.first_step_at_or_after(start_ns)
-                if wanted < step:
-                    self.get_logger().warning(
-                        f'fault command {kind.name} for step {wanted} arrived at step {step}: '
-                        'applied late (a sim run with it is not reproducible)'
-                    )
-                step = max(step, wanted)
-            else:
-                delay_ns = start_ns - self.get_clock().now().nanoseconds
-                step += max(0, -(-delay_ns // self._timebase.period_ns))
+            now_ns = None if self._sim else self.get_clock().now().nanoseconds
+            wanted = self._timebase.start_step(start_ns, step, now_ns)
+            if wanted < step:  # (only in sim time: on the wall clock never before now)
+                self.get_logger().warning(
+                    f'fault command {kind.name} for step {wanted} arrived at step {step}: '
+                    'applied late (a sim run with it is not reproducible)'
+                )
+            step = max(step, wanted)
         try:
             self._plant.schedule_fault(step, kind, msg.inject)
         except ValueError as err:

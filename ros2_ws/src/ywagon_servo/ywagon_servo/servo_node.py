@@ -128,7 +128,9 @@ class ServoNode(Node):
         self._core = ServoController(config)
         self._wall = WallSampleClock()
         self._period_ns = TimeBase.from_seconds(config.sample_period).period_ns
-        self._timebase: TimeBase | None = None  # known from the first sample
+        #: sim: the plant's time base, known from its first sample; wall: only its period
+        #: counts (commands' start stamps in periods from now)
+        self._timebase: TimeBase | None = None if self._sim else TimeBase(self._period_ns)
         self._stats = LoopStatistics(config.sample_period)
         self._period_s = config.sample_period
         #: Control steps whose compute time exceeded the sample period, since start.
@@ -303,11 +305,8 @@ class ServoNode(Node):
         else:
             start_step = 0
             if start_ns > 0:
-                if self._sim:
-                    start_step = self._timebase.first_step_at_or_after(start_ns)
-                else:
-                    delay_ns = start_ns - self.get_clock().now().nanoseconds
-                    start_step = current + max(0, -(-delay_ns // self._period_ns))
+                now_ns = None if self._sim else self.get_clock().now().nanoseconds
+                start_step = self._timebase.start_step(start_ns, current, now_ns)
             self._response = self._core.submit(move_request(msg, start_step), current)
         if self._response.result is CommandResult.REJECTED:
             self.get_logger().warning(f'move {msg.move_id} rejected: {self._response.message}')
