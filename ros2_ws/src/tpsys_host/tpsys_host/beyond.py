@@ -48,8 +48,6 @@ CMOT_PERIODS, AMPLIFIER_DELAY = 2, 215e-6
 #: period), which the beyond settings keep at their period: after a saturating step the
 #: current loop's lag decays in time, not in periods.
 AMPLIFIER_FAULT_TIME = ServoConfig().amplifier_fault_periods * ServoConfig().sample_period
-#: Start points of tpsys_host.tuning per sample period (its SPACE); none recorded yet.
-SETTINGS_SEARCHED: dict = {}
 #: Noise realisations (the plant's noise_seed) the standstill figures are also judged on
 #: (the rig's own is 1): the ripple and Table 6.2's RMS depend on which counts flicker.
 NOISE_SEEDS = (1, 2, 3, 4, 5)

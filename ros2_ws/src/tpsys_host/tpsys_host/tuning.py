@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
             return standstill_objective(settings, ripple, seeds)
     else:
         base, space = beyond.settings(args.period), SPACE
-        start, make, score_of = beyond.SETTINGS_SEARCHED.get(args.period), settings_of, objective
+        start, make, score_of = None, settings_of, objective  # (from the middle of SPACE)
     point = (
         dict(start) if start else {name: 0.5 * (low + high) for name, (low, high) in space.items()}
     )

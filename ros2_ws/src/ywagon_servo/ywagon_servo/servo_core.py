@@ -33,7 +33,8 @@ period, and keeps holding it; a following error during that stop switches the ou
 
 What the servo watches, and when it latches (latencies in sample periods):
 
-* FOLLOWING_ERROR: |reference - measured| above following_error_limit, at that step;
+* FOLLOWING_ERROR: |reference - position| above following_error_limit, at that step
+  (the position the feedback acts on: measured, or estimated with position_feedback);
 * ENCODER: the sample's status says the signal is lost (at that step); the counter
   frozen -- the reference has moved encoder_frozen_distance since the count last
   changed (one period at speed), or the count has not changed for encoder_frozen_time
