@@ -93,15 +93,16 @@ def recorded_kernel_calls(config: PlantConfig, monkeypatch, steps: int = 1500) -
 @pytest.mark.parametrize('rig', RIGS)
 @pytest.mark.parametrize('sub_model', [None, *SUB_MODELS])
 def test_period_kernel_equals_its_python_source(rig, sub_model, monkeypatch):
-    """advance_period: compiled and Python give the same state bytes on a run's inputs."""
+    """advance_period: compiled and Python give the same state bytes and the same sample
+    values on a run's inputs."""
     config = load_rig(rig_file(rig)).plant
     if sub_model is not None:
         config = replace(config, **SUB_MODELS[sub_model])
     calls = recorded_kernel_calls(config, monkeypatch)
-    compiled = []
+    compiled, returned = [], []
     for state, drive, model, contact, force in calls:
         state = state.copy()
-        kernels.advance_period(state, drive, model, contact, force)
+        returned.append(kernels.advance_period(state, drive, model, contact, force))
         compiled.append(state)
     for name in COMPILED[forces]:
         monkeypatch.setattr(kernels, name, getattr(forces, name).py_func)
@@ -109,8 +110,9 @@ def test_period_kernel_equals_its_python_source(rig, sub_model, monkeypatch):
         monkeypatch.setattr(kernels, name, getattr(kernels, name).py_func)
     for index in range(0, len(calls), 3):  # every third period: the source is slow
         state, drive, model, contact, force = calls[index]
-        kernels.advance_period(state, drive, model, contact, force)
+        values = kernels.advance_period(state, drive, model, contact, force)
         assert state.tobytes() == compiled[index].tobytes(), index
+        assert repr(values) == repr(returned[index]), index
 
 
 velocities = st.one_of(st.floats(-5.0, 5.0), st.floats(-1e-4, 1e-4), st.sampled_from([0.0, -0.0]))
