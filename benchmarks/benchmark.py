@@ -99,7 +99,7 @@ def orchestrate(
     )
     if completed.returncode != 0:
         raise RuntimeError(
-            f'{scenario} ({clock}, {executor}) failed:\n' f'{completed.stdout}\n{completed.stderr}'
+            f'{scenario} ({clock}, {executor}) failed:\n{completed.stdout}\n{completed.stderr}'
         )
     return json.loads(results.read_text())
 

@@ -125,7 +125,7 @@ def realtime_permitted() -> bool:
         [
             sys.executable,
             '-c',
-            'import os; os.sched_setscheduler(0, ' 'os.SCHED_FIFO, os.sched_param(1))',
+            'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))',
         ],
         capture_output=True,
     )
@@ -182,7 +182,7 @@ def test_a_servo_fault_is_reported_with_the_servo_s_own_log_line(tmp_path):
     rig.write_text(
         text.replace(
             '/**/servo:\n  ros__parameters:\n',
-            '/**/servo:\n  ros__parameters:\n' '    following_error_limit: 1.0e-6\n',
+            '/**/servo:\n  ros__parameters:\n    following_error_limit: 1.0e-6\n',
         )
     )
     code, summary, output = orchestrate(

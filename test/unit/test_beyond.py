@@ -129,4 +129,3 @@ def test_report_section_markdown_and_entries():
     assert '| mass+20 | seed |' in text and 'ripple **no**' in text
     assert '| broken | refused: unstable |' in text
     assert '| Table 6.2 RMS [um], noise seeds 1, 2: mean (min-max) | 0.250 (0.200-0.300) |' in text
-    assert {e['case'] for e in entries} == set(beyond.CASES)

@@ -175,38 +175,28 @@ def test_a_model_without_the_delay_is_biased_on_the_delayed_plant():
     assert worst[id(wrong)] > 1e-4
 
 
-def test_prediction_carries_the_state_to_the_delay():
-    """With predict, the estimate is the true state tau after the sample (the currents
-    then acting are all known when received is 0)."""
-    n = 3000
-    u = currents(n)
-    pred = observer(tau=TAU, received=0, predict=True)
-    xs, vs = simulate_states(u, TAU, 3.0)
-    pred.reset(xs[0])
-    for k in range(n - 3):
-        pred.advance(xs[k], u[k])
-    k = n - 3
-    x, v, _ = pred.estimate_values(xs[k])
-    # the truth at k h + tau: integrate on from sample k
-    whole = math.floor(TAU / H + 1e-9)
-    fraction = TAU - whole * H
-    xt, vt = xs[k + whole], vs[k + whole]
-    a = (KF * u[k - 1] - 3.0) / MASS  # the current that drives the first fraction
-    xt += vt * fraction + 0.5 * a * fraction**2
-    vt += a * fraction
-    assert x == pytest.approx(xt, abs=1e-11)
-    assert v == pytest.approx(vt, abs=1e-7)
-
-
-def test_coast_is_the_model_without_a_measurement():
+def test_coast_predicts_the_delayed_plant_without_a_measurement():
+    """Missed samples: coast() carries the estimate with the current held, and the next
+    sample finds it where the independent plant is (no correction needed)."""
+    converged, missed, held = 2000, 7, 1.5
+    u = currents(converged + missed + 1)
+    u[converged - 1 :] = held  # the servo passes u(k - 1) at step k: held from there on
+    xs, vs = simulate_states(u, TAU, 0.0)
     obs = observer()
-    obs.reset(0.2, 0.01)
-    other = observer()
-    other.reset(0.2, 0.01)
-    obs.coast(1.0, 5)
-    for _ in range(5):
-        other._state = other._carry(other._state, *other._take(1.0))
-    assert obs._state == other._state
+    obs.reset(xs[0])
+    for k in range(converged):
+        obs.advance(xs[k], u[k - 1] if k >= 1 else 0.0)
+    obs.coast(held, missed)
+    k = converged + missed
+    x, v, _ = obs.estimate_values(xs[k])
+    assert x == pytest.approx(xs[k], abs=1e-12)
+    assert v == pytest.approx(vs[k], abs=1e-8)
+    # without the coast the estimate would be a period per missed sample behind
+    stale = observer()
+    stale.reset(xs[0])
+    for k in range(converged):
+        stale.advance(xs[k], u[k - 1] if k >= 1 else 0.0)
+    assert abs(stale.estimate_values(xs[converged + missed])[1] - vs[converged + missed]) > 1e-5
 
 
 def test_config_selects_and_checks_the_kalman_filter():
@@ -217,7 +207,9 @@ def test_config_selects_and_checks_the_kalman_filter():
     assert isinstance(estimator, KalmanObserver)
     assert estimator.describe()['kind'] == 'kalman'
     with pytest.raises(ParameterError, match='kalman_input_delay'):
-        make_estimator(dataclasses.replace(config, kalman_input_delay=1e-5))
+        _build(
+            {'velocity_estimator': 'kalman', 'output_delay_periods': 1, 'kalman_input_delay': 1e-5}
+        )
     with pytest.raises(ParameterError, match='kalman_disturbance_order'):
         _build({'kalman_disturbance_order': 3})
     with pytest.raises(ParameterError, match='position_feedback'):
@@ -228,20 +220,6 @@ def _build(values: dict):
     from ywagon_common.parameters import build_config
 
     return build_config(ServoConfig, values)
-
-
-def test_time_varying_filter_stays_at_the_steady_state_without_current_changes():
-    """gain_uncertainty > 0: the Riccati step from the steady state is its fixed point
-    while the current holds, and a current change opens the disturbance gain."""
-    obs = observer(gain_uncertainty=0.3)
-    steady = obs.gain
-    obs.reset(0.1)
-    for _ in range(5):
-        obs.advance(0.1, 0.0)
-    np.testing.assert_allclose(obs.gain, steady, rtol=1e-9)
-    for current in (0.0, 5.0, 10.0, 10.0):
-        obs.advance(0.1, current)
-    assert abs(obs.gain[2]) > abs(steady[2])
 
 
 # ------------------------------------------------------------------ the standstill family
@@ -318,5 +296,10 @@ def test_standstill_settings_are_checked_at_declaration():
         _build(
             {'standstill_poles_hz': [-10.0, -20.0, -15.0], 'standstill_kalman_force_noise': 0.5}
         )
-    with pytest.raises(ParameterError, match='standstill_delay'):
-        _build({'standstill_delay': -1.0})
+    with pytest.raises(ParameterError, match='standstill_kalman_measurement_noise'):
+        _build(
+            {
+                'standstill_poles_hz': [-10.0, -20.0, -15.0],
+                'standstill_kalman_measurement_noise': 1e-7,
+            }
+        )

@@ -101,24 +101,34 @@ def test_the_change_keeps_the_integral_current():
 
 
 def test_holds_the_force_across_the_walk_without_a_bump():
-    """The current's largest change per period at the family's changes is no larger
-    than in the hold around them, and the wagon stays within a count or two."""
-    _, cycles, gains = _hold_then_move(SCHEDULED)
+    """Through the walk the servo holds the force: the current's mean is the force's and
+    the wagon stays within two counts of where it stands."""
+    _, cycles, _ = _hold_then_move(SCHEDULED)
     current = np.array([c.current_command for c in cycles[:900]])
     position = np.array([c.measured_position for c in cycles[:900]])
     assert np.mean(current[500:900]) == pytest.approx(-FORCE / SCHEDULED.force_constant, rel=0.02)
     assert np.max(np.abs(position[200:900] - 0.1)) <= 1.0e-6 + 1e-12
 
 
-def test_without_the_option_nothing_changes():
-    a, b = (
-        ServoController(KALMAN),
-        ServoController(
-            dataclasses.replace(KALMAN, standstill_delay=0.5, standstill_blend_time=0.2)
-        ),
+def test_a_family_from_the_moving_set_to_itself_changes_nothing():
+    """Standstill settings equal to the moving ones: the walk happens (the servo stands in
+    position), but every set is the same to rounding (the geometric means of equal values
+    differ from them in the last bits), so the currents are those without the option."""
+    same = dataclasses.replace(
+        KALMAN,
+        standstill_poles_hz=KALMAN.controller_poles_hz,
+        standstill_kalman_force_noise=KALMAN.kalman_force_noise,
+        standstill_delay=0.02,
+        standstill_blend_time=0.03,
     )
-    plants = [DoubleIntegrator(KALMAN, position=0.1) for _ in range(2)]
-    first = run(a, plants[0], 400, force=FORCE)
-    second = run(b, plants[1], 400, force=FORCE)
-    assert [c.current_command for c in first] == [c.current_command for c in second]
-    assert a._gain_table is None and 'standstill_gains' not in a.describe()
+    plain, walked = ServoController(KALMAN), ServoController(same)
+    first = run(plain, DoubleIntegrator(KALMAN, position=0.1), 400, force=FORCE)
+    second = run(walked, DoubleIntegrator(KALMAN, position=0.1), 400, force=FORCE)
+    assert walked.describe()['standstill_gains'] == walked.describe()['gains']
+    np.testing.assert_allclose(
+        [c.current_command for c in second],
+        [c.current_command for c in first],
+        rtol=1e-9,
+        atol=1e-12,
+    )
+    assert 'standstill_gains' not in plain.describe()

@@ -48,7 +48,7 @@ def test_a_current_saturated_longer_than_the_maximum_fails_with_its_duration():
     feed(runner, range(STEPS), saturated=range(30, 30 + 48))
     result = runner.result()
     assert result.errors == [
-        'the current stayed saturated for 20.2 ms (more than 20 ms): ' 'the rig cannot follow'
+        'the current stayed saturated for 20.2 ms (more than 20 ms): the rig cannot follow'
     ]
     assert result.longest_saturation == pytest.approx(48 * PERIOD)
 

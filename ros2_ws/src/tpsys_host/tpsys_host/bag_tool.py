@@ -98,7 +98,7 @@ def info_text(recording: Recording) -> str:
         rig = Path(meta.get('rig_file', '')).stem or '-'
         scenario = Path(meta.get('scenario_file', '')).stem or '-'
         lines.append(
-            f"run       clock {meta.get('clock_mode', '?')}, rig {rig}, " f'scenario {scenario}'
+            f"run       clock {meta.get('clock_mode', '?')}, rig {rig}, scenario {scenario}"
         )
     width = max((len(name) for name in recording.topics), default=5)
     type_width = max((len(t.msgtype) for t in recording.topics.values()), default=4)

@@ -344,9 +344,7 @@ class Recording:
     def messages(self, topic: str) -> Iterator[tuple[int, Any]]:
         """(log time in ns, deserialized message) of each message of a topic, in file order."""
         if topic not in self.topics:
-            raise BagError(
-                f'no topic {topic!r} in {self.directory}; it has ' f'{sorted(self.topics)}'
-            )
+            raise BagError(f'no topic {topic!r} in {self.directory}; it has {sorted(self.topics)}')
         msgtype = self.topics[topic].msgtype
         for log_time, data in self.raw(topic):
             yield log_time, self.store.deserialize_cdr(data, msgtype)

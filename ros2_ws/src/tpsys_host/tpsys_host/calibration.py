@@ -174,7 +174,7 @@ UNKNOWNS = (
         0.01,
         0.3,
         '1',
-        'damping of that mode: a bolted steel frame 0.01-0.05, joints that slip up ' 'to 0.3',
+        'damping of that mode: a bolted steel frame 0.01-0.05, joints that slip up to 0.3',
         log_scale=True,
     ),
     Unknown(

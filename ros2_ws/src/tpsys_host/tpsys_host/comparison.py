@@ -192,7 +192,7 @@ def orderings(
     """The thesis's qualitative findings, each with whether the emulator reproduces it."""
     found = [
         {
-            'name': 'air worse than ball on every step in overshoot and settling ' '(Table D.1)',
+            'name': 'air worse than ball on every step in overshoot and settling (Table D.1)',
             'holds': air_worse_than_ball(d1),
         }
     ]

@@ -284,7 +284,7 @@ def run_graph(
     summary = json.loads(results.read_text()) if results.exists() else {}
     if 'results' not in summary:
         raise RuntimeError(
-            f'{experiment.name} on {rig_name} failed:\n{completed.stdout}\n' f'{completed.stderr}'
+            f'{experiment.name} on {rig_name} failed:\n{completed.stdout}\n{completed.stderr}'
         )
     recording = Recording(bag)
     servo_table, truth_table = recording.records('servo'), recording.records('truth')

@@ -215,7 +215,7 @@ def _plots(
     axis.set(
         xlabel='speed [m/s]',
         ylabel='force [N]',
-        title='friction against speed ' '(cf. thesis Figs. 4.10, 4.13)',
+        title='friction against speed (cf. thesis Figs. 4.10, 4.13)',
     )
     axis.grid(True)
     axis.legend(fontsize=8)

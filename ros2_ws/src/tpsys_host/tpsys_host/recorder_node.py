@@ -157,7 +157,7 @@ class RecorderNode(Node):
             self.create_timer(DISCOVERY_PERIOD, self._discover, clock=steady)
         self.create_timer(POLL_PERIOD, self._write_queued, clock=steady)
         self.get_logger().info(
-            f'recording {len(self._config.topics)} topics into ' f'{self._config.output}'
+            f'recording {len(self._config.topics)} topics into {self._config.output}'
         )
 
     def _run_metadata(self) -> dict[str, str]:

@@ -136,7 +136,7 @@ class RecordedRun:
         meta = recording.run_metadata
         if 'rig' not in meta or 'scenario' not in meta:
             raise BagError(
-                f'{bag} holds no rig file and scenario: it was not recorded by ' 'the orchestrator'
+                f'{bag} holds no rig file and scenario: it was not recorded by the orchestrator'
             )
         if meta.get('clock_mode') != 'sim':
             raise BagError(

@@ -267,7 +267,7 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
         axis.plot(
             t,
             servo['estimated_velocity'][index],
-            label=f'{estimator} (thesis RMS position error ' f'{FIG_5_6_RMS[estimator]} um)',
+            label=f'{estimator} (thesis RMS position error {FIG_5_6_RMS[estimator]} um)',
         )
         if estimator == 'luenberger':
             axis.plot(t, outcome.truth['velocity'][index], 'k:', label='true velocity')
@@ -276,7 +276,7 @@ def _plots(outcomes: dict[str, ex.Outcome], directory: Path) -> list[str]:
         xlabel='time from the start of the move [s]',
         ylabel='velocity [m/s]',
         ylim=(0.28, 0.32),
-        title='ball rig, static friction set too high in the servo ' '(cf. Fig. 5.6)',
+        title='ball rig, static friction set too high in the servo (cf. Fig. 5.6)',
     )
     axis.grid(True)
     axis.legend(fontsize=8)
@@ -296,7 +296,7 @@ def _cells_md(
 ) -> list[str]:
     """A fitted table's cells, as built beside the thesis and the ideal rigs."""
     lines = [
-        f'| {keys[0]} | {keys[1]} | metric | thesis | as built | residual | in band ' '| ideal |',
+        f'| {keys[0]} | {keys[1]} | metric | thesis | as built | residual | in band | ideal |',
         '| --- | --- | --- | ---: | ---: | ---: | :---: | ---: |',
     ]
     ideal = {(c.key, c.metric): c for c in getattr(comparisons['ideal'], table)}
@@ -370,7 +370,7 @@ def markdown(
     lines += _cells_md(comparisons, 'd1', ('rig', 'move'), 1)
     lines += [
         '',
-        '## Tables 5.1-5.4: air rig, position error (um) at constant speed and at ' 'standstill',
+        '## Tables 5.1-5.4: air rig, position error (um) at constant speed and at standstill',
         '',
         f'Constant speed: from {ex.CRUISE_TRANSIENT} s after the constant-velocity part '
         f'starts; standstill: from {ex.STANDSTILL_SETTLE} s after the reference ends '
@@ -474,16 +474,14 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
                 built_outcomes = outcomes
     values = cal.values_of_overlays(rig_file(cal.AS_BUILT_RIGS['air']).parent)
     if values is None:
-        raise FileNotFoundError(
-            'the as-built overlays hold no fitted values ' '(run scripts/fit.sh)'
-        )
+        raise FileNotFoundError('the as-built overlays hold no fitted values (run scripts/fit.sh)')
     ablation_rows = ablation(values)
     robust = robustness(values, draws, seed)
     _progress('beyond the seed (issue 15), in-process')
     beyond_section = beyond.report_section()
     plots = _plots(built_outcomes, out_dir)
     mode = (
-        'through the ROS graph (sim clock; ideal rigs, ablation and robustness ' 'in-process)'
+        'through the ROS graph (sim clock; ideal rigs, ablation and robustness in-process)'
         if graph
         else 'in-process'
     )

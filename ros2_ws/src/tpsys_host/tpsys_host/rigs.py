@@ -227,6 +227,6 @@ def check_scenario_on_rig(scenario: Scenario, rig: Rig) -> None:
             checker.plan(request, profile, KinematicState(position), limits)
         except CommandRejected as rejected:
             raise ScenarioError(
-                f"scenario '{scenario.name}', move {index}: " f'{rejected.message}'
+                f"scenario '{scenario.name}', move {index}: {rejected.message}"
             ) from rejected
         position = target

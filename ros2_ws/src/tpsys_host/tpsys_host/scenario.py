@@ -232,9 +232,7 @@ def _parse_expect(entry: dict, where: str) -> tuple[tuple[str, float], ...]:
     """A move's expected bounds, validated."""
     expect = entry.get('expect', {})
     if not isinstance(expect, dict) or set(expect) - set(EXPECTATIONS):
-        raise ScenarioError(
-            f'{where}: expect must map some of {sorted(EXPECTATIONS)} to ' 'bounds'
-        )
+        raise ScenarioError(f'{where}: expect must map some of {sorted(EXPECTATIONS)} to bounds')
     bounds = tuple((key, _number(where, f'expect.{key}', value)) for key, value in expect.items())
     if any(bound < 0.0 for _, bound in bounds):
         raise ScenarioError(f'{where}: expected bounds must not be negative')
@@ -760,7 +758,7 @@ class ScenarioRunner:
         reference_end = progress.reference_end_step
         if last is None or reference_end is None:
             raise RuntimeError(
-                f'move {progress.planned.move_id} evaluated before its window ' 'is known'
+                f'move {progress.planned.move_id} evaluated before its window is known'
             )
         servo = self._servo.window(_WINDOW_SERVO_COLUMNS, first, last)
         if self._use_truth:

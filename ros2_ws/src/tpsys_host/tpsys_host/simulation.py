@@ -181,9 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     fault_line = servo_fault_line(run.result.servo_fault_step, run.period)
     if fault_line:
         print(fault_line)
-    print(
-        f'{run.steps} steps in {run.wall_time:.2f} s: ' f'{run.real_time_factor:.1f} x real time'
-    )
+    print(f'{run.steps} steps in {run.wall_time:.2f} s: {run.real_time_factor:.1f} x real time')
     for error in run.result.errors:
         print(f'error: {error}', file=sys.stderr)
     if args.results:

@@ -141,7 +141,7 @@ class CdrColumns:
         fields = list(msg_type.get_fields_and_field_types().items())
         if fields[0][1] not in _HEADER_TYPES or fields[1] != ('stamp', 'sequence<int64>'):
             raise TypeError(
-                f'{msg_type.__name__} does not start with a Header and an ' 'int64[] stamp'
+                f'{msg_type.__name__} does not start with a Header and an int64[] stamp'
             )
         self._codes = []
         for name, kind in fields[1:]:
@@ -150,7 +150,7 @@ class CdrColumns:
             )
             if element not in _SEQUENCE_CODES:
                 raise TypeError(
-                    f'{msg_type.__name__}.{name} ({kind}) is not a sequence of ' 'a primitive type'
+                    f'{msg_type.__name__}.{name} ({kind}) is not a sequence of a primitive type'
                 )
             typecode, dtype = _SEQUENCE_CODES[element]
             self._codes.append((typecode, np.dtype(dtype)))

@@ -94,7 +94,7 @@ class PlantConfig:
     )
     peak_current: float = parameter(
         25.0,
-        'amplifier current limit (motor peak current); also the current of a +-10 V ' 'reference',
+        'amplifier current limit (motor peak current); also the current of a +-10 V reference',
         unit='A',
         minimum=0.01,
         maximum=200.0,
@@ -491,7 +491,7 @@ class PlantConfig:
     )
     encoder_lever_arm: float = parameter(
         0.06,
-        'distance r_enc from the centre of mass to the read head (not given by the ' 'thesis)',
+        'distance r_enc from the centre of mass to the read head (not given by the thesis)',
         unit='m',
         minimum=0.0,
         maximum=2.0,
@@ -646,7 +646,7 @@ class PlantConfig:
             raise ParameterError(
                 'peak_current',
                 self.peak_current,
-                'must be at least ' f'continuous_current = {self.continuous_current}',
+                f'must be at least continuous_current = {self.continuous_current}',
             )
         knee_force = self.force_constant * self.continuous_current
         if self.peak_force < knee_force:
@@ -672,7 +672,7 @@ class PlantConfig:
             raise ParameterError(
                 'initial_position',
                 self.initial_position,
-                f'must lie between the end stops ({self.end_stop_min}, ' f'{self.end_stop_max})',
+                f'must lie between the end stops ({self.end_stop_min}, {self.end_stop_max})',
             )
         if self.payload_mass >= self.mass:
             raise ParameterError(
@@ -684,7 +684,7 @@ class PlantConfig:
             raise ParameterError(
                 'air_lift_pressure',
                 self.air_lift_pressure,
-                f'must not exceed air_supply_pressure = ' f'{self.air_supply_pressure}',
+                f'must not exceed air_supply_pressure = {self.air_supply_pressure}',
             )
 
 

@@ -259,7 +259,7 @@ class PlantNode(Node):
             if tripped:
                 plant.trip_reference_watchdog(False)
                 self.get_logger().warning(
-                    f'current references again at step {plant.step}: ' 'amplifier watchdog reset'
+                    f'current references again at step {plant.step}: amplifier watchdog reset'
                 )
             self._advance(reference)
 

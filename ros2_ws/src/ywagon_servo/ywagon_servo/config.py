@@ -88,7 +88,7 @@ class ServoConfig:
     )
     controller_poles_hz: tuple = parameter(
         (-70.0, -50.0, -40.0),
-        'continuous closed-loop poles p of the state feedback with integral action; ' 's = 2*pi*p',
+        'continuous closed-loop poles p of the state feedback with integral action; s = 2*pi*p',
         unit='Hz',
         minimum=-5000.0,
         maximum=-0.01,
@@ -124,8 +124,8 @@ class ServoConfig:
     )
     disturbance_compensation: bool = parameter(
         True,
-        'dual_observer: add the estimated disturbance force / Kf to the current '
-        '(thesis Fig. 5.5); off: the estimate only corrects the observer',
+        'dual_observer, kalman: add the estimated disturbance force / Kf to the current '
+        '(thesis Fig. 5.5); off: the estimate only corrects the estimator',
         read_only=False,
     )
     integral_observer_gains: tuple = parameter(
@@ -166,7 +166,7 @@ class ServoConfig:
     )
     kalman_measurement_noise: float = parameter(
         0.5e-6 / math.sqrt(12.0),
-        "kalman: RMS of the encoder's error (default: the 0.5 um " 'count over sqrt 12)',
+        "kalman: RMS of the encoder's error (default: the 0.5 um count over sqrt 12)",
         unit='m',
         minimum=1e-12,
         maximum=1e-3,
@@ -177,19 +177,6 @@ class ServoConfig:
         '(ramps followed without lag)',
         minimum=1,
         maximum=2,
-    )
-    kalman_predict: bool = parameter(
-        False,
-        'kalman: report the state carried on by the currents already sent to the '
-        'instant kalman_input_delay after the sample, when the current now computed acts',
-    )
-    kalman_gain_uncertainty: float = parameter(
-        0.0,
-        'kalman: relative uncertainty of the believed Kf / m; above 0 the filter is '
-        'time-varying, its disturbance allowed to change by this share of Kf times the '
-        "current's change per period (0: the steady-state filter)",
-        minimum=0.0,
-        maximum=10.0,
     )
     standstill_poles_hz: tuple = parameter(
         (),
@@ -501,7 +488,7 @@ class ServoConfig:
             raise ParameterError(
                 'cogging_harmonics',
                 list(self.cogging_harmonics),
-                'must be whole numbers (the table spans one electrical ' 'cycle)',
+                'must be whole numbers (the table spans one electrical cycle)',
             )
         if len(self.integral_observer_gains) == 1:
             raise ParameterError(
@@ -528,16 +515,24 @@ class ServoConfig:
                 'settings act with the standstill poles: set them too',
             )
         if any(standstill_noise) and self.velocity_estimator != 'kalman':
+            names = ('force', 'disturbance', 'measurement')
+            name, value = next(
+                (f'standstill_kalman_{n}_noise', v) for n, v in zip(names, standstill_noise) if v
+            )
+            raise ParameterError(name, value, "set only with velocity_estimator 'kalman'")
+        servo_delay = self.output_delay_periods * self.sample_period
+        if 0.0 < self.kalman_input_delay < servo_delay * (1.0 - 1e-12):
             raise ParameterError(
-                'standstill_kalman_force_noise',
-                list(standstill_noise),
-                "set only with velocity_estimator 'kalman'",
+                'kalman_input_delay',
+                self.kalman_input_delay,
+                f'must be 0 (the servo\'s belief) or at least output_delay_periods x '
+                f'sample_period = {servo_delay:g} s',
             )
         if self.velocity_window_min > self.velocity_window_max:
             raise ParameterError(
                 'velocity_window_max',
                 self.velocity_window_max,
-                'must be at least velocity_window_min = ' f'{self.velocity_window_min}',
+                f'must be at least velocity_window_min = {self.velocity_window_min}',
             )
 
 

@@ -109,7 +109,7 @@ def state_feedback_gains(
     """
     if len(poles_hz) != 3:
         raise ValueError(
-            'state feedback with integral action needs 3 poles, got ' f'{list(poles_hz)}'
+            f'state feedback with integral action needs 3 poles, got {list(poles_hz)}'
         )
     phi, gamma = augmented_model(period, force_constant / mass)
     return ackermann(phi, gamma, discrete_poles(poles_hz, period))

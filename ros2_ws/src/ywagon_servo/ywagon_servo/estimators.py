@@ -417,7 +417,7 @@ class WindowedVelocity(Estimator):
     ) -> None:
         if not 1 <= min_samples <= max_samples:
             raise ValueError(
-                f'need 1 <= min_samples <= max_samples, got {min_samples}, ' f'{max_samples}'
+                f'need 1 <= min_samples <= max_samples, got {min_samples}, {max_samples}'
             )
         self._h = period
         self._min, self._max = min_samples, max_samples
@@ -509,15 +509,15 @@ def make_estimator(config: ServoConfig) -> Estimator:
                 config.standstill_kalman_disturbance_noise or moving[1],
                 config.standstill_kalman_measurement_noise or moving[2],
             )
-        with naming_parameter('kalman_input_delay', delay):
+        # (the delay is checked at declaration; what fails here is the noise design)
+        noise = {'moving': list(moving), 'standstill': list(standstill or ())}
+        with naming_parameter('kalman_*_noise', noise):
             return KalmanObserver(
                 *design,
                 delay,
                 config.output_delay_periods,
                 *moving,
                 config.kalman_disturbance_order,
-                config.kalman_predict,
-                config.kalman_gain_uncertainty,
                 standstill,
                 BLEND_POINTS,
             )

@@ -22,10 +22,7 @@ gets d^ / Kf, so d^ takes up every force the model lacks: friction and cogging e
 the cable chain and a wrong force constant or mass (Kf u (1 - true/believed)).
 
 The estimate at step k is the filtered one, x^(k|k), which uses y(k) already (the
-thesis's predictive observers give x^(k|k-1)).  With ``predict`` it is carried on
-through the model by the inputs already sent, to the instant tau after the sample when
-the current computed now starts to act, which is the state the control law should act
-on (a Smith predictor built into the estimator).
+thesis's predictive observers give x^(k|k-1)).
 """
 
 from __future__ import annotations
@@ -125,14 +122,10 @@ class KalmanObserver(Estimator):
         RMS of the encoder's error (m): quantisation q / sqrt 12 with its jitter.
     disturbance_order
         1: d a random walk; 2: d' a random walk (ramps of d followed without lag).
-    predict
-        Report the state predicted to tau after the sample (see the module docstring).
-    gain_uncertainty
-        Relative uncertainty delta of the believed Kf / m.  0: the steady-state filter.
-        Above 0 the filter is time-varying: a force error delta Kf u changes by
-        delta Kf (u(k) - u(k-1)) per period, which is added to the variance of the
-        disturbance's increment in the period those currents drive, and the Riccati
-        recursion runs every period (quiet at standstill, fast while the current moves).
+    standstill_noise, blend_points
+        The standstill noise set (force, disturbance, measurement) and the size of the
+        family from the moving set to it (each noise value geometric), whose gains
+        schedule() picks; None: the moving set only.
     """
 
     def __init__(
@@ -146,8 +139,6 @@ class KalmanObserver(Estimator):
         disturbance_noise: float,
         measurement_noise: float,
         disturbance_order: int = 1,
-        predict: bool = False,
-        gain_uncertainty: float = 0.0,
         standstill_noise: tuple[float, float, float] | None = None,
         blend_points: int = 2,
     ) -> None:
@@ -165,7 +156,6 @@ class KalmanObserver(Estimator):
         self._order = disturbance_order
         self._delay = (whole, fraction)
         self._received = received_delay_periods
-        self._predict = predict
         self._noise = (force_noise, disturbance_noise, measurement_noise)
         b = force_constant / mass
         # period k: u(k-whole-1) for its first `fraction` s, u(k-whole) for the rest
@@ -185,8 +175,8 @@ class KalmanObserver(Estimator):
                 h * h / 2.0,
                 h,
             ]
-        #: (Q, r, P, K) of the moving noise set and, if given, of the family from it to
-        #: the standstill set (blend_points of them, each noise value geometric)
+        #: (P, K) of the moving noise set and, if given, of the family from it to the
+        #: standstill set (blend_points of them, each noise value geometric)
         self._sets = [self._design(*self._noise)]
         if standstill_noise is not None:
             for point in range(1, blend_points):
@@ -199,17 +189,8 @@ class KalmanObserver(Estimator):
                         )
                     )
                 )
-        self._q, self._r, self._covariance, self._steady_gain = self._sets[0]
-        self._gain = list(self._steady_gain)
+        self._covariance, self._gain = self._sets[0]
         self._set_index = 0
-        self._disturbance_path = (
-            self._increment_path
-            if disturbance_order == 1
-            else [-(h**3) / (6.0 * mass), -h * h / (2.0 * mass), h, 0.0]
-        )
-        self._gain_uncertainty = gain_uncertainty
-        #: the time-varying filter's a-priori covariance (starts at the steady state)
-        self._p = [list(row) for row in self._covariance]
         self._state = [0.0] * n  # x^(k|k-1)
         self._inputs = [0.0] * (whole + 2)  # u(k-received), u(k-received-1), ...
 
@@ -227,11 +208,12 @@ class KalmanObserver(Estimator):
 
     def _design(
         self, force_noise: float, disturbance_noise: float, measurement_noise: float
-    ) -> tuple[list[list[float]], float, list[list[float]], list[float]]:
-        """(Q, r, P, K_f) of one noise set: the process noise per period (force_noise N
-        RMS held over the period, the random walk's increment disturbance_noise per
-        period, entering over it), the a-priori covariance from the Riccati equation and
-        the filter gain.  Raises ValueError for an unstable filter."""
+    ) -> tuple[list[list[float]], list[float]]:
+        """(P, K_f) of one noise set: the a-priori covariance from the Riccati equation of
+        the process noise per period (force_noise N RMS held over the period, the random
+        walk's increment disturbance_noise per period, entering over it) and the
+        measurement noise, and the filter gain.  Raises ValueError for an unstable
+        filter."""
         if min(force_noise, disturbance_noise, measurement_noise) <= 0.0:
             raise ValueError('the noise RMS values must be positive')
         h, n = self._h, len(self._a)
@@ -251,7 +233,7 @@ class KalmanObserver(Estimator):
         radius = small_matrix.spectral_radius(_error_matrix(self._a, gain))
         if radius >= 1.0:
             raise ValueError(f'the Kalman filter is unstable (spectral radius {radius:.4f})')
-        return q, r, p, gain
+        return p, gain
 
     # ------------------------------------------------------------------ design values
     @property
@@ -282,7 +264,7 @@ class KalmanObserver(Estimator):
     @property
     def standstill_gain(self) -> tuple[float, ...] | None:
         """The steady-state gain of the standstill noise set (None without one)."""
-        return tuple(self._sets[-1][3]) if len(self._sets) > 1 else None
+        return tuple(self._sets[-1][1]) if len(self._sets) > 1 else None
 
     def schedule(self, blend: float) -> None:
         """Use the gain of the family's point nearest blend (0: the moving noise set, 1:
@@ -292,17 +274,13 @@ class KalmanObserver(Estimator):
         if index == self._set_index:
             return
         self._set_index = index
-        self._q, self._r, self._covariance, self._steady_gain = self._sets[index]
-        self._gain = list(self._steady_gain)
-        self._p = [list(row) for row in self._covariance]
+        self._covariance, self._gain = self._sets[index]
 
     # ------------------------------------------------------------------ the protocol
     def reset(self, position: float, velocity: float = 0.0) -> None:
         """Start from a known state (m, m/s), no disturbance, no current sent."""
         self._state = [position, velocity] + [0.0] * (len(self._a) - 2)
         self._inputs = [0.0] * len(self._inputs)
-        self._p = [list(row) for row in self._covariance]
-        self._gain = list(self._steady_gain)
 
     def _filtered(self, measured_position: float) -> list[float]:
         innovation = measured_position - self._state[0]
@@ -318,65 +296,13 @@ class KalmanObserver(Estimator):
         return out
 
     def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
-        """x^(k|k) (or its prediction to tau after the sample) and d^ (N)."""
+        """x^(k|k) and d^ (N)."""
         state = self._filtered(measured_position)
-        if self._predict:
-            state = self._predicted(state)
         return state[0], state[1], state[2]
-
-    def _predicted(self, state: list[float]) -> list[float]:
-        """The filtered state carried to tau after the sample by the currents already
-        sent (the one computed now does not act before then)."""
-        whole, fraction = self._delay
-        for step in range(whole):
-            # period k+step: u(k+step-whole) after the first `fraction` s, before it one older
-            state = self._carry(state, self._sent(whole - step), self._sent(whole - step + 1))
-        if fraction > 0.0:
-            a = self._transition(fraction)
-            carried = [sum(a_ij * s for a_ij, s in zip(row, state)) for row in a]
-            b = self._kf / self._mass
-            u_last = self._sent(1)  # u(k-1) drives the first `fraction` s of period k+whole
-            carried[0] += b * fraction * fraction / 2.0 * u_last
-            carried[1] += b * fraction * u_last
-            state = carried
-        return state
-
-    def _sent(self, back: int) -> float:
-        """u(k - back) as known at step k before advance(); a current the servo has not
-        passed yet (it passes u(k-1) only at step k's advance) is taken as the latest
-        one known."""
-        index = back - 1 - self._received
-        return self._inputs[max(0, index)]
 
     def advance(self, measured_position: float, model_current: float) -> None:
         """Correct with y(k), then predict step k+1 with the currents that drive period k."""
-        u_new, u_old = self._take(model_current)
-        self._state = self._carry(self._filtered(measured_position), u_new, u_old)
-        if self._gain_uncertainty > 0.0:
-            self._update_covariance(self._gain_uncertainty * self._kf * (u_new - u_old))
-
-    def _update_covariance(self, force_change: float) -> None:
-        """One Riccati step: P = (I - K C) P-, P-(k+1) = A P A^T + Q(k), the gain of k+1;
-        Q(k) has force_change (N) more on the disturbance's increment."""
-        p, gain, a = self._p, self._gain, self._a
-        n = len(p)
-        top = p[0]
-        posterior = [[p[i][j] - gain[i] * top[j] for j in range(n)] for i in range(n)]
-        ap = [
-            [sum(a[i][m] * posterior[m][j] for m in range(n)) for j in range(n)] for i in range(n)
-        ]
-        path, extra = self._disturbance_path, force_change * force_change
-        q = self._q
-        p = [
-            [
-                sum(ap[i][m] * a[j][m] for m in range(n)) + q[i][j] + extra * path[i] * path[j]
-                for j in range(n)
-            ]
-            for i in range(n)
-        ]
-        self._p = p
-        variance = p[0][0] + self._r
-        self._gain = [p[i][0] / variance for i in range(n)]
+        self._state = self._carry(self._filtered(measured_position), *self._take(model_current))
 
     def _take(self, model_current: float) -> tuple[float, float]:
         """Enter the current the servo passes (u(k - received)); return the two that
@@ -407,8 +333,6 @@ class KalmanObserver(Estimator):
             'kalman_disturbance_noise': disturbance_noise,
             'kalman_measurement_noise': measurement_noise,
             'kalman_disturbance_order': self._order,
-            'kalman_predict': self._predict,
-            'kalman_gain_uncertainty': self._gain_uncertainty,
-            'kalman_gain': list(self._sets[0][3]),
-            **({'kalman_standstill_gain': list(self._sets[-1][3])} if len(self._sets) > 1 else {}),
+            'kalman_gain': list(self._sets[0][1]),
+            **({'kalman_standstill_gain': list(self._sets[-1][1])} if len(self._sets) > 1 else {}),
         }

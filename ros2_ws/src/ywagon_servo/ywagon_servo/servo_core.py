@@ -33,8 +33,8 @@ period, and keeps holding it; a following error during that stop switches the ou
 
 What the servo watches, and when it latches (latencies in sample periods):
 
-* FOLLOWING_ERROR: |reference - position| above following_error_limit, at that step
-  (the position the feedback acts on: measured, or estimated with position_feedback);
+* FOLLOWING_ERROR: |reference - measured| above following_error_limit, at that step
+  (the encoder's position, also when the feedback acts on the estimate);
 * ENCODER: the sample's status says the signal is lost (at that step); the counter
   frozen -- the reference has moved encoder_frozen_distance since the count last
   changed (one period at speed), or the count has not changed for encoder_frozen_time
@@ -301,7 +301,7 @@ class MoveChecker:
         ):
             raise CommandRejected(
                 Reason.INVALID_LIMIT,
-                'velocity, acceleration and jerk ' 'limits must be positive (0: rig maximum)',
+                'velocity, acceleration and jerk limits must be positive (0: rig maximum)',
             )
         return profile
 
@@ -343,7 +343,7 @@ class MoveChecker:
             if not all(low_travel <= x <= high_travel for x in window):
                 raise CommandRejected(
                     Reason.OUT_OF_TRAVEL,
-                    f'window [{min(window):.6f}, ' f'{max(window):.6f}] m outside travel {travel}',
+                    f'window [{min(window):.6f}, {max(window):.6f}] m outside travel {travel}',
                 )
             if (window[1] - window[0]) * (target - start.position) <= 0.0:
                 raise CommandRejected(
@@ -637,7 +637,7 @@ class ServoController:
             if self._fault is not Fault.NONE and profile is not Profile.STOP:
                 raise CommandRejected(
                     Reason.FAULT_ACTIVE,
-                    f'servo in fault ' f'({self._fault.name}); send STOP to clear it',
+                    f'servo in fault ({self._fault.name}); send STOP to clear it',
                 )
             now = self._last_step if current_step is None else current_step
             start_step = max(request.start_step, self._last_step + 1)
@@ -647,7 +647,7 @@ class ServoController:
                 messages.append('capped at the rig maximum: ' + ', '.join(capped))
             if 0 < request.start_step <= now:
                 messages.append(
-                    f'start step {request.start_step} already passed ' f'(now {now}); starts late'
+                    f'start step {request.start_step} already passed (now {now}); starts late'
                 )
             if profile is Profile.STOP:
                 return self._submit_stop(request, start_step, limits, messages)
@@ -671,7 +671,7 @@ class ServoController:
             messages.append(f'supersedes queued moves {superseded}')
         if start.velocity != 0.0 or start.acceleration != 0.0:
             messages.append(
-                f'replanned from {start.velocity:.6g} m/s, ' f'{start.acceleration:.6g} m/s^2'
+                f'replanned from {start.velocity:.6g} m/s, {start.acceleration:.6g} m/s^2'
             )
         self._queue = kept + [_PlannedMove(request, plan, start_step)]
         return self._accepted(request, capped, messages)
@@ -684,7 +684,7 @@ class ServoController:
         if self._fault is not Fault.NONE:
             self._fault_clear_requested = True
             messages.append(
-                'the fault clears at the next period (and latches again if ' 'its cause persists)'
+                'the fault clears at the next period (and latches again if its cause persists)'
             )
         else:
             start = self._reference_at(start_step, [])
@@ -755,13 +755,15 @@ class ServoController:
         i_acc, i_fric, i_cog = self._feedforward(p_ref, v_ref, a_ref, j_ref)
         i_ff = i_acc + i_fric + i_cog
         # Supervision first, so that the period that detects a fault outputs nothing.  The
-        # output stays on without a fault and during an air-pressure fault's stop.
+        # output stays on without a fault and during an air-pressure fault's stop.  The
+        # following error is the encoder's, whatever position the feedback acts on.
+        following_error = measured - p_ref
         if driving and (
-            abs(e_p) > self._following_error_limit
+            abs(following_error) > self._following_error_limit
             or self._reference_travel > self._frozen_distance
             or self._pushing_steps >= self._frozen_steps
         ):
-            self._supervision_fault(step, e_p)
+            self._supervision_fault(step, following_error)
             driving = False
         if driving:
             i_fb, i_comp, command, saturated = self._feedback(e_p, e_v, i_ff, disturbance)
@@ -892,7 +894,9 @@ class ServoController:
     def _schedule(self, driving: bool) -> None:
         """standstill_poles_hz: once the servo has stood in position for
         standstill_delay, walk through the family to the standstill set over
-        standstill_blend_time; a move (or a fault) goes back to the moving set at once.
+        standstill_blend_time (whole periods per set, at least one: the walk takes up to
+        BLEND_POINTS - 1 periods less); a move (or a fault) goes back to the moving set
+        at once.
         The integral state is rescaled at each change so that its current is unchanged
         (bumpless); the estimator takes the same point of its own family."""
         if self._state is _STANDSTILL:
@@ -905,8 +909,9 @@ class ServoController:
             )
         else:
             self._standstill_steps = index = 0
-        if index == self._schedule_index or self._gain_table is None:
+        if index == self._schedule_index:
             return
+        assert self._gain_table is not None  # (update calls this only with one)
         new = self._gain_table[index]
         if driving:
             self._integral *= self._gains[2] / new[2]
@@ -1030,7 +1035,7 @@ class ServoController:
         self._enter_fault(
             Fault.AMPLIFIER,
             step,
-            f'{cause} for {self._amplifier_off_samples} ' 'periods: output off',
+            f'{cause} for {self._amplifier_off_samples} periods: output off',
         )
 
     def _supervision_fault(self, step: int, e_p: float) -> None:
