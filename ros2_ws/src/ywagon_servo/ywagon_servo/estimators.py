@@ -503,12 +503,14 @@ def make_estimator(config: ServoConfig) -> Estimator:
             config.kalman_measurement_noise,
         )
         standstill = None
-        if config.standstill_poles_hz:
-            standstill = (
-                config.standstill_kalman_force_noise or moving[0],
-                config.standstill_kalman_disturbance_noise or moving[1],
-                config.standstill_kalman_measurement_noise or moving[2],
-            )
+        still = (
+            config.standstill_kalman_force_noise,
+            config.standstill_kalman_disturbance_noise,
+            config.standstill_kalman_measurement_noise,
+        )
+        if config.standstill_poles_hz and any(still):  # (else the poles walk alone)
+            force, disturbance, measurement = (v or m for v, m in zip(still, moving))
+            standstill = (force, disturbance, measurement)
         # (the delay is checked at declaration; what fails here is the noise design)
         noise = {'moving': list(moving), 'standstill': list(standstill or ())}
         with naming_parameter('kalman_*_noise', noise):
