@@ -36,6 +36,17 @@ def test_solve_rejects_a_singular_matrix():
         small_matrix.solve([[1.0, 2.0], [2.0, 4.0]], [1.0, 1.0])
 
 
+def test_inverse_against_numpy():
+    """inverse() times the matrix is the identity, and it is numpy's inverse to rounding."""
+    a = [[4.0, -1.0, 0.5], [2.0, 3.0, -2.0], [0.1, 0.2, 5.0]]
+    np.testing.assert_allclose(small_matrix.inverse(a), np.linalg.inv(a), rtol=1e-13)
+    np.testing.assert_allclose(
+        small_matrix.matmul(small_matrix.inverse(a), a), np.eye(3), atol=1e-15
+    )
+    with pytest.raises(ValueError, match='singular'):
+        small_matrix.inverse([[1.0, 2.0], [2.0, 4.0]])
+
+
 def test_rank_counts_independent_columns():
     """Full, deficient and zero matrices."""
     assert small_matrix.rank([[1.0, 0.0], [0.0, 1.0]], 1e-9) == 2

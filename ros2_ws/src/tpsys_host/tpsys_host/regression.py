@@ -39,7 +39,7 @@ import yaml
 
 from tpsys_host.bags import BagError, Recording, RecordTable
 from tpsys_host.rigs import Rig, rig_for_scenario, rig_from_document
-from tpsys_host.scenario import Scenario, parse_scenario
+from tpsys_host.scenario import SERVO_FLOAT_FIELDS, Scenario, parse_scenario
 from tpsys_host.simulation import SimulationRun, simulate
 from ywagon_common.timebase import TimeBase, seconds_to_ns, time_to_ns
 from ywagon_plant.period_schedule import ReferenceLine
@@ -54,29 +54,7 @@ SIGNAL_TOLERANCE = 1e-9
 _FLOOR = 1e-12
 
 #: Servo record fields the replay compares (the control step's every output).
-SERVO_FIELDS = (
-    'move_id',
-    'state',
-    'reference_position',
-    'reference_velocity',
-    'reference_acceleration',
-    'reference_jerk',
-    'measured_position',
-    'estimated_position',
-    'estimated_velocity',
-    'estimated_disturbance',
-    'position_error',
-    'velocity_error',
-    'integral_error',
-    'current_feedforward_acceleration',
-    'current_feedforward_friction',
-    'current_feedforward_cogging',
-    'current_disturbance_compensation',
-    'current_feedback',
-    'current_command',
-    'saturated',
-    'amplifier_enable',
-)
+SERVO_FIELDS = ('move_id', 'state', *SERVO_FLOAT_FIELDS, 'saturated', 'amplifier_enable')
 #: Plant truth fields the replay compares.
 TRUTH_FIELDS = (
     'position',

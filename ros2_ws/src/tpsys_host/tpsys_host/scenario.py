@@ -350,7 +350,8 @@ def _layout(
     return function, np.dtype([(attribute, '<' + code) for attribute, code in fields])
 
 
-_SERVO_FIELDS = (
+#: The float fields of ywagon_msgs/ServoState the runner packs, in message order.
+SERVO_FLOAT_FIELDS = (
     'reference_position',
     'reference_velocity',
     'reference_acceleration',
@@ -376,7 +377,7 @@ servo_record_bytes, _SERVO_ROW = _layout(
         ('step', 'q'),
         ('move_id', 'I'),
         ('state', 'B'),
-        *((name, 'd') for name in _SERVO_FIELDS),
+        *((name, 'd') for name in SERVO_FLOAT_FIELDS),
         ('saturated', '?'),
         ('amplifier_enable', '?'),
         ('encoder_ticks', 'q'),

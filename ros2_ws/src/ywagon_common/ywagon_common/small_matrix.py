@@ -99,6 +99,12 @@ def solve(a: Sequence[Sequence[float]], b: Sequence[float]) -> Vector:
     return x
 
 
+def inverse(a: Sequence[Sequence[float]]) -> Matrix:
+    """a^-1, a column at a time by solve(); raises ValueError if a is singular."""
+    columns = [solve(a, unit) for unit in identity(len(a))]
+    return transpose(columns)
+
+
 def rank(a: Sequence[Sequence[float]], tolerance: float) -> int:
     """Numerical rank: pivots of Gaussian elimination with full pivoting above tolerance
     (meaningful when the columns are scaled to comparable norms)."""

@@ -34,13 +34,6 @@ from ywagon_common import small_matrix
 from ywagon_servo.estimators import Estimator
 
 
-def _inverse(a: Sequence[Sequence[float]]) -> list[list[float]]:
-    """a^-1 by Gaussian elimination, one column at a time."""
-    n = len(a)
-    columns = [small_matrix.solve(a, [1.0 if i == j else 0.0 for i in range(n)]) for j in range(n)]
-    return small_matrix.transpose(columns)
-
-
 def solve_dare_filter(
     a: Sequence[Sequence[float]],
     c: Sequence[float],
@@ -63,7 +56,7 @@ def solve_dare_filter(
     hk = small_matrix.as_matrix(q)
     eye = small_matrix.identity(n)
     for _ in range(max_iterations):
-        w = _inverse(small_matrix.add(eye, small_matrix.matmul(gk, hk)))
+        w = small_matrix.inverse(small_matrix.add(eye, small_matrix.matmul(gk, hk)))
         aw = small_matrix.matmul(ak, w)
         a_next = small_matrix.matmul(aw, ak)
         g_next = small_matrix.add(
