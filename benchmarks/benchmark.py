@@ -20,13 +20,19 @@
     (scripts/run.sh --clock wall): how many pass, the largest ratio of a move's metrics to
     the sim-clock run's (undershoot, overshoot, settling, RMS position error; each at
     least one count or one period in the denominator), and the fraction of periods run
-    on a held reference (late) or missed by the servo.
+    on a held reference (late) or missed by the servo;
+(g) the host's own stalls, measured before the graph runs: a busy loop pinned to each CPU
+    (both at once, nothing else of ours running) counts the gaps in its own progress
+    longer than 0.5 and 2 ms -- the time the CPU was taken from a runnable process (by
+    the hypervisor or the kernel).  A gap longer than two periods on the servo's CPU
+    makes periods late whatever the loop does; the wall-clock figures depend on it.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -69,6 +75,47 @@ def machine() -> dict:
         'kernel': platform.release(),
         'date': time.strftime('%Y-%m-%d %H:%M:%S'),
     }
+
+
+#: The busy loop of (g): gaps in its own progress, per CPU (argv: cpu, seconds).
+_STALL_PROBE = """
+import json, os, sys, time
+os.sched_setaffinity(0, {int(sys.argv[1])})
+clock, gaps = time.perf_counter, []
+last = clock()
+end = last + float(sys.argv[2])
+while last < end:
+    now = clock()
+    if now - last > 1e-4:
+        gaps.append(now - last)
+    last = now
+print(json.dumps(gaps))
+"""
+
+
+def host_stalls(seconds: float = 10.0) -> dict:
+    """(g): per CPU, the gaps (> 0.5 ms, > 2 ms, per second), the longest (ms) and the
+    share of the time lost in gaps over 0.1 ms, from a busy loop pinned to each CPU."""
+    cpus = sorted(os.sched_getaffinity(0))
+    probes = [
+        subprocess.Popen(
+            [sys.executable, '-c', _STALL_PROBE, str(cpu), str(seconds)],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for cpu in cpus
+    ]
+    found = {}
+    for cpu, probe in zip(cpus, probes):
+        output, _ = probe.communicate(timeout=seconds + 60)
+        gaps = json.loads(output)
+        found[f'cpu{cpu}'] = {
+            'gaps_over_0.5ms_per_s': round(sum(g > 5e-4 for g in gaps) / seconds, 2),
+            'gaps_over_2ms_per_s': round(sum(g > 2e-3 for g in gaps) / seconds, 2),
+            'longest_ms': round(max(gaps, default=0.0) * 1e3, 2),
+            'lost_percent': round(100.0 * sum(gaps) / seconds, 2),
+        }
+    return {'seconds': seconds, **found}
 
 
 def orchestrate(
@@ -230,8 +277,8 @@ def wall_runs(runs: int, workdir: Path) -> dict:
 
     Each move's metrics against the sim-clock run's, as a ratio with a floor of one
     encoder count (undershoot, overshoot, RMS error) or one period (settling time) under
-    the sim value; per metric the largest ratio, the run and move it came from, and the
-    share of the runs' moves within 2x.
+    the sim value (a move that never settled: an infinite ratio); per metric the largest
+    ratio, the run and move it came from, and the share of the runs' moves within 2x.
     """
     rig = load_rig(rig_file(RIG))
     count, period = rig.plant.encoder_resolution, rig.servo.sample_period
@@ -260,6 +307,8 @@ def wall_runs(runs: int, workdir: Path) -> dict:
                 def value(metrics: dict, name: str = key) -> float:
                     if name == 'position_error_rms':
                         return metrics['position_error']['rms'] or 0.0
+                    if name == 'settling_time' and not metrics['settled']:
+                        return math.inf  # never back in the window for good: no ratio holds
                     return metrics[name] or 0.0
 
                 ratios[key].append(
@@ -276,10 +325,12 @@ def wall_runs(runs: int, workdir: Path) -> dict:
         if found:
             worst = max(found)
             metrics[key] = {
-                'largest_ratio': round(worst[0], 2),
+                'largest_ratio': round(worst[0], 2)
+                if math.isfinite(worst[0])
+                else 'never settled',
                 'run': worst[1],
                 'move': worst[2],
-                'wall': worst[3],
+                'wall': worst[3] if math.isfinite(worst[3]) else None,
                 'sim': worst[4],
                 'within_2x_percent': round(
                     100.0 * sum(r[0] <= 2.0 for r in found) / len(found), 1
@@ -326,7 +377,7 @@ def main(argv: list[str] | None = None) -> int:
         '--output', type=Path, default=ROOT / 'benchmarks' / 'results' / 'latest.json'
     )
     args = parser.parse_args(argv)
-    report = {'machine': machine()}
+    report = {'machine': machine(), 'g_host_stalls': host_stalls()}
     with tempfile.TemporaryDirectory(prefix='ywagon-bench-') as work:
         workdir = Path(work)
         report['b_in_process'] = in_process(args.in_process_runs)
