@@ -68,6 +68,26 @@ def test_decode_reads_what_rclpy_serializes(msg_type, data):
     assert layout.decode(raw) == (stamp, *values)
 
 
+@pytest.mark.parametrize('msg_type', STAMPED, ids=lambda t: t.__name__)
+def test_payload_padded_to_four_bytes_takes_the_fixed_layout(msg_type, monkeypatch):
+    """What another process's message arrives as -- the payload padded to a multiple of
+    4 bytes (CurrentReference: 37 -> 40) -- is read by the fixed layout, not by rclpy."""
+    layout = CdrLayout(msg_type)
+    values = tuple(
+        1 if kind != 'boolean' else True
+        for kind in list(msg_type.get_fields_and_field_types().values())[1:]
+    )
+    raw = layout.encode(5_000_000_123, *values)
+    padded = raw + bytes(-len(raw) % 4)
+
+    def refuse(_raw):
+        raise AssertionError('decoded by rclpy, not by the fixed layout')
+
+    monkeypatch.setattr(layout, '_decode_general', refuse)
+    assert layout.decode(padded) == (5_000_000_123, *values)
+    assert deserialize_message(padded, msg_type) == as_message(msg_type, 5_000_000_123, values)
+
+
 def test_non_empty_frame_id_falls_back_to_rclpy():
     """A message with a frame_id (another publisher's) still decodes correctly."""
     message = EncoderSample(step=7, ticks=-3, status=1)

@@ -6,8 +6,10 @@ period.  The per-cycle messages are a std_msgs/Header (or a builtin_interfaces/T
 followed by fixed-size fields, so their serialized form (XCDR1, little endian, what
 rmw_fastrtps exchanges) is a fixed layout when frame_id is empty -- which it is for
 everything the ywagon nodes publish.  CdrLayout packs and unpacks that layout with one
-struct call.  A message with a non-empty frame_id (from some other publisher) is decoded
-by rclpy instead, so any valid message is understood.
+struct call.  Between processes Fast DDS delivers the payload padded to a multiple of
+4 bytes (CurrentReference: 37 bytes sent, 40 taken; measured), which the fixed layout
+reads as well.  A message with a non-empty frame_id (from some other publisher) is
+decoded by rclpy instead, so any valid message is understood.
 
 The layout is derived from the message class's own field list, and the tests compare
 it with rclpy's serialization.
@@ -80,6 +82,9 @@ class CdrLayout:
         self.field_names = tuple(name for name, _ in fields[1:])
         self._struct = struct.Struct('<I' + prefix + ''.join(codes))
         self._stamp_field = first_name
+        #: the lengths of a message with an empty frame_id: as encoded, and as taken
+        #: from another process (padded to a multiple of 4 bytes)
+        self._fixed_sizes = {self._struct.size, self._struct.size + -self._struct.size % 4}
 
     @property
     def size(self) -> int:
@@ -95,8 +100,8 @@ class CdrLayout:
 
     def decode(self, raw: bytes) -> tuple:
         """(stamp_ns, field values...) of a serialized message of this type."""
-        if len(raw) == self._struct.size and (not self._header or raw[12] == 1):
-            unpacked = self._struct.unpack(raw)
+        if len(raw) in self._fixed_sizes and (not self._header or raw[12] == 1):
+            unpacked = self._struct.unpack_from(raw)
             start = 5 if self._header else 3
             return (unpacked[1] * NANOSECONDS_PER_SECOND + unpacked[2], *unpacked[start:])
         return self._decode_general(raw)
