@@ -111,8 +111,10 @@ def test_wall_clock_run_completes(tmp_path):
     code, summary, output = orchestrate(tmp_path, 'wall', '--scenario', 'smoke', '--clock', 'wall')
     assert code == 0, output
     plant_cpu = loop_cpus()['plant']
-    if plant_cpu is not None:  # pinned by default
-        assert f'on CPUs [{plant_cpu}]' in (tmp_path / 'wall' / 'plant.err').read_text()
+    if plant_cpu is not None:  # pinned by default; the host shares the plant's CPU
+        for node in ('plant', 'host'):
+            ready = (tmp_path / 'wall' / f'{node}.err').read_text()
+            assert f'on CPUs [{plant_cpu}]' in ready, node
     (move,) = summary['results']['moves']
     # Real time on a shared 2-core machine: late and missed cycles degrade the loop, so
     # only check that the move is executed and the wagon comes to rest near the target.

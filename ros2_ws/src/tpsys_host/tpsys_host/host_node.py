@@ -52,7 +52,13 @@ from ywagon_common.ros_io import (
     PolledSubscription,
     time_from_ns,
 )
-from ywagon_common.ros_runtime import EXIT_FAILURE, EXIT_OK, declare_config, run_node
+from ywagon_common.ros_runtime import (
+    EXIT_FAILURE,
+    EXIT_OK,
+    declare_config,
+    run_node,
+    scheduling,
+)
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND, seconds_to_ns
 from tpsys_host.metrics import format_table
 from tpsys_host.rigs import DEFAULT_SCENARIO, scenario_file
@@ -153,7 +159,7 @@ class HostNode(Node):
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
         self.get_logger().info(
             f"host ready: scenario '{scenario.name}' with "
-            f'{len(scenario.moves)} moves, waiting for the servo'
+            f'{len(scenario.moves)} moves, waiting for the servo, scheduling {scheduling()}'
         )
 
     def _take_records(self) -> None:

@@ -74,14 +74,32 @@ def loop_cpus() -> dict[str, int | None]:
     """CPU of the plant and of the servo (None: one CPU only, no pinning).
 
     Unless --no-pin each of the two loop nodes runs on a CPU of its own, the first two the
-    orchestrator may use; the host and the recorder go where the OS puts them.  Sharing
-    or migrating between the two cores cost the sim-clock lockstep 15 % of its speed and
-    tripled the wall clock's period jitter and late references.
+    orchestrator may use.  Sharing or migrating between the two cores cost the sim-clock
+    lockstep 15 % of its speed and tripled the wall clock's period jitter and late
+    references.
     """
     cpus = sorted(os.sched_getaffinity(0))
     if len(cpus) < 2:
         return {'plant': None, 'servo': None}
     return {'plant': cpus[0], 'servo': cpus[1]}
+
+
+def background_options(args: argparse.Namespace) -> dict:
+    """Graph.start's keyword arguments for the host and the recorder: a low priority and,
+    unless --no-pin, the plant's CPU, which leaves the servo's CPU to the servo alone.
+
+    On a kernel without preemption of system calls (PREEMPT_NONE, as on this machine
+    kind) a background process inside one -- the recorder writing its file, the host
+    taking a batch -- holds its CPU until it returns, whatever the servo's priority; the
+    servo's answer is then late and the plant runs the period on the held reference.  A
+    delayed plant tick instead delays the rig with it.  Measured with the default
+    scenario on the wall clock, 8 interleaved pairs: late periods median 18 against 62
+    with the two left to the OS (2026-12-22, docs/performance.md).
+    """
+    options: dict = {'niceness': BACKGROUND_NICENESS}
+    if not args.no_pin:
+        options['cpu'] = loop_cpus()['plant']
+    return options
 
 
 class SchedulingRefused(RuntimeError):
@@ -480,7 +498,7 @@ def start_nodes(
             '-p',
             'linger:=true',
         ],
-        niceness=BACKGROUND_NICENESS,
+        **background_options(args),
     )
     if args.record:
         nodes['recorder'] = graph.start(
@@ -498,7 +516,7 @@ def start_nodes(
                 '-p',
                 f'scenario_file:={plan.scenario_path}',
             ],
-            niceness=BACKGROUND_NICENESS,
+            **background_options(args),
         )
     # In sim mode the host is part of the lockstep (see CommandHorizon).
     nodes['servo'] = graph.start(
@@ -733,7 +751,10 @@ def main(argv: list[str] | None = None) -> int:
         'for the wall clock; needs the permission to)',
     )
     parser.add_argument(
-        '--no-pin', action='store_true', help='do not pin the plant and the servo to a CPU each'
+        '--no-pin',
+        action='store_true',
+        help='do not pin the plant and the servo to a CPU each (nor host and recorder to '
+        "the plant's)",
     )
     parser.add_argument(
         '--multi-host',

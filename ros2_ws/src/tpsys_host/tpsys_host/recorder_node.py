@@ -34,7 +34,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ywagon_common.loop_config import CLOCK_MODES
 from ywagon_common.parameters import ParameterError, parameter, parameter_config
 from ywagon_common.ros_io import LOG_DEPTH, PolledSubscription
-from ywagon_common.ros_runtime import declare_config, run_node
+from ywagon_common.ros_runtime import declare_config, run_node, scheduling
 from ywagon_common.timebase import NANOSECONDS_PER_SECOND
 from tpsys_host.bags import DEFAULT_TOPICS, BagWriter, ywagon_typestore
 
@@ -157,7 +157,8 @@ class RecorderNode(Node):
             self.create_timer(DISCOVERY_PERIOD, self._discover, clock=steady)
         self.create_timer(POLL_PERIOD, self._write_queued, clock=steady)
         self.get_logger().info(
-            f'recording {len(self._config.topics)} topics into {self._config.output}'
+            f'recording {len(self._config.topics)} topics into {self._config.output}, '
+            f'scheduling {scheduling()}'
         )
 
     def _run_metadata(self) -> dict[str, str]:
