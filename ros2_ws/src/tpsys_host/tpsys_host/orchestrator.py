@@ -93,8 +93,9 @@ def background_options(args: argparse.Namespace) -> dict:
     taking a batch -- holds its CPU until it returns, whatever the servo's priority; the
     servo's answer is then late and the plant runs the period on the held reference.  A
     delayed plant tick instead delays the rig with it.  Measured with the default
-    scenario on the wall clock, 8 interleaved pairs: late periods median 18 against 62
-    with the two left to the OS (2026-12-22, docs/performance.md).
+    scenario on the wall clock, interleaved pairs: late periods median 30 against 70
+    with the two left to the OS, 46 against 186 with a recording (2026-12-22,
+    docs/performance.md).
     """
     options: dict = {'niceness': BACKGROUND_NICENESS}
     if not args.no_pin:
