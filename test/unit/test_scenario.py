@@ -183,6 +183,36 @@ def test_runner_sequences_moves_and_evaluates_them():
     assert runner.on_servo_record(servo_record(1222)) == []
 
 
+@pytest.mark.parametrize('early', [0, 9])
+def test_a_move_the_servo_begins_early_ends_the_window_before_it(early):
+    """On the wall clock the servo begins a move at its start time, which falls `early`
+    steps before the planned step when the rig lost that many periods since the command
+    was planned: the window of the move before ends where the next one begins (it holds
+    none of its lag), and the next move's window starts there."""
+    runner = ScenarioRunner(two_move_scenario(), PERIOD, use_truth=False, wall_clock=True)
+    runner.on_servo_record(servo_record(0))
+    for step in range(1, 238):
+        runner.on_servo_record(servo_record(step))
+    begins = 338 + 714 - early  # planned at 1052 (reference end 338 + hold 714)
+    feed_move(runner, 238, 100, 1, 0.2, 0.21, begins - 1, after=[-2 * UM, 3 * UM])
+    # planned to end at 1051: closed only when on time, else when move 2 shows
+    assert len(runner.result().moves) == (1 if early == 0 else 0)
+    # move 2 begins: the wagon lags its reference by 4 um in the first cycles
+    for k in range(50):
+        reference = 0.21 - 0.01 * k / 50
+        runner.on_servo_record(servo_record(begins + k, 2, MOVING, reference, reference + 4 * UM))
+    for step in range(begins + 50, begins + 50 + 120):
+        runner.on_servo_record(servo_record(step, 2, SETTLING, 0.2))
+    result = runner.result()
+    assert runner.finished and result.ok
+    first, second = result.moves
+    assert first.undershoot == pytest.approx(2 * UM, abs=1e-15)  # not the next move's lag
+    assert first.overshoot == pytest.approx(3 * UM, abs=1e-15)
+    assert first.settled and first.settling_time == pytest.approx(2 * PERIOD)
+    assert second.reference_duration == pytest.approx(50 * PERIOD)
+    assert second.position_error.rms == pytest.approx(4 * UM, rel=1e-9)
+
+
 def test_runner_waits_for_truth_before_evaluating():
     """With use_truth the window is evaluated only when the truth has covered it."""
     scenario = parse_scenario({'start_time': 0.05, 'moves': [{'by': 0.01, 'hold': 0.05}]})

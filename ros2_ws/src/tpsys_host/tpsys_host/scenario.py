@@ -498,6 +498,10 @@ def servo_fault_line(servo_fault_step: int | None, period: float) -> str:
 class _MoveProgress:
     planned: PlannedCommand
     start_position: float
+    #: the step the servo's records show the move begun at: the planned step in sim
+    #: time; on the wall clock earlier by the periods the rig lost after the command was
+    #: planned (the command's start is a time, and a stalled rig's steps lag it)
+    start_step: int | None = None
     reference_end_step: int | None = None
     window_end_step: int | None = None
     metrics: MoveMetrics | None = None
@@ -669,7 +673,12 @@ class ScenarioRunner:
             return commands
         current = self._moves[-1]
         planned = current.planned
-        if current.reference_end_step is None and step >= planned.start_step and not observing:
+        if current.start_step is None and record.move_id == planned.move_id:
+            if record.state == _MOVING:
+                current.start_step = step
+                self._end_previous_window(step)
+        begun = current.start_step is not None or step >= planned.start_step
+        if current.reference_end_step is None and begun and not observing:
             if record.move_id == planned.move_id and record.state != _MOVING:
                 current.reference_end_step = step
                 # (load_scenario already refuses a hold below the lead)
@@ -687,6 +696,19 @@ class ScenarioRunner:
         if self._due is not None and step >= self._due:
             self._evaluate_ready()
         return commands
+
+    def _end_previous_window(self, step: int) -> None:
+        """The servo began the newest move at step: the window of the move before it ends
+        there if it was planned to end later (on the wall clock, when the rig lost periods
+        after the newest move was planned), so that it holds none of the next move."""
+        if len(self._moves) < 2:
+            return
+        previous = self._moves[-2]
+        end = previous.window_end_step
+        if previous.metrics is None and end is not None and step <= end:
+            previous.window_end_step = step - 1
+            if self._due == end:
+                self._due = step - 1
 
     def on_truth_record(self, record: TruthRecord) -> None:
         """Take one sample of the plant's truth."""
@@ -756,6 +778,8 @@ class ScenarioRunner:
 
     def _evaluate(self, progress: _MoveProgress) -> MoveMetrics:
         first, last = progress.planned.start_step, progress.window_end_step
+        if progress.start_step is not None:
+            first = progress.start_step
         reference_end = progress.reference_end_step
         if last is None or reference_end is None:
             raise RuntimeError(
