@@ -12,7 +12,9 @@
 (d) wall-clock runs of benchmark_wall (~12000 cycles), with the normal scheduler and with
     the orchestrator's --realtime (SCHED_FIFO for plant and servo): period jitter from
     the servo's sample stamps (p50, p99, max), late inputs and missed cycles from
-    /diagnostics;
+    /diagnostics, and the plant's answer time (sample out to reference in, p50 and p99)
+    with the share of answers that took half a period or more: the margin of this host
+    (a host twice as slow would make those late);
 (e) CPU time per node process per simulated second of the lockstep, from the kernel's
     accounting at exit: the difference between a long (benchmark_wall, ~5 s) and the
     short scenario, so that start-up (imports, discovery) drops out;
@@ -269,6 +271,14 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
         ),
         'scenario_late_percent': round(100.0 * results['late_periods'] / steps, 3),
         'scenario_missed_percent': round(100.0 * results['missed_periods'] / steps, 3),
+        'answer_time_us': {
+            quantile: float(plant[f'answer_time_{quantile}_us'])
+            for quantile in ('p50', 'p99')
+            if f'answer_time_{quantile}_us' in plant
+        },
+        'answers_over_half_period_percent': round(
+            100.0 * count(plant, 'answers_over_half_period') / count(plant, 'cycles'), 3
+        ),
     }
 
 

@@ -235,7 +235,8 @@ def test_rig_without_air_bearings_publishes_no_air_pressure_and_ignores_bad_faul
 
 def test_wall_clock_integrates_each_answer_and_holds_through_a_late_one():
     """Wall mode: a period answered before the next tick is integrated with its answer (the
-    wagon accelerates on 5 A); unanswered ticks are counted late and still advance.  (A
+    wagon accelerates on 5 A) and its answer time recorded; unanswered ticks are counted
+    late and still advance.  (A
     5 ms period: the driver shares the test's Python executor with the plant.)"""
     with private_context() as (context, _domain):
         plant = PlantNode(
@@ -269,6 +270,10 @@ def test_wall_clock_integrates_each_answer_and_holds_through_a_late_one():
             answered_late = plant._stats.late
             assert answered_late < len(samples) // 2, answered_late
             assert samples[-1].ticks > samples[0].ticks + 1000  # 5 A moved it (> 0.5 mm)
+            # each answer in time is timed once, from its sample's publication
+            timed = plant._stats.answer_time.total
+            assert len(samples) - answered_late - 2 <= timed <= len(samples)
+            assert 0.0 < plant._stats.report()['answer_time_p50_us'] <= 5000.0
             answering[0] = False
             count = len(samples)
             assert spin_until(executor, lambda: len(samples) >= count + 20)

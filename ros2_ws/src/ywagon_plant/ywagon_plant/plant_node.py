@@ -34,7 +34,9 @@ last value) and counts it late -- reference_timeout of late periods in a row tri
 amplifier's watchdog (output off, ready line low) until answers come again -- then it
 publishes sample k+1.  A tick that comes late is counted as a missed cycle but advances
 one period, not two: rig time is the ticks of the sample clock, so a stall of this
-process pauses the rig with it.
+process pauses the rig with it.  Its /diagnostics give the answer time (sample out to
+reference in, p50 and p99 since the start) and how many answers took half a period or
+more: the margin the machine leaves the loop.
 
 The per-cycle messages are published and taken serialized, with ywagon_common.cdr
 (one struct call instead of rclpy's field-by-field conversion).  A batch that is not
@@ -146,6 +148,8 @@ class PlantNode(Node):
             max(1, round(self._plant_loop.reference_timeout / config.sample_period)),
         )
         self._published: int | None = None  # step of the sample published last
+        self._published_at = 0.0  # perf_counter() when it went out (s)
+        self._answered: int | None = None  # the last sample whose answer was timed
         self._sample_raw = self._clock_raw = b''  # its messages, for a resend
         self._integration_time = 0.0  # s integrating periods since the last cycle record
         self._applied_step = -1  # the step whose reference drove the period just ended
@@ -193,6 +197,7 @@ class PlantNode(Node):
             self._applied_step,
         )
         self._encoder_pub.publish(self._sample_raw)
+        self._published_at = time.perf_counter()
         if self._sim:
             self._clock_raw = self._clock_layout.encode(self._timebase.time_ns(truth.step + 1))
             self._clock_pub.publish(self._clock_raw)
@@ -269,6 +274,9 @@ class PlantNode(Node):
             return
         self._schedule.on_reference(reference)
         if not self._sim:
+            if reference.step == self._published and self._answered != reference.step:
+                self._stats.answer_time.add(time.perf_counter() - self._published_at)
+                self._answered = reference.step
             self._integrate_ready()
             return
         if reference.step != self._published:
