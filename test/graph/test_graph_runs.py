@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import math
 import os
 import subprocess
@@ -115,6 +116,8 @@ def test_wall_clock_run_completes(tmp_path):
         for node in ('plant', 'host'):
             ready = (tmp_path / 'wall' / f'{node}.err').read_text()
             assert f'on CPUs [{plant_cpu}]' in ready, node
+    # (the answer time joins the line once the plant has sent a /diagnostics report: 1 s)
+    assert re.search(r'wall clock: \d+ of \d+ periods late \([\d.]+ %\), \d+ missed', output)
     (move,) = summary['results']['moves']
     # Real time on a shared 2-core machine: late and missed cycles degrade the loop, so
     # only check that the move is executed and the wagon comes to rest near the target.

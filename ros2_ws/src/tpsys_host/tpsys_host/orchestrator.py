@@ -615,6 +615,27 @@ def summarise(
     return summary
 
 
+def wall_clock_line(results: dict, period: float) -> str:
+    """One line on how a wall-clock run held the period: the periods run on a held
+    reference (late) and missed by the servo, and the plant's answer time (its last
+    /diagnostics report) against the period ('' without records)."""
+    if results.get('first_step') is None or results.get('last_step') is None:
+        return ''
+    periods = results['last_step'] - results['first_step'] + 1
+    late, missed = results.get('late_periods', 0), results.get('missed_periods', 0)
+    line = (
+        f'wall clock: {late} of {periods} periods late ({100.0 * late / periods:.2f} %), '
+        f'{missed} missed by the servo'
+    )
+    plant = results.get('diagnostics', {}).get('ywagon plant: loop', {})
+    if 'answer_time_p50_us' in plant and 'answer_time_p99_us' in plant:
+        line += (
+            f'; answer time p50 {float(plant["answer_time_p50_us"]):g} us, '
+            f'p99 {float(plant["answer_time_p99_us"]):g} us of the {period * 1e6:g} us period'
+        )
+    return line
+
+
 def report(summary: dict, plan: RunPlan, graph: Graph) -> bool:
     """Print the metrics table, the failure and what the nodes said went wrong; return
     whether the run is ok."""
@@ -627,6 +648,10 @@ def report(summary: dict, plan: RunPlan, graph: Graph) -> bool:
         )
         if fault_line:
             print(fault_line)
+        if summary.get('clock_mode') == 'wall':
+            clock_line = wall_clock_line(results, plan.rig.servo.sample_period)
+            if clock_line:
+                print(clock_line)
     if 'failure' in summary:
         print(f'FAILED: {summary["failure"]}', file=sys.stderr)
     for node in crashed:

@@ -35,8 +35,10 @@ amplifier's watchdog (output off, ready line low) until answers come again -- th
 publishes sample k+1.  A tick that comes late is counted as a missed cycle but advances
 one period, not two: rig time is the ticks of the sample clock, so a stall of this
 process pauses the rig with it.  Its /diagnostics give the answer time (sample out to
-reference in, p50 and p99 since the start) and how many answers took half a period or
-more: the margin the machine leaves the loop.
+reference taken, p50 and p99 since the start) and how many answers took half a period or
+more: the margin the machine leaves the loop.  It is timed on the plant's thread, so a
+stall of the plant counts in it (and delays the next tick as well: such an answer is
+not late).
 
 The per-cycle messages are published and taken serialized, with ywagon_common.cdr
 (one struct call instead of rclpy's field-by-field conversion).  A batch that is not
