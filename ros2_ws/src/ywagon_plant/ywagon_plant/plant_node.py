@@ -199,10 +199,11 @@ class PlantNode(Node):
             self._applied_step,
         )
         self._encoder_pub.publish(self._sample_raw)
-        self._published_at = time.perf_counter()
         if self._sim:
             self._clock_raw = self._clock_layout.encode(self._timebase.time_ns(truth.step + 1))
             self._clock_pub.publish(self._clock_raw)
+        else:
+            self._published_at = time.perf_counter()  # the answer time's start
         self._published = truth.step
         values = self._truth_values(truth)
         self._truth_pub.publish(self._truth_layout.encode(stamp_ns, *values))
