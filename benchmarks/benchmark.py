@@ -27,7 +27,12 @@
     (both at once, nothing else of ours running) counts the gaps in its own progress
     longer than 0.5 and 2 ms -- the time the CPU was taken from a runnable process (by
     the hypervisor or the kernel).  A gap longer than two periods on the servo's CPU
-    makes periods late whatever the loop does; the wall-clock figures depend on it.
+    makes periods late whatever the loop does; the wall-clock figures depend on it;
+(h) a host with less CPU, as a stand-in for a slower one of this kind: the default
+    scenario on the wall clock (normal scheduler) with the whole graph confined to one
+    CPU (--no-pin inside that CPU's affinity), then the same with a busy loop competing
+    on that CPU: how many pass, the late and missed periods, the answer time.  Half the
+    CPU, then a quarter, for the same loop: where the period can still be held.
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -121,9 +127,15 @@ def host_stalls(seconds: float = 10.0) -> dict:
 
 
 def orchestrate(
-    scenario: str, clock: str, executor: str, workdir: Path, options: tuple[str, ...] = ()
+    scenario: str,
+    clock: str,
+    executor: str,
+    workdir: Path,
+    options: tuple[str, ...] = (),
+    cpus: set[int] | None = None,
 ) -> dict:
-    """One orchestrated run (options: more orchestrator arguments); its summary."""
+    """One orchestrated run (options: more orchestrator arguments; cpus: the CPUs the
+    orchestrator and all its nodes may run on, None for all); its summary."""
     results = workdir / f'{scenario}_{clock}_{executor}_{time.monotonic_ns()}.json'
     environment = dict(os.environ, YWAGON_EXECUTOR=executor)
     completed = subprocess.run(
@@ -145,6 +157,7 @@ def orchestrate(
         text=True,
         env=environment,
         timeout=900,
+        preexec_fn=None if cpus is None else lambda: os.sched_setaffinity(0, cpus),
     )
     if completed.returncode != 0:
         raise RuntimeError(
@@ -282,6 +295,75 @@ def wall_clock(executor: str, workdir: Path, options: tuple[str, ...] = ()) -> d
     }
 
 
+#: The competing load of (h): a busy loop on one CPU until it is stopped (argv: cpu).
+_BUSY_LOOP = """
+import os, sys
+os.sched_setaffinity(0, {int(sys.argv[1])})
+while True:
+    pass
+"""
+
+
+def default_wall_runs(
+    runs: int, workdir: Path, options: tuple[str, ...] = (), cpus: set[int] | None = None
+) -> tuple[list[dict], list[str]]:
+    """The default scenario on the wall clock, runs times: the results of the runs that
+    passed and the last line of each failure."""
+    passed, failures = [], []
+    for _ in range(runs):
+        try:
+            passed.append(
+                orchestrate('default', 'wall', 'events', workdir, options, cpus)['results']
+            )
+        except RuntimeError as err:
+            failures.append(str(err).splitlines()[-1])
+    return passed, failures
+
+
+def percent_of_periods(results: dict, key: str) -> float:
+    """results[key] (a count of periods) in percent of the run's periods."""
+    return 100.0 * results[key] / (results['last_step'] - results['first_step'] + 1)
+
+
+def spread(values: list[float]) -> dict | None:
+    """Median and maximum, rounded; None for no values."""
+    if not values:
+        return None
+    return {'median': round(statistics.median(values), 2), 'max': round(max(values), 2)}
+
+
+def constrained_host(runs: int, workdir: Path) -> dict:
+    """(h): the default scenario on the wall clock, the graph on one CPU; alone there,
+    then with a busy loop competing on it."""
+    cpu = max(os.sched_getaffinity(0))
+    found = {}
+    for variant in ('one_cpu', 'one_cpu_with_busy_loop'):
+        busy = None
+        if variant == 'one_cpu_with_busy_loop':
+            busy = subprocess.Popen([sys.executable, '-c', _BUSY_LOOP, str(cpu)])
+        try:
+            passed, failures = default_wall_runs(runs, workdir, ('--no-pin',), {cpu})
+        finally:
+            if busy is not None:
+                busy.kill()
+                busy.wait()
+        plant = [r.get('diagnostics', {}).get('ywagon plant: loop', {}) for r in passed]
+        found[variant] = {
+            'runs': runs,
+            'passed': len(passed),
+            'failures': failures,
+            'late_percent': spread([percent_of_periods(r, 'late_periods') for r in passed]),
+            'missed_percent': spread([percent_of_periods(r, 'missed_periods') for r in passed]),
+            **{
+                f'answer_time_{q}_us': spread(
+                    [float(d[f'answer_time_{q}_us']) for d in plant if f'answer_time_{q}_us' in d]
+                )
+                for q in ('p50', 'p99')
+            },
+        }
+    return {'cpu': cpu, **found}
+
+
 def wall_runs(runs: int, workdir: Path) -> dict:
     """(f): the default scenario on the wall clock, normal scheduler, runs times.
 
@@ -299,18 +381,9 @@ def wall_runs(runs: int, workdir: Path) -> dict:
         'position_error_rms': count,
     }
     sim = orchestrate('default', 'sim', 'events', workdir)['results']['moves']
-    passed, late, missed, failures = 0, [], [], []
+    passed, failures = default_wall_runs(runs, workdir)
     ratios: dict[str, list[tuple[float, int, int, float, float]]] = {k: [] for k in floors}
-    for run in range(runs):
-        try:
-            results = orchestrate('default', 'wall', 'events', workdir)['results']
-        except RuntimeError as err:
-            failures.append(str(err).splitlines()[-1])
-            continue
-        passed += 1
-        periods = results['last_step'] - results['first_step'] + 1
-        late.append(100.0 * results['late_periods'] / periods)
-        missed.append(100.0 * results['missed_periods'] / periods)
+    for run, results in enumerate(passed):
         for wall, reference in zip(results['moves'], sim):
             for key, floor in floors.items():
 
@@ -348,18 +421,11 @@ def wall_runs(runs: int, workdir: Path) -> dict:
             }
     return {
         'runs': runs,
-        'passed': passed,
+        'passed': len(passed),
         'failures': failures,
         'metrics_to_sim': metrics,
-        'late_percent': {'median': round(statistics.median(late), 2), 'max': round(max(late), 2)}
-        if late
-        else None,
-        'missed_percent': {
-            'median': round(statistics.median(missed), 2),
-            'max': round(max(missed), 2),
-        }
-        if missed
-        else None,
+        'late_percent': spread([percent_of_periods(r, 'late_periods') for r in passed]),
+        'missed_percent': spread([percent_of_periods(r, 'missed_periods') for r in passed]),
     }
 
 
@@ -384,10 +450,16 @@ def main(argv: list[str] | None = None) -> int:
         help='repetitions of (f), the default scenario on the wall clock',
     )
     parser.add_argument(
+        '--constrained-runs',
+        type=int,
+        default=5,
+        help='repetitions of each variant of (h), the graph on one CPU',
+    )
+    parser.add_argument(
         '--output', type=Path, default=ROOT / 'benchmarks' / 'results' / 'latest.json'
     )
     args = parser.parse_args(argv)
-    report = {'machine': machine(), 'g_host_stalls': host_stalls()}
+    report: dict[str, Any] = {'machine': machine(), 'g_host_stalls': host_stalls()}
     with tempfile.TemporaryDirectory(prefix='ywagon-bench-') as work:
         workdir = Path(work)
         report['b_in_process'] = in_process(args.in_process_runs)
@@ -410,6 +482,7 @@ def main(argv: list[str] | None = None) -> int:
                     'detail': str(err).splitlines()[-1],
                 }
         report['f_wall_clock_default_scenario'] = wall_runs(args.wall_runs, workdir)
+        report['h_constrained_host'] = constrained_host(args.constrained_runs, workdir)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(report, indent=2) + '\n')
     print(json.dumps(report, indent=2))
