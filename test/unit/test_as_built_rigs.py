@@ -32,3 +32,20 @@ def test_as_built_rigs_stay_in_the_table_d1_band(d1_cells):
 
 def test_air_rig_is_worse_than_the_ball_rig_on_every_step(d1_cells):
     assert air_worse_than_ball(d1_cells)
+
+
+def test_half_period_readings_start_from_the_reports_figure():
+    """Sec. 8.2's readings: the first (the continuous design kept) is the report's own
+    half-period figure; keeping the observer's z-plane poles (an observer twice as fast
+    in Hz at 210 us) cuts the overshoot the force-constant error causes further."""
+    from tpsys_host import experiments as ex
+    from tpsys_host.comparison import half_period_ratio
+    from tpsys_host.report import HALF_PERIOD_READINGS, half_period_readings
+
+    air = load_rig(rig_file(cal.AS_BUILT_RIGS['air']))
+    found = {e.name: e for e in ex.experiments(cal.AS_BUILT_RIGS)}
+    outcomes = {name: ex.run_in_process(found[name], air) for name in ('steps_air', 'half_period')}
+    rows = half_period_readings(outcomes['steps_air'])
+    assert [row['reading'] for row in rows] == list(HALF_PERIOD_READINGS)
+    assert rows[0]['overshoot_ratio'] == half_period_ratio(outcomes)
+    assert rows[1]['overshoot_ratio'] < rows[0]['overshoot_ratio']

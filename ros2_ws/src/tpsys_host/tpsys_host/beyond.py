@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -337,76 +338,82 @@ def _worst(found: Steps) -> dict:
     return {'undershoot_um': largest(0), 'overshoot_um': largest(1), 'settling_ms': largest(2)}
 
 
-def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT)) -> dict:
-    """Everything report.json's "beyond" entries and the report's section hold."""
+def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, list[dict]]:
+    """One rig's part of report_section: its step entries, standstill and tracking rows
+    (seed, then ours), its verdicts and its ablation."""
+    entries, standstill, speeds = [], [], []
+    found = {'seed': figures(name, {}), 'ours': figures(name, ours(name))}
+    for controller, figs in found.items():
+        for case, result in figs.steps.items():
+            for label, (under, over, settle) in zip(move_labels(), result.rows):
+                entries.append(
+                    {
+                        'rig': name,
+                        'controller': controller,
+                        'case': case,
+                        'move': label,
+                        'undershoot_um': under,
+                        'overshoot_um': over,
+                        'settling_ms': settle,
+                    }
+                )
+        servo = {} if controller == 'seed' else ours(name)
+        standstill.append(
+            {
+                'rig': name,
+                'controller': controller,
+                'ripple_a': figs.ripple_a,
+                'hand_rms_um': figs.hand_um[0],
+                'hand_peak_um': figs.hand_um[1],
+                'ripple_a_per_case': {
+                    case: result.ripple_a for case, result in figs.steps.items()
+                },
+                'noise_seeds': list(NOISE_SEEDS),
+                'ripple_a_per_noise_seed': [
+                    figs.ripple_a if seed == 1 else steps(name, servo, 'nominal', seed).ripple_a
+                    for seed in NOISE_SEEDS
+                ],
+                'hand_rms_um_per_noise_seed': [
+                    figs.hand_um[0] if seed == 1 else hand_disturbance(name, servo, seed)[0]
+                    for seed in NOISE_SEEDS
+                ],
+            }
+        )
+        speeds += [
+            {
+                'rig': name,
+                'controller': controller,
+                'case': case,
+                'rms_um': rms,
+                'peak_um': peak,
+            }
+            for case, (rms, peak) in figs.tracking_um.items()
+        ]
+    theirs, mine = standstill
+    verdict = {
+        'meets': {
+            **meets(found['ours'], found['seed']),
+            'ripple_every_noise_seed': all(
+                a <= b
+                for a, b in zip(mine['ripple_a_per_noise_seed'], theirs['ripple_a_per_noise_seed'])
+            ),
+            'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed']) <= SPEC_6_2_UM,
+        },
+        'no_worse_than_seed': no_worse(found['ours'], found['seed']),
+    }
+    return entries, standstill, speeds, verdict, ablation(name)
+
+
+def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT), pool: Executor | None = None) -> dict:
+    """Everything report.json's "beyond" entries and the report's section hold (the rigs
+    on the pool's processes if one is given)."""
     started = time.monotonic()
-    entries, standstill, speeds, verdicts = [], [], [], {}
-    for name in rigs:
-        found = {'seed': figures(name, {}), 'ours': figures(name, ours(name))}
-        for controller, figs in found.items():
-            for case, result in figs.steps.items():
-                for label, (under, over, settle) in zip(move_labels(), result.rows):
-                    entries.append(
-                        {
-                            'rig': name,
-                            'controller': controller,
-                            'case': case,
-                            'move': label,
-                            'undershoot_um': under,
-                            'overshoot_um': over,
-                            'settling_ms': settle,
-                        }
-                    )
-            servo = {} if controller == 'seed' else ours(name)
-            standstill.append(
-                {
-                    'rig': name,
-                    'controller': controller,
-                    'ripple_a': figs.ripple_a,
-                    'hand_rms_um': figs.hand_um[0],
-                    'hand_peak_um': figs.hand_um[1],
-                    'ripple_a_per_case': {
-                        case: result.ripple_a for case, result in figs.steps.items()
-                    },
-                    'noise_seeds': list(NOISE_SEEDS),
-                    'ripple_a_per_noise_seed': [
-                        figs.ripple_a
-                        if seed == 1
-                        else steps(name, servo, 'nominal', seed).ripple_a
-                        for seed in NOISE_SEEDS
-                    ],
-                    'hand_rms_um_per_noise_seed': [
-                        figs.hand_um[0] if seed == 1 else hand_disturbance(name, servo, seed)[0]
-                        for seed in NOISE_SEEDS
-                    ],
-                }
-            )
-            speeds += [
-                {
-                    'rig': name,
-                    'controller': controller,
-                    'case': case,
-                    'rms_um': rms,
-                    'peak_um': peak,
-                }
-                for case, (rms, peak) in figs.tracking_um.items()
-            ]
-        mine, theirs = standstill[-1], standstill[-2]
-        verdicts[name] = {
-            'meets': {
-                **meets(found['ours'], found['seed']),
-                'ripple_every_noise_seed': all(
-                    a <= b
-                    for a, b in zip(
-                        mine['ripple_a_per_noise_seed'], theirs['ripple_a_per_noise_seed']
-                    )
-                ),
-                'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed'])
-                <= SPEC_6_2_UM,
-            },
-            'no_worse_than_seed': no_worse(found['ours'], found['seed']),
-        }
-    ablations = {name: ablation(name) for name in rigs}
+    parts = list((pool.map if pool is not None else map)(_rig_section, rigs))
+    entries = [entry for part in parts for entry in part[0]]
+    standstill = [row for part in parts for row in part[1]]
+    speeds = [row for part in parts for row in part[2]]
+    verdicts = {name: part[3] for name, part in zip(rigs, parts)}
+    ablations = {name: part[4] for name, part in zip(rigs, parts)}
     return {
         'beyond': entries,
         'beyond_standstill': standstill,

@@ -1,6 +1,6 @@
 """The thesis's experiments on the ideal and the as-built rigs, beside its tables.
 
-    ros2 run tpsys_host report OUT_DIR [--in-process] [--draws 20]
+    ros2 run tpsys_host report OUT_DIR [--in-process] [--draws 20] [--workers 2]
 
 Writes OUT_DIR/report.md, OUT_DIR/report.json and PNG plots.  The experiments
 (tpsys_host.experiments) on the as-built rigs run through the ROS graph by default --
@@ -22,6 +22,7 @@ import random
 import sys
 import tempfile
 import time
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,6 +60,22 @@ SOURCES = {
 PERTURBATION = cal.ROBUST_SPREAD
 #: D.1 cells that must stay in band in every draw.
 ROBUST_D1_CELLS = 26
+#: Sec. 8.2 does not say how the servo was redesigned for half the sample period.  The
+#: report's figure keeps the continuous design (the seed's poles in Hz); these readings
+#: keep instead the z-plane poles the 420 us design had (z = exp(s h): at h/2 the same z
+#: is twice the frequency) for the servo settings named: name -> settings doubled.
+HALF_PERIOD_READINGS = {
+    'the continuous design kept (the figure above)': (),
+    "the observer's z-plane poles kept (its poles and Q's corner x 2 in Hz)": (
+        'observer_poles_hz',
+        'disturbance_observer_cutoff',
+    ),
+    'every z-plane pole kept (observer and controller poles x 2 in Hz)': (
+        'observer_poles_hz',
+        'disturbance_observer_cutoff',
+        'controller_poles_hz',
+    ),
+}
 
 
 def _progress(message: str) -> None:
@@ -92,37 +109,66 @@ def run_set(
     return outcomes
 
 
-def ablation(values: dict[str, float]) -> list[dict]:
-    """As-built minus one source at a time (in-process): Table D.1 and Tables 5.x in band
-    and the air rig's mean overshoot and settling."""
+def _ablation_row(without: str, values: dict[str, float]) -> dict:
+    """One ablation row: the as-built rigs with the values given (in-process)."""
     ideal = cal.ideal_rigs()
+    rigs = {rig: cal.as_built_rig(ideal[rig], rig, values) for rig in ideal}
+    outcomes = cal.run_experiments(rigs, cal.FITTED)
+    comparison_d1, t5 = table_d1(outcomes), tables_5(outcomes)
+    air = [c for c in comparison_d1 if dict(c.key)['rig'] == 'air']
+    return {
+        'without': without,
+        'd1_in_band': sum(c.in_band for c in comparison_d1),
+        'tables5_in_band': sum(c.in_band for c in t5),
+        'air_mean_undershoot_um': _mean(c.emulator for c in air if c.metric == 'undershoot_um'),
+        'air_mean_overshoot_um': _mean(c.emulator for c in air if c.metric == 'overshoot_um'),
+        'air_mean_settling_ms': _mean(c.emulator for c in air if c.metric == 'settling_ms'),
+    }
+
+
+def ablation(values: dict[str, float], pool: Executor) -> list[dict]:
+    """As-built minus one source at a time (in-process, on the pool): Table D.1 and
+    Tables 5.x in band and the air rig's mean overshoot and settling."""
+    sources = [('none (as built)', ())] + list(SOURCES.items())
+    kept = [{n: v for n, v in values.items() if n not in names} for _, names in sources]
     rows = []
-    for source, names in [('none (as built)', ())] + list(SOURCES.items()):
-        kept = {name: value for name, value in values.items() if name not in names}
-        rigs = {rig: cal.as_built_rig(ideal[rig], rig, kept) for rig in ideal}
-        outcomes = cal.run_experiments(rigs, cal.FITTED)
-        comparison_d1, t5 = table_d1(outcomes), tables_5(outcomes)
-        air = [c for c in comparison_d1 if dict(c.key)['rig'] == 'air']
+    for row in pool.map(_ablation_row, [source for source, _ in sources], kept):
+        rows.append(row)
+        _progress(
+            f'ablation without {row["without"]}: D.1 {row["d1_in_band"]}/36, '
+            f'Tables 5.x {row["tables5_in_band"]}/32'
+        )
+    return rows
+
+
+def half_period_readings(full_rate: ex.Outcome) -> list[dict]:
+    """Sec. 8.2 under each of HALF_PERIOD_READINGS (in-process, the as-built air rig):
+    the mean overshoot over that of full_rate (the steps at 420 us), and the steps' mean
+    undershoot, overshoot and settling."""
+    air_name = cal.AS_BUILT_RIGS['air']
+    rig = load_rig(rig_file(air_name))
+    (experiment,) = [e for e in ex.experiments(cal.AS_BUILT_RIGS) if e.name == 'half_period']
+    full_overshoot = _mean(row[1] for row in ex.step_metrics(full_rate))
+    rows = []
+    for reading, names in HALF_PERIOD_READINGS.items():
+        servo = dict(experiment.document['servo'])
+        for name in names:
+            value = getattr(rig.servo, name)
+            servo[name] = [2.0 * v for v in value] if isinstance(value, tuple) else 2.0 * value
+        document = dict(experiment.document, servo=servo)
+        steps = ex.step_metrics(
+            ex.run_in_process(ex.Experiment(experiment.name, air_name, document), rig)
+        )
         rows.append(
             {
-                'without': source,
-                'd1_in_band': sum(c.in_band for c in comparison_d1),
-                'tables5_in_band': sum(c.in_band for c in t5),
-                'air_mean_undershoot_um': _mean(
-                    c.emulator for c in air if c.metric == 'undershoot_um'
-                ),
-                'air_mean_overshoot_um': _mean(
-                    c.emulator for c in air if c.metric == 'overshoot_um'
-                ),
-                'air_mean_settling_ms': _mean(
-                    c.emulator for c in air if c.metric == 'settling_ms'
-                ),
+                'reading': reading,
+                'overshoot_ratio': _mean(row[1] for row in steps) / full_overshoot,
+                'mean_undershoot_um': _mean(row[0] for row in steps),
+                'mean_overshoot_um': _mean(row[1] for row in steps),
+                'mean_settling_ms': _mean(row[2] for row in steps),
             }
         )
-        _progress(
-            f'ablation without {source}: D.1 {rows[-1]["d1_in_band"]}/36, '
-            f'Tables 5.x {rows[-1]["tables5_in_band"]}/32'
-        )
+        _progress(f"half sample period, {reading}: overshoot x {rows[-1]['overshoot_ratio']:.2f}")
     return rows
 
 
@@ -137,24 +183,28 @@ def _d1_in_band(values: dict[str, float]) -> int:
     return sum(c.in_band for c in table_d1(cal.run_experiments(rigs, ('steps_air', 'steps_ball'))))
 
 
-def robustness(values: dict[str, float], draws: int, seed: int) -> dict:
+def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) -> dict:
     """Table D.1 cells in band with the unknowns perturbed (within their bounds): each
     alone by -5 % and +5 %, and all jointly in seeded uniform draws within +-5 % (other
-    draws than the fit's own)."""
+    draws than the fit's own); run on the pool."""
+    alone = [
+        {**values, name: cal.clipped(name, value * (1.0 + sign * PERTURBATION))}
+        for name, value in values.items()
+        for sign in (-1.0, 1.0)
+    ]
+    generator = random.Random(seed)
+    jointly = [cal.perturbed(values, generator, PERTURBATION) for _ in range(draws)]
+    counts = pool.map(_d1_in_band, alone + jointly)
     per_unknown = {}
-    for name, value in values.items():
-        per_unknown[name] = [
-            _d1_in_band({**values, name: cal.clipped(name, value * (1.0 + sign * PERTURBATION))})
-            for sign in (-1.0, 1.0)
-        ]
+    for name in values:
+        per_unknown[name] = [next(counts), next(counts)]
         _progress(
             f'sensitivity {name}: D.1 in band at -5 % / +5 %: '
             f'{per_unknown[name][0]} / {per_unknown[name][1]}'
         )
-    generator = random.Random(seed)
     joint = []
     for draw in range(draws):
-        joint.append(_d1_in_band(cal.perturbed(values, generator, PERTURBATION)))
+        joint.append(next(counts))
         _progress(f'draw {draw + 1}/{draws}: D.1 {joint[-1]}/36 in band')
     return {
         'perturbation': PERTURBATION,
@@ -335,6 +385,7 @@ def markdown(
     plots: list[str],
     mode: str,
     wall_time: float,
+    readings: list[dict],
     beyond_section: dict | None = None,
 ) -> str:
     """The report as Markdown."""
@@ -413,6 +464,24 @@ def markdown(
         f'velocity {FIG_5_4_FILTERED[0]:.0f} um overshoot and about '
         f'{FIG_5_4_FILTERED[1]:.0f} ms to settle.',
         '',
+        '## Held out: half the sample period (Sec. 8.2), three readings (in-process)',
+        '',
+        'Sec. 8.2: "the overshoot was decreased to approximately one third of its '
+        'original value.  The wagon still oscillated but with less amplitude since the '
+        'controller could regulate the deviations faster."  It does not say how the servo '
+        "was redesigned for 210 us; the report's figure keeps the seed's poles in Hz.",
+        '',
+        '| reading | overshoot ratio | undershoot [um] | overshoot [um] | settling [ms] |',
+        '| --- | ---: | ---: | ---: | ---: |',
+    ]
+    lines += [
+        f"| {r['reading']} | {_figure(r['overshoot_ratio'], 2)} | "
+        f"{_figure(r['mean_undershoot_um'])} | {_figure(r['mean_overshoot_um'])} | "
+        f"{_figure(r['mean_settling_ms'])} |"
+        for r in readings
+    ]
+    lines += [
+        '',
         '## Ablation: as built minus one error source (in-process)',
         '',
         '| without | D.1 in band | 5.x in band | air undershoot [um] | air overshoot [um] '
@@ -457,8 +526,9 @@ class Report:
     document: dict
 
 
-def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
-    """Run everything, write report.md, report.json and the plots into out_dir."""
+def make_report(out_dir: Path, graph: bool, draws: int, seed: int, workers: int = 2) -> Report:
+    """Run everything, write report.md, report.json and the plots into out_dir (the
+    in-process ablation and robustness runs on workers processes)."""
     started = time.monotonic()
     out_dir.mkdir(parents=True, exist_ok=True)
     total = sum(len(ex.experiments(rigs)) for rigs in RIG_SETS.values())
@@ -475,10 +545,12 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
     values = cal.values_of_overlays(rig_file(cal.AS_BUILT_RIGS['air']).parent)
     if values is None:
         raise FileNotFoundError('the as-built overlays hold no fitted values (run scripts/fit.sh)')
-    ablation_rows = ablation(values)
-    robust = robustness(values, draws, seed)
-    _progress('beyond the seed (issue 15), in-process')
-    beyond_section = beyond.report_section()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        ablation_rows = ablation(values, pool)
+        robust = robustness(values, draws, seed, pool)
+        _progress('beyond the seed (issue 15), in-process')
+        beyond_section = beyond.report_section(pool=pool)
+    readings = half_period_readings(built_outcomes['steps_air'])
     plots = _plots(built_outcomes, out_dir)
     mode = (
         'through the ROS graph (sim clock; ideal rigs, ablation and robustness in-process)'
@@ -494,6 +566,7 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
         'ideal': comparisons['ideal'].as_dict(),
         'unknowns': values,
         'ablation': ablation_rows,
+        'half_sample_period_readings': readings,
         'robustness': robust,
         'plots': plots,
         'wall_time_s': round(wall_time, 1),
@@ -504,7 +577,15 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int) -> Report:
     )
     (out_dir / 'report.md').write_text(
         markdown(
-            comparisons, values, ablation_rows, robust, plots, mode, wall_time, beyond_section
+            comparisons,
+            values,
+            ablation_rows,
+            robust,
+            plots,
+            mode,
+            wall_time,
+            readings,
+            beyond_section,
         ),
         encoding='utf-8',
     )
@@ -537,9 +618,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument('--draws', type=int, default=20, help='robustness draws')
     parser.add_argument('--seed', type=int, default=1, help='seed of the robustness draws')
+    parser.add_argument(
+        '--workers', type=int, default=2, help='processes for the ablation and robustness runs'
+    )
     args = parser.parse_args(argv)
     try:
-        report = make_report(args.out_dir, not args.in_process, args.draws, args.seed)
+        report = make_report(
+            args.out_dir, not args.in_process, args.draws, args.seed, args.workers
+        )
     except (RuntimeError, FileNotFoundError) as err:
         print(f'error: {err}', file=sys.stderr)
         return 1
