@@ -155,6 +155,16 @@ def _document(document: dict, servo: dict | None) -> dict:
     )
 
 
+def steps_experiment(name: str, servo: dict | None = None) -> ex.Experiment:
+    """Table D.1's six steps on an as-built rig ('air' or 'ball'), the servo settings in
+    the scenario's servo section: the document the ROS graph runs as it stands
+    (ex.run_graph on AS_BUILT[name]) and the in-process figures run on rig(name)."""
+    document = _document(dict(ex._steps_document(), name='beyond_steps'), servo)
+    if servo:
+        document = dict(document, servo={**document.get('servo', {}), **servo})
+    return ex.Experiment('beyond_steps', name, document)
+
+
 @dataclass
 class Steps:
     """Table D.1's six steps (undershoot um, overshoot um, settling ms) and the ripple (A)."""
@@ -171,10 +181,7 @@ def steps(
     name: str, servo: dict | None = None, case: str = 'nominal', noise_seed: int | None = None
 ) -> Steps:
     """The six steps on a rig, and the current ripple in the hold after the last."""
-    document = _document(dict(ex._steps_document(), name='beyond_steps'), servo)
-    outcome = ex.run_in_process(
-        ex.Experiment('beyond_steps', name, document), rig(name, servo, case, noise_seed)
-    )
+    outcome = ex.run_in_process(steps_experiment(name, servo), rig(name, None, case, noise_seed))
     index = ex.standstill_indices(outcome, ex.last_move_id(outcome))
     current = outcome.servo['current_command'][index]
     ripple = float(np.std(current)) if current.size else math.nan
