@@ -2,9 +2,10 @@
 
 Our settings (tpsys_host.beyond.ours: the Kalman filter with the rig's delay in its
 model at 210 us, poles [-80, -60, -45] Hz, and the standstill settings it blends to once
-in position) against the six steps of Table D.1 at the nominal plant and the four
-robustness points, the standstill current ripple and Table 6.2's hand disturbance
-against the seed's, and the constant-speed tracking.  What is not met is stated in
+in position, the wagon's accelerometer fused there) against the six steps of Table D.1 at
+the nominal plant and the four robustness points, the standstill current ripple and
+Table 6.2's hand disturbance against the seed's on five noise realisations, and the
+constant-speed tracking.  What is not met is stated in
 docs/beyond.md, not held here.
 """
 
@@ -35,12 +36,27 @@ def test_seed_controller_still_reproduces_its_steps(seed_air):
     assert seed_air.rows[0][2] == pytest.approx(75.6, abs=1e-6)
 
 
-def test_standstill_ripple_no_worse_than_the_seed(seed_air):
-    assert beyond.steps('air', beyond.ours('air'), 'nominal').ripple_a <= seed_air.ripple_a
+@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS)
+def test_standstill_ripple_no_worse_than_the_seed(noise_seed):
+    ours = beyond.steps('air', beyond.ours('air'), 'nominal', noise_seed)
+    assert ours.ripple_a <= beyond.steps('air', {}, 'nominal', noise_seed).ripple_a
 
 
-def test_hand_disturbance_rms_within_0_2_um():
-    assert beyond.hand_disturbance('air', beyond.ours('air'))[0] <= beyond.SPEC_6_2_UM
+@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS)
+def test_hand_disturbance_rms_within_0_2_um(noise_seed):
+    rms, _ = beyond.hand_disturbance('air', beyond.ours('air'), noise_seed)
+    assert rms <= beyond.SPEC_6_2_UM
+
+
+def test_without_the_accelerometer_table_6_2_misses_on_some_noise_realisation():
+    """The ablation's point: the encoder-only settings hold Table 6.2 within 0.2 um on
+    the rig's own noise realisation but not on every other; fusing the accelerometer at
+    standstill is what holds it on all."""
+    encoder_only = {
+        key: value for key, value in beyond.ours('air').items() if 'acceleration' not in key
+    }
+    found = [beyond.hand_disturbance('air', encoder_only, n)[0] for n in beyond.NOISE_SEEDS]
+    assert found[0] <= beyond.SPEC_6_2_UM < max(found), found
 
 
 def test_constant_speed_tracking_no_worse_than_the_seed():

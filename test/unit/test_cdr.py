@@ -101,6 +101,7 @@ def test_non_empty_frame_id_falls_back_to_rclpy():
         False,
         0.0,
         0,
+        0.0,
     )
 
 

@@ -3,7 +3,8 @@
 Oracles computed independently here: the Riccati solution by scipy (LAPACK's
 generalized Schur method, not the doubling of the module); the true plant as the
 continuous double integrator m x'' = Kf u(t - tau) - d integrated in closed form over
-each piece where the delayed current is constant; the estimation error's dynamics
+each piece where the delayed current is constant (and its accelerometer as the change
+of that velocity over the period, plus an offset); the estimation error's dynamics
 e(k+1) = A (I - K C) e(k) by numpy.
 """
 
@@ -85,7 +86,7 @@ def test_riccati_solution_equals_scipy(order):
 def test_riccati_fixed_point_in_plain_python():
     a = [[1.0, H, -H * H / 60.0], [0.0, 1.0, -H / 30.0], [0.0, 0.0, 1.0]]
     q = [[1e-16, 0.0, 0.0], [0.0, 1e-12, 0.0], [0.0, 0.0, 1e-2]]
-    p = np.array(solve_dare_filter(a, [1.0, 0.0, 0.0], q, 1e-14))
+    p = np.array(solve_dare_filter(a, [[1.0, 0.0, 0.0]], q, [1e-14]))
     an, c = np.array(a), np.array([[1.0, 0.0, 0.0]])
     s = c @ p @ c.T + 1e-14
     rhs = an @ p @ an.T + np.array(q) - an @ p @ c.T @ np.linalg.inv(s) @ c @ p @ an.T
@@ -303,3 +304,127 @@ def test_standstill_settings_are_checked_at_declaration():
                 'standstill_kalman_measurement_noise': 1e-7,
             }
         )
+
+
+# ------------------------------------------------------------------ the accelerometer
+ACCELEROMETER = dict(acceleration_noise=0.03, acceleration_bias_noise=0.03)
+
+
+def fused(order: int = 1, **kwargs) -> KalmanObserver:
+    return observer(order, **{**ACCELEROMETER, **kwargs})
+
+
+@pytest.mark.parametrize('order', [1, 2])
+def test_fused_riccati_solution_and_gains_equal_scipy(order):
+    """Two measurements, the counts and the accelerometer: P from scipy's DARE with
+    R = diag(r_x, r_a), K = P C^T (C P C^T + R)^-1 by numpy."""
+    obs = fused(order)
+    a = np.array(obs.transition)
+    n = a.shape[0]
+    assert n == (5 if order == 1 else 6)
+    h = H
+    c = np.zeros((2, n))
+    c[0, 0] = 1.0
+    c[1, 1], c[1, n - 2], c[1, n - 1] = 1.0 / h, -1.0 / h, 1.0
+    np.testing.assert_array_equal(np.array(obs.measurement), c)
+    force_path = np.zeros(n)
+    force_path[:2] = [h * h / (2 * MASS), h / MASS]
+    dist_path = np.zeros(n)
+    if order == 1:
+        dist_path[:3] = [-(h**3) / (6 * MASS), -h * h / (2 * MASS), h]
+    else:
+        dist_path[:4] = [-(h**4) / (24 * MASS), -(h**3) / (6 * MASS), h * h / 2, h]
+    q = NOISE['force_noise'] ** 2 * np.outer(force_path, force_path) + (
+        NOISE['disturbance_noise'] / h
+    ) ** 2 * np.outer(dist_path, dist_path)
+    q[n - 1, n - 1] += ACCELEROMETER['acceleration_bias_noise'] ** 2
+    r = np.diag([NOISE['measurement_noise'] ** 2, ACCELEROMETER['acceleration_noise'] ** 2])
+    expected = scipy.linalg.solve_discrete_are(a.T, c.T, q, r)
+    np.testing.assert_allclose(np.array(obs.covariance), expected, rtol=1e-6, atol=1e-30)
+    k = expected @ c.T @ np.linalg.inv(c @ expected @ c.T + r)
+    np.testing.assert_allclose(obs.gain, k[:, 0], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(obs.acceleration_gain, k[:, 1], rtol=1e-6, atol=1e-15)
+
+
+def test_fused_error_follows_the_error_matrix_and_finds_force_and_offset():
+    """On the exact delayed plant with a constant force and an accelerometer offset, the
+    a-priori error [x, v, d, v(k-1), b] follows A (I - K C) from [0, 0, F, 0, b]; the
+    filter ends with the force and the offset."""
+    n, force, offset = 3000, -6.0, 0.2
+    u = currents(n)
+    xs, vs = simulate_states(u, TAU, force)
+    readings = np.diff(np.concatenate(([0.0], vs))) / H + offset
+    obs = fused()
+    obs.reset(0.1, 0.0)
+    m = np.array(obs.error_matrix())
+    e = np.array([0.0, 0.0, force, 0.0, offset])
+    for k in range(n):
+        est = obs._state
+        got = np.array([xs[k] - est[0], vs[k] - est[1], force - est[2], 0.0, offset - est[4]])
+        got[3] = (vs[k - 1] if k >= 1 else 0.0) - est[3]
+        assert got[0] == pytest.approx(e[0], abs=1e-12)
+        assert got[2] == pytest.approx(e[2], abs=1e-6 * abs(force))
+        assert got[4] == pytest.approx(e[4], abs=1e-6 * offset)
+        obs.take_acceleration(readings[k])
+        _, v, d = obs.estimate_values(xs[k])
+        obs.advance(xs[k], u[k - 1] if k >= 1 else 0.0)
+        e = m @ e
+    assert d == pytest.approx(force, rel=1e-6)
+    assert v == pytest.approx(vs[-1], abs=1e-9)
+    assert obs._state[4] == pytest.approx(offset, rel=1e-6)
+
+
+def test_the_accelerometer_sees_the_wagon_between_counts():
+    """Counts of 0.5 um and an accelerometer of 0.01 m/s^2 noise on a wagon swaying
+    within a count (0.3 um at 40 Hz, an unmodelled force): with the offset's walk slow
+    against 40 Hz the fused velocity error is a fraction of the counts-only filter's
+    (with a fast walk, the offset would take the sway up instead)."""
+    n = 6000
+    rng = np.random.default_rng(7)
+    k = np.arange(n)
+    xs = 0.1 + 0.3e-6 * np.sin(2 * np.pi * 40.0 * k * H)
+    vs = 0.3e-6 * 2 * np.pi * 40.0 * np.cos(2 * np.pi * 40.0 * k * H)
+    readings = np.diff(np.concatenate(([vs[0]], vs))) / H + rng.normal(0.0, 0.01, n)
+    counts = np.floor(xs / 0.5e-6) * 0.5e-6
+    errors = {}
+    for label, obs in (
+        ('counts', observer()),
+        ('fused', fused(acceleration_noise=0.01, acceleration_bias_noise=1e-4)),
+    ):
+        obs.reset(counts[0], vs[0])
+        found = []
+        for step in range(n):
+            obs.take_acceleration(readings[step])
+            found.append(obs.estimate_values(counts[step])[1] - vs[step])
+            obs.advance(counts[step], 0.0)
+        errors[label] = float(np.sqrt(np.mean(np.square(found[1000:]))))
+    assert errors['fused'] < 0.3 * errors['counts'], errors
+
+
+def test_fused_settings_are_checked_at_declaration():
+    with pytest.raises(ParameterError, match='kalman_acceleration_noise'):
+        _build({'kalman_acceleration_noise': 0.03})  # luenberger: nothing to fuse it in
+    with pytest.raises(ParameterError, match='standstill_kalman_acceleration_noise'):
+        _build(
+            {
+                'velocity_estimator': 'kalman',
+                'standstill_poles_hz': [-10.0, -20.0, -15.0],
+                'standstill_kalman_acceleration_noise': 0.03,
+            }
+        )
+    with pytest.raises(ParameterError, match='kalman_acceleration_bias_noise'):
+        _build({'velocity_estimator': 'kalman', 'kalman_acceleration_bias_noise': 0.0})
+    config = _build(
+        {
+            'velocity_estimator': 'kalman',
+            'output_delay_periods': 1,
+            'kalman_input_delay': TAU,
+            'kalman_acceleration_noise': 0.03,
+        }
+    )
+    estimator = make_estimator(config)
+    assert estimator.fuses_acceleration
+    assert estimator.describe()['kalman_acceleration_noise'] == 0.03
+    assert not make_estimator(
+        dataclasses.replace(config, kalman_acceleration_noise=0.0)
+    ).fuses_acceleration

@@ -820,15 +820,16 @@ def test_dual_observer_compensates_its_disturbance_estimate():
 )
 def test_every_estimator_runs_a_move_with_every_term_filled(estimator):
     """Each estimator (with cogging feedforward) runs a 10 mm move to standstill; every
-    field of every cycle is finite (but the current monitor: not wired here, NaN)."""
+    field of every cycle is finite (but the current monitor and the accelerometer: not
+    wired here, NaN)."""
     config = dataclasses.replace(DEFAULT, velocity_estimator=estimator, feedforward_cogging=True)
     controller, plant = running(config, position=0.1)
     assert controller.submit(move(0.11)).accepted
     cycles = run(controller, plant, 1200, first=1)
     for c in cycles:
-        values = dataclasses.astuple(dataclasses.replace(c, current_monitor=0.0))
+        values = dataclasses.astuple(dataclasses.replace(c, current_monitor=0.0, acceleration=0.0))
         assert all(math.isfinite(v) for v in values if isinstance(v, float)), c
-        assert math.isnan(c.current_monitor)
+        assert math.isnan(c.current_monitor) and math.isnan(c.acceleration)
     assert any(c.current_feedforward_cogging != 0.0 for c in cycles)
     assert any(c.current_feedforward_friction != 0.0 for c in cycles)
     assert cycles[-1].state is MotionState.STANDSTILL

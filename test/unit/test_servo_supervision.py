@@ -159,6 +159,27 @@ def test_a_gap_in_the_steps_coasts_the_estimator_and_a_long_one_is_an_encoder_fa
     assert observer.estimate(0.0)[:2] == pytest.approx((position, velocity), rel=1e-13)
 
 
+def test_a_fused_accelerometer_without_a_reading_is_an_encoder_fault():
+    """kalman_acceleration_noise: the servo needs the reading every sample; a missing one
+    (NaN, what a rig without the sensor sends, or none) latches ENCODER at that sample,
+    the output off.  A servo that does not fuse it ignores the NaN."""
+    fusing = dataclasses.replace(
+        DEFAULT,
+        velocity_estimator='kalman',
+        kalman_acceleration_noise=0.03,
+        kalman_input_delay=DEFAULT.output_delay_periods * DEFAULT.sample_period,
+    )
+    for missing in (math.nan, None):
+        controller = ServoController(fusing)
+        assert controller.update(0, 200_000, acceleration=0.0).fault is Fault.NONE
+        cycle = controller.update(1, 200_000, acceleration=missing)
+        assert cycle.fault is Fault.ENCODER and not cycle.amplifier_enable
+        assert 'accelerometer' in controller.fault_message
+    plain = ServoController(DEFAULT)
+    assert plain.update(0, 200_000, acceleration=math.nan).fault is Fault.NONE
+    assert plain.update(1, 200_000, acceleration=math.nan).fault is Fault.NONE
+
+
 def test_the_node_watchdog_latches_the_encoder_fault_once():
     """encoder_timeout(): below the timeout nothing; at it the fault latches once, the
     output off."""

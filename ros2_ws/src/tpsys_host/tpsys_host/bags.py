@@ -64,6 +64,7 @@ RECORD_DEFAULTS = {
         'amplifier_ready': True,
         'current_monitor': float('nan'),
         'applied_step': -1,
+        'acceleration': float('nan'),
     },
     'truth': {'reference_late': False},
 }

@@ -81,7 +81,19 @@ CHOSEN = {
     'standstill_kalman_disturbance_noise': 2.201,
     'standstill_kalman_measurement_noise': 6.22e-07,
     'standstill_blend_time': 0.1157,
+    **{
+        # the wagon's accelerometer (ACCELEROMETER), hardly trusted while moving and fused
+        # once in position, its offset a walk fast enough to take up Table 6.2's shaken
+        # frame (2026-12-22, by hand: docs/beyond.md)
+        'kalman_acceleration_noise': 10.0,
+        'standstill_kalman_acceleration_noise': 0.03,
+        'kalman_acceleration_bias_noise': 0.03,
+    },
 }
+#: The accelerometer on the wagon of the beyond rigs (the as-built rigs have none): a
+#: MEMS part of about 25 ug/sqrt(Hz) over the 2.4 kHz band of a 210 us sample, its offset
+#: 10 mg (the servo's filter is not told it).
+ACCELEROMETER = {'accelerometer': True, 'accelerometer_noise': 0.01, 'accelerometer_bias': 0.1}
 
 #: Start point of `tpsys_host.tuning --rig ball` (log10 values of its SPACE): the air
 #: rig's moving set.
@@ -144,13 +156,15 @@ def rig(
 
 
 def _document(document: dict, servo: dict | None) -> dict:
-    """The scenario with the sample period of the servo settings for plant and servo."""
+    """The scenario on the beyond rig (the wagon's ACCELEROMETER on), with the sample
+    period of the servo settings for plant and servo."""
+    plant = {**document.get('plant', {}), **ACCELEROMETER}
     period = (servo or {}).get('sample_period')
     if period is None:
-        return document
+        return dict(document, plant=plant)
     return dict(
         document,
-        plant={**document.get('plant', {}), 'sample_period': period},
+        plant={**plant, 'sample_period': period},
         servo={**document.get('servo', {}), 'sample_period': period},
     )
 
@@ -293,7 +307,8 @@ def improvements(name: str) -> list[tuple[str, dict]]:
     """The ablation's steps on a rig, each adding one improvement to the one before (from
     the seed controller, the rig's own settings, to ours())."""
     mine = ours(name)
-    measured = dict(mine, position_feedback='measured')
+    encoder_only = {key: value for key, value in mine.items() if 'acceleration' not in key}
+    measured = dict(encoder_only, position_feedback='measured')
     moving = {key: value for key, value in measured.items() if not key.startswith('standstill')}
     delay_model = {key: mine[key] for key in ('velocity_estimator', 'kalman_input_delay')}
     return [
@@ -305,7 +320,8 @@ def improvements(name: str) -> list[tuple[str, dict]]:
         ),
         ('+ its noise tuned, poles [-80, -60, -45] Hz', moving),
         ('+ standstill settings (blended to once in position)', measured),
-        ('+ position feedback on the estimate (= ours)', mine),
+        ('+ position feedback on the estimate', encoder_only),
+        ("+ the wagon's accelerometer, fused once in position (= ours)", mine),
     ]
 
 

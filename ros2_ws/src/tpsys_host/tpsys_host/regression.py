@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from tpsys_host.bags import BagError, Recording, RecordTable
+from tpsys_host.bags import RECORD_DEFAULTS, BagError, Recording, RecordTable
 from tpsys_host.rigs import Rig, rig_for_scenario, rig_from_document
 from tpsys_host.scenario import SERVO_FLOAT_FIELDS, Scenario, parse_scenario
 from tpsys_host.simulation import SimulationRun, simulate
@@ -160,10 +160,12 @@ def _compare(
     return None
 
 
-def _sorted_rows(table: RecordTable) -> Iterator:
+def _sorted_rows(table: RecordTable, stream: str) -> Iterator:
+    """The records of a stream ('servo' or 'truth') in step order, the fields a bag of an
+    older message version lacks at their RECORD_DEFAULTS."""
     order = np.argsort(table.steps, kind='stable')
     columns = {name: column[order] for name, column in table.columns.items()}
-    return RecordTable(columns).rows()
+    return RecordTable(columns).rows(RECORD_DEFAULTS[stream])
 
 
 def replay_servo(run: RecordedRun, servo: ServoController | None = None) -> Divergence | None:
@@ -188,7 +190,7 @@ def replay_servo(run: RecordedRun, servo: ServoController | None = None) -> Dive
     pressure = SampledInput(seconds_to_ns(run.rig.servo_loop.air_pressure_timeout))
     scales = _scales(run.servo, SERVO_FIELDS)
     first = True
-    for record in _sorted_rows(run.servo):
+    for record in _sorted_rows(run.servo, 'servo'):
         instant = timebase.time_ns(record.step)
         while readings and readings[0][0] < instant:
             pressure.add(*readings.pop(0))
@@ -205,6 +207,7 @@ def replay_servo(run: RecordedRun, servo: ServoController | None = None) -> Dive
             record.amplifier_ready,
             None if math.isnan(monitor) else monitor,
             record.applied_step,
+            record.acceleration,
         )
         first = False
         divergence = _compare('servo replay', record.step, SERVO_FIELDS, record, cycle, scales)
@@ -226,11 +229,11 @@ def replay_plant(run: RecordedRun, plant: WagonPlant | None = None) -> Divergenc
                 timebase.first_step_at_or_after(start_ns), FaultKind(command.fault), command.inject
             )
     send = ReferenceLine(run.rig.plant.output_delay_periods).send
-    truths = {row.step: row for row in _sorted_rows(run.truth)}
+    truths = {row.step: row for row in _sorted_rows(run.truth, 'truth')}
     scales = _scales(run.truth, TRUTH_FIELDS)
     position_tolerance = SIGNAL_TOLERANCE * scales['position']
     resolution = run.rig.plant.encoder_resolution
-    for record in _sorted_rows(run.servo):
+    for record in _sorted_rows(run.servo, 'servo'):
         truth = plant.truth()
         if truth.step != record.step:
             return Divergence('plant replay', record.step, 'step', record.step, truth.step, 0.0)

@@ -87,9 +87,11 @@ def _control_step(
     if plant.air_pressure is None or not supply_can_fall:
 
         def control(
-            step: int, ticks: int, signal_ok: bool, ready: bool, current: float
+            step: int, ticks: int, signal_ok: bool, ready: bool, current: float, sensed: float
         ) -> ServoCycle:
-            return update(step, ticks, signal_ok, None, ready, current, max(-1, step - lag))
+            return update(
+                step, ticks, signal_ok, None, ready, current, max(-1, step - lag), sensed
+            )
 
         return control
     every = max(1, round(rig.plant_loop.air_pressure_period / rig.plant.sample_period))
@@ -97,7 +99,7 @@ def _control_step(
     readings = SampledInput(seconds_to_ns(rig.servo_loop.air_pressure_timeout))
 
     def control_with_pressure(
-        step: int, ticks: int, signal_ok: bool, ready: bool, current: float
+        step: int, ticks: int, signal_ok: bool, ready: bool, current: float, sensed: float
     ) -> ServoCycle:
         if step % every == 0:
             readings.add(step * period_ns, plant.air_pressure)
@@ -109,6 +111,7 @@ def _control_step(
             ready,
             current,
             max(-1, step - lag),
+            sensed,
         )
 
     return control_with_pressure
@@ -148,8 +151,8 @@ def simulate(
     while not runner.finished and step < max_steps:
         if use_truth:
             on_truth(truth)
-        _, ticks, signal_ok, ready, current = latch()
-        cycle = control(step, ticks, signal_ok, ready, current)
+        _, ticks, signal_ok, ready, current, sensed = latch()
+        cycle = control(step, ticks, signal_ok, ready, current, sensed)
         if keep_records:
             servo_records.append(cycle)
             truth_records.append(truth)

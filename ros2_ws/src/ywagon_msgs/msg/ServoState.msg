@@ -33,4 +33,5 @@ float64 current_monitor                    # A, the amplifier's current monitor 
                                            # sample (NaN: not wired)
 int64 applied_step                         # that sample's applied_step (the step whose
                                            # current the monitor shows)
+float64 acceleration                       # m/s^2, that sample's accelerometer reading (NaN: none)
 float64 compute_time                       # s, wall-clock time of the control step (not deterministic)

@@ -32,4 +32,5 @@ bool[] encoder_ok
 bool[] amplifier_ready
 float64[] current_monitor
 int64[] applied_step
+float64[] acceleration
 float64[] compute_time

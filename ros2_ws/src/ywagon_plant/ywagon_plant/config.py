@@ -581,10 +581,34 @@ class PlantConfig:
     )
     noise_seed: int = parameter(
         1,
-        'seed of the current and encoder noise (each its own stream: switching one on '
-        'does not change the other)',
+        'seed of the current, encoder and accelerometer noise (each its own stream: '
+        'switching one on does not change the others)',
         minimum=0,
         maximum=2**31 - 1,
+    )
+
+    # --- accelerometer (beyond the thesis's rigs: Sec. 8.2's encoder + accelerometer) ---
+    accelerometer: bool = parameter(
+        False,
+        'an accelerometer on the wagon, read with the counter: the mean inertial '
+        'acceleration along the axis over the period just ended (the wagon against the '
+        'frame plus the frame, shaken or compliant, against the floor) with its bias and '
+        'noise (false: none, the sample carries NaN)',
+    )
+    accelerometer_bias: float = parameter(
+        0.0,
+        "the accelerometer's offset (its zero error and any tilt's share of gravity)",
+        unit='m/s^2',
+        minimum=-10.0,
+        maximum=10.0,
+    )
+    accelerometer_noise: float = parameter(
+        0.0,
+        "RMS of the accelerometer's noise per sample: a new Gaussian value at every latch "
+        '(a noise density times the root of the sample rate over 2); 0: none',
+        unit='m/s^2',
+        minimum=0.0,
+        maximum=100.0,
     )
 
     # --- air supply (Sec. 2.3, 4.1, 8.2) -----------------------------------------------

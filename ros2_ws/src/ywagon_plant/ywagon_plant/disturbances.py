@@ -67,6 +67,13 @@ class Disturbances:
             total += amplitude * math.sin(omega * time + phase)
         return total
 
+    def frame_velocity(self, time: float) -> float:
+        """Prescribed frame velocity s'(t) (m/s)."""
+        total = 0.0
+        for amplitude, omega, phase in self._frame:
+            total += amplitude * omega * math.cos(omega * time + phase)
+        return total
+
     def frame_acceleration(self, time: float) -> float:
         """Prescribed frame acceleration s''(t) (m/s^2)."""
         total = 0.0

@@ -88,14 +88,16 @@ _ENCODER_FAULTS = frozenset((FaultKind.ENCODER_SIGNAL_LOST, FaultKind.ENCODER_FR
 
 class LatchedInputs(NamedTuple):
     """What the CMOT latches at a sample instant: the encoder counter and its signal
-    status, and the amplifier's ready line and current monitor (A, the actual current at
-    the instant: the end of the period that just passed)."""
+    status, the amplifier's ready line and current monitor (A, the actual current at
+    the instant: the end of the period that just passed) and, on a rig with one, the
+    accelerometer (m/s^2, the mean over that period; NaN: none)."""
 
     step: int
     ticks: int
     signal_ok: bool = True
     amplifier_ready: bool = True
     current: float = 0.0
+    acceleration: float = math.nan
 
 
 @dataclass(slots=True)
@@ -200,6 +202,11 @@ class WagonPlant:
         self._resolution = config.encoder_resolution
         self._current_noise = GaussianNoise(config.current_noise, config.noise_seed, 'current')
         self._encoder_noise = GaussianNoise(config.encoder_noise, config.noise_seed, 'encoder')
+        self._accelerometer_noise = GaussianNoise(
+            config.accelerometer_noise, config.noise_seed, 'accelerometer'
+        )
+        self._inertial_velocity: float | None = None  # m/s, at the last instant
+        self._acceleration_reading = math.nan  # m/s^2, latched with the counter
         # the kernel's arrays (ywagon_plant.kernels)
         self._model = model_array(
             config, self._cogging, self._constant_drive, self._disturbances.has_frame_motion
@@ -283,6 +290,7 @@ class WagonPlant:
                 not self._signal_lost,
                 not self._output_disabled,
                 self._amplifier.current,
+                self._acceleration_reading,
             ),
         )
 
@@ -314,6 +322,8 @@ class WagonPlant:
                 frame_displacement += disturbances.frame_displacement(time)
             if disturbances.has_force:
                 disturbance = disturbances.force(time)
+        if self._config.accelerometer:
+            self._acceleration_reading = self._read_accelerometer(velocity)
         self._truth = truth = PlantSample(
             step,
             position,
@@ -331,6 +341,22 @@ class WagonPlant:
             self._reference_late,
         )
         return truth
+
+    def _read_accelerometer(self, velocity: float) -> float:
+        """The accelerometer at this instant (m/s^2): the wagon's mean inertial
+        acceleration over the period just ended -- its velocity against the frame (m/s)
+        plus the frame's against the floor, compliant and prescribed -- with the bias and
+        the noise.  At the first instant, with no period before it, the bias and noise."""
+        inertial = velocity + float(self._state[State.U])
+        if self._disturbances.has_frame_motion:
+            inertial += self._disturbances.frame_velocity(self._step * self._period)
+        previous, self._inertial_velocity = self._inertial_velocity, inertial
+        reading = self._config.accelerometer_bias
+        if previous is not None:
+            reading += (inertial - previous) / self._period
+        if self._accelerometer_noise:
+            reading += self._accelerometer_noise.sample()
+        return reading
 
     # --------------------------------------------------------------- faults
     def schedule_fault(self, step: int, kind: FaultKind, inject: bool = True) -> None:

@@ -197,6 +197,7 @@ class PlantNode(Node):
             reading.amplifier_ready,
             reading.current,
             self._applied_step,
+            reading.acceleration,
         )
         self._encoder_pub.publish(self._sample_raw)
         if self._sim:

@@ -178,6 +178,26 @@ class ServoConfig:
         minimum=1,
         maximum=2,
     )
+    kalman_acceleration_noise: float = parameter(
+        0.0,
+        "kalman: fuse the wagon's accelerometer (the sample's acceleration) with the "
+        "counts, assuming this RMS error of its reading (its noise and what the model "
+        "lacks: the wagon's modes); a large value, the accelerometer hardly trusted; 0: "
+        'not fused',
+        unit='m/s^2',
+        minimum=0.0,
+        maximum=1e4,
+    )
+    kalman_acceleration_bias_noise: float = parameter(
+        0.03,
+        "kalman_acceleration_noise: RMS per sample period of the random walk of the "
+        "accelerometer's offset, which also takes up the frame's acceleration (the counts "
+        'are against the frame, the sensor is inertial): the accelerometer informs the '
+        "filter above the offset's bandwidth",
+        unit='m/s^2',
+        minimum=1e-9,
+        maximum=1e3,
+    )
     standstill_poles_hz: tuple = parameter(
         (),
         'continuous closed-loop poles of the state feedback once the servo has stood in '
@@ -232,6 +252,14 @@ class ServoConfig:
         unit='m',
         minimum=0.0,
         maximum=1e-3,
+    )
+    standstill_kalman_acceleration_noise: float = parameter(
+        0.0,
+        'kalman: kalman_acceleration_noise while the servo stands in position; 0: '
+        'kalman_acceleration_noise',
+        unit='m/s^2',
+        minimum=0.0,
+        maximum=1e4,
     )
     position_feedback: str = parameter(
         'measured',
@@ -506,6 +534,7 @@ class ServoConfig:
             self.standstill_kalman_force_noise,
             self.standstill_kalman_disturbance_noise,
             self.standstill_kalman_measurement_noise,
+            self.standstill_kalman_acceleration_noise,
         )
         if any(standstill_noise) and not self.standstill_poles_hz:
             raise ParameterError(
@@ -515,11 +544,23 @@ class ServoConfig:
                 'settings act with the standstill poles: set them too',
             )
         if any(standstill_noise) and self.velocity_estimator != 'kalman':
-            names = ('force', 'disturbance', 'measurement')
+            names = ('force', 'disturbance', 'measurement', 'acceleration')
             name, value = next(
                 (f'standstill_kalman_{n}_noise', v) for n, v in zip(names, standstill_noise) if v
             )
             raise ParameterError(name, value, "set only with velocity_estimator 'kalman'")
+        if self.kalman_acceleration_noise and self.velocity_estimator != 'kalman':
+            raise ParameterError(
+                'kalman_acceleration_noise',
+                self.kalman_acceleration_noise,
+                "set only with velocity_estimator 'kalman'",
+            )
+        if self.standstill_kalman_acceleration_noise and not self.kalman_acceleration_noise:
+            raise ParameterError(
+                'standstill_kalman_acceleration_noise',
+                self.standstill_kalman_acceleration_noise,
+                'needs kalman_acceleration_noise (the accelerometer fused while moving too)',
+            )
         servo_delay = self.output_delay_periods * self.sample_period
         if 0.0 < self.kalman_input_delay < servo_delay * (1.0 - 1e-12):
             raise ParameterError(

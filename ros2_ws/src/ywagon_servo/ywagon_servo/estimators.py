@@ -497,20 +497,21 @@ def make_estimator(config: ServoConfig) -> Estimator:
         from ywagon_servo.kalman import KalmanObserver
 
         delay = config.kalman_input_delay or config.output_delay_periods * config.sample_period
-        moving = (
+        fused = config.kalman_acceleration_noise > 0.0
+        moving: tuple[float, ...] = (
             config.kalman_force_noise,
             config.kalman_disturbance_noise,
             config.kalman_measurement_noise,
-        )
+        ) + ((config.kalman_acceleration_noise,) if fused else ())
         standstill = None
         still = (
             config.standstill_kalman_force_noise,
             config.standstill_kalman_disturbance_noise,
             config.standstill_kalman_measurement_noise,
-        )
+            config.standstill_kalman_acceleration_noise,
+        )[: len(moving)]
         if config.standstill_poles_hz and any(still):  # (else the poles walk alone)
-            force, disturbance, measurement = (v or m for v, m in zip(still, moving))
-            standstill = (force, disturbance, measurement)
+            standstill = tuple(v or m for v, m in zip(still, moving))
         # (the delay is checked at declaration; what fails here is the noise design)
         noise = {'moving': list(moving), 'standstill': list(standstill or ())}
         with naming_parameter('kalman_*_noise', noise):
@@ -518,10 +519,14 @@ def make_estimator(config: ServoConfig) -> Estimator:
                 *design,
                 delay,
                 config.output_delay_periods,
-                *moving,
+                config.kalman_force_noise,
+                config.kalman_disturbance_noise,
+                config.kalman_measurement_noise,
                 config.kalman_disturbance_order,
                 standstill,
                 BLEND_POINTS,
+                config.kalman_acceleration_noise,
+                config.kalman_acceleration_bias_noise,
             )
     if kind == 'raw_difference':
         return DifferencedVelocity(config.sample_period)

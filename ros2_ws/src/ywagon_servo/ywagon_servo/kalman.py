@@ -23,6 +23,15 @@ the cable chain and a wrong force constant or mass (Kf u (1 - true/believed)).
 
 The estimate at step k is the filtered one, x^(k|k), which uses y(k) already (the
 thesis's predictive observers give x^(k|k-1)).
+
+With an accelerometer on the wagon (Sec. 8.2's encoder + accelerometer fusion, after Zhu
+and Lamarche) the state grows by the velocity one period back and the sensor's offset,
+[.., v(k-1), b], and the filter takes a second measurement, the mean acceleration over
+the period just ended, (v(k) - v(k-1)) / h + b: the counts say where the wagon is, the
+accelerometer how it moves between counts.  b is a random walk: it takes up the
+sensor's own offset and whatever acceleration the accelerometer sees but the scale does
+not -- the frame's, shaken or compliant, since the counts are against the frame and the
+sensor is inertial -- so the accelerometer informs the filter above b's bandwidth only.
 """
 
 from __future__ import annotations
@@ -36,23 +45,27 @@ from ywagon_servo.estimators import Estimator
 
 def solve_dare_filter(
     a: Sequence[Sequence[float]],
-    c: Sequence[float],
+    c: Sequence[Sequence[float]],
     q: Sequence[Sequence[float]],
-    r: float,
+    r: Sequence[float],
     tolerance: float = 1e-13,
     max_iterations: int = 200,
 ) -> list[list[float]]:
     """The a-priori error covariance P of the steady-state Kalman filter of
-    x(k+1) = A x(k) + w, y = C x + v, E[w w^T] = Q, E[v^2] = r:
+    x(k+1) = A x(k) + w, y = C x + v, E[w w^T] = Q, E[v v^T] = R = diag(r) (c: the rows
+    of C, r: each measurement's noise variance):
 
-        P = A P A^T + Q - A P C^T (C P C^T + r)^-1 C P A^T.
+        P = A P A^T + Q - A P C^T (C P C^T + R)^-1 C P A^T.
 
     Structure-preserving doubling (Chu et al. 2004) on the dual control problem
-    (A^T, C^T): A_0 = A^T, G_0 = C^T C / r, H_0 = Q; quadratic convergence.  Raises
+    (A^T, C^T): A_0 = A^T, G_0 = C^T R^-1 C, H_0 = Q; quadratic convergence.  Raises
     ValueError if it does not converge (the model not detectable)."""
     n = len(a)
     ak = small_matrix.transpose(a)
-    gk = [[c[i] * c[j] / r for j in range(n)] for i in range(n)]
+    gk = [
+        [sum(row[i] * row[j] / variance for row, variance in zip(c, r)) for j in range(n)]
+        for i in range(n)
+    ]
     hk = small_matrix.as_matrix(q)
     eye = small_matrix.identity(n)
     for _ in range(max_iterations):
@@ -82,18 +95,24 @@ def solve_dare_filter(
     )
 
 
-def _error_matrix(a: list[list[float]], gain: Sequence[float]) -> list[list[float]]:
-    """A (I - K C) for a position measurement C = [1, 0, ...]."""
+def _error_matrix(
+    a: list[list[float]], c: Sequence[Sequence[float]], gains: Sequence[Sequence[float]]
+) -> list[list[float]]:
+    """A (I - K C): c the rows of C, gains the columns of K (one per measurement)."""
     n = len(a)
     i_kc = [
-        [(1.0 if i == j else 0.0) - (gain[i] if j == 0 else 0.0) for j in range(n)]
+        [
+            (1.0 if i == j else 0.0) - sum(gain[i] * row[j] for gain, row in zip(gains, c))
+            for j in range(n)
+        ]
         for i in range(n)
     ]
     return small_matrix.matmul(a, i_kc)
 
 
 class KalmanObserver(Estimator):
-    """Kalman filter of [x, v, d] (order 1) or [x, v, d, d'] (order 2), delayed input.
+    """Kalman filter of [x, v, d] (order 1) or [x, v, d, d'] (order 2), delayed input;
+    with an accelerometer [.., v(k-1), b] too.
 
     Parameters
     ----------
@@ -116,9 +135,15 @@ class KalmanObserver(Estimator):
     disturbance_order
         1: d a random walk; 2: d' a random walk (ramps of d followed without lag).
     standstill_noise, blend_points
-        The standstill noise set (force, disturbance, measurement) and the size of the
-        family from the moving set to it (each noise value geometric), whose gains
-        schedule() picks; None: the moving set only.
+        The standstill noise set (force, disturbance, measurement and, with an
+        accelerometer, acceleration) and the size of the family from the moving set to
+        it (each noise value geometric), whose gains schedule() picks; None: the moving
+        set only.
+    acceleration_noise
+        RMS of the accelerometer reading's error (m/s^2) the filter assumes: its noise
+        and what the model lacks (the wagon's modes); 0: no accelerometer.
+    acceleration_bias_noise
+        RMS per period of the random walk of the accelerometer's offset b (m/s^2).
     """
 
     def __init__(
@@ -132,8 +157,10 @@ class KalmanObserver(Estimator):
         disturbance_noise: float,
         measurement_noise: float,
         disturbance_order: int = 1,
-        standstill_noise: tuple[float, float, float] | None = None,
+        standstill_noise: tuple[float, ...] | None = None,
         blend_points: int = 2,
+        acceleration_noise: float = 0.0,
+        acceleration_bias_noise: float = 0.0,
     ) -> None:
         h = period
         if disturbance_order not in (1, 2):
@@ -143,13 +170,19 @@ class KalmanObserver(Estimator):
                 f'input delay {input_delay:g} s is shorter than the '
                 f'{received_delay_periods} period(s) the servo feeds back'
             )
+        self._fuses = acceleration_noise > 0.0
+        if self._fuses and acceleration_bias_noise <= 0.0:
+            raise ValueError("the accelerometer's offset needs a positive random walk")
         whole = math.floor(input_delay / h + 1e-9)
         fraction = max(0.0, input_delay - whole * h)
         self._h, self._mass, self._kf = h, mass, force_constant
         self._order = disturbance_order
         self._delay = (whole, fraction)
         self._received = received_delay_periods
-        self._noise = (force_noise, disturbance_noise, measurement_noise)
+        self._noise = (force_noise, disturbance_noise, measurement_noise) + (
+            (acceleration_noise,) if self._fuses else ()
+        )
+        self._bias_noise = acceleration_bias_noise
         b = force_constant / mass
         # period k: u(k-whole-1) for its first `fraction` s, u(k-whole) for the rest
         tail = h - fraction
@@ -157,19 +190,29 @@ class KalmanObserver(Estimator):
         self._gamma_old = (b * (fraction * h - fraction * fraction / 2.0), b * fraction)
         self._a = self._transition(h)
         n = len(self._a)
+        #: where the accelerometer's states sit: v(k-1), then b
+        self._previous_velocity = 3 if disturbance_order == 1 else 4
+        #: the rows of C: the counts and, if fused, the accelerometer
+        self._c = [[1.0] + [0.0] * (n - 1)]
+        if self._fuses:
+            row = [0.0] * n
+            row[1], row[self._previous_velocity], row[-1] = 1.0 / h, -1.0 / h, 1.0
+            self._c.append(row)
         #: the process-noise directions: the force noise and the disturbance's increment
         self._force_path = [h * h / (2.0 * mass), h / mass] + [0.0] * (n - 2)
         if disturbance_order == 1:
-            self._increment_path = [-(h**3) / (6.0 * mass), -h * h / (2.0 * mass), h]
+            increment = [-(h**3) / (6.0 * mass), -h * h / (2.0 * mass), h]
         else:
-            self._increment_path = [
-                -(h**4) / (24.0 * mass),
-                -(h**3) / (6.0 * mass),
-                h * h / 2.0,
-                h,
-            ]
-        #: (P, K) of the moving noise set and, if given, of the family from it to the
-        #: standstill set (blend_points of them, each noise value geometric)
+            increment = [-(h**4) / (24.0 * mass), -(h**3) / (6.0 * mass), h * h / 2.0, h]
+        self._increment_path = increment + [0.0] * (n - len(increment))
+        if standstill_noise is not None and len(standstill_noise) != len(self._noise):
+            raise ValueError(
+                f'the standstill noise set has {len(standstill_noise)} values, the moving '
+                f'one {len(self._noise)}'
+            )
+        #: (P, K by the counts, K by the accelerometer) of the moving noise set and, if
+        #: given, of the family from it to the standstill set (blend_points of them,
+        #: each noise value geometric)
         self._sets = [self._design(*self._noise)]
         if standstill_noise is not None:
             for point in range(1, blend_points):
@@ -182,32 +225,50 @@ class KalmanObserver(Estimator):
                         )
                     )
                 )
-        self._covariance, self._gain = self._sets[0]
+        self._covariance, self._gain, self._acceleration_gain = self._sets[0]
         self._set_index = 0
         self._state = [0.0] * n  # x^(k|k-1)
         self._inputs = [0.0] * (whole + 2)  # u(k-received), u(k-received-1), ...
+        self._acceleration = 0.0  # m/s^2, the reading of this step (take_acceleration)
 
     def _transition(self, t: float) -> list[list[float]]:
-        """Exact transition over t seconds of [x, v, d(, d')] with the input held at 0."""
+        """Exact transition over t seconds of [x, v, d(, d')] with the input held at 0;
+        with the accelerometer's states, over one period t = h."""
         m = self._mass
         if self._order == 1:
-            return [[1.0, t, -t * t / (2.0 * m)], [0.0, 1.0, -t / m], [0.0, 0.0, 1.0]]
-        return [
-            [1.0, t, -t * t / (2.0 * m), -(t**3) / (6.0 * m)],
-            [0.0, 1.0, -t / m, -t * t / (2.0 * m)],
-            [0.0, 0.0, 1.0, t],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
+            a = [[1.0, t, -t * t / (2.0 * m)], [0.0, 1.0, -t / m], [0.0, 0.0, 1.0]]
+        else:
+            a = [
+                [1.0, t, -t * t / (2.0 * m), -(t**3) / (6.0 * m)],
+                [0.0, 1.0, -t / m, -t * t / (2.0 * m)],
+                [0.0, 0.0, 1.0, t],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        if not self._fuses:
+            return a
+        n = len(a) + 2
+        a = [row + [0.0, 0.0] for row in a]
+        a.append([0.0, 1.0] + [0.0] * (n - 2))  # v(k-1) of the next step: v(k)
+        a.append([0.0] * (n - 1) + [1.0])  # the offset: a random walk
+        return a
 
     def _design(
-        self, force_noise: float, disturbance_noise: float, measurement_noise: float
-    ) -> tuple[list[list[float]], list[float]]:
-        """(P, K_f) of one noise set: the a-priori covariance from the Riccati equation of
-        the process noise per period (force_noise N RMS held over the period, the random
-        walk's increment disturbance_noise per period, entering over it) and the
+        self,
+        force_noise: float,
+        disturbance_noise: float,
+        measurement_noise: float,
+        acceleration_noise: float | None = None,
+    ) -> tuple[list[list[float]], list[float], list[float] | None]:
+        """(P, K by the counts, K by the accelerometer or None) of one noise set: the
+        a-priori covariance from the Riccati equation of the process noise per period
+        (force_noise N RMS held over the period, the random walk's increment
+        disturbance_noise per period, entering over it, and the offset's walk) and the
         measurement noise, and the filter gain.  Raises ValueError for an unstable
         filter."""
-        if min(force_noise, disturbance_noise, measurement_noise) <= 0.0:
+        noise: tuple[float, ...] = (force_noise, disturbance_noise, measurement_noise)
+        if acceleration_noise is not None:
+            noise += (acceleration_noise,)
+        if min(noise) <= 0.0:
             raise ValueError('the noise RMS values must be positive')
         h, n = self._h, len(self._a)
         force_path, increment_path = self._force_path, self._increment_path
@@ -219,25 +280,50 @@ class KalmanObserver(Estimator):
             ]
             for i in range(n)
         ]
-        r = measurement_noise**2
-        p = solve_dare_filter(self._a, [1.0] + [0.0] * (n - 1), q, r)
-        innovation_variance = p[0][0] + r
-        gain = [p[i][0] / innovation_variance for i in range(n)]
-        radius = small_matrix.spectral_radius(_error_matrix(self._a, gain))
+        r = [measurement_noise**2]
+        if acceleration_noise is not None:
+            q[-1][-1] += self._bias_noise**2
+            r.append(acceleration_noise**2)
+        c = self._c
+        p = solve_dare_filter(self._a, c, q, r)
+        # K = P C^T (C P C^T + R)^-1
+        pct = small_matrix.matmul(p, small_matrix.transpose(c))
+        innovation = small_matrix.matmul(c, pct)
+        for i, variance in enumerate(r):
+            innovation[i][i] += variance
+        k = small_matrix.matmul(pct, small_matrix.inverse(innovation))
+        gains = [[row[j] for row in k] for j in range(len(r))]
+        radius = small_matrix.spectral_radius(_error_matrix(self._a, c, gains))
         if radius >= 1.0:
             raise ValueError(f'the Kalman filter is unstable (spectral radius {radius:.4f})')
-        return p, gain
+        return p, gains[0], gains[1] if len(gains) > 1 else None
 
     # ------------------------------------------------------------------ design values
     @property
     def gain(self) -> tuple[float, ...]:
-        """The filter gain K_f (x: 1, v: 1/s, d: N/m, d': N/(m s))."""
+        """The filter gain by the counts, K_f (x: 1, v: 1/s, d: N/m, d': N/(m s), then
+        v(k-1): 1/s and b: 1/s^2 with an accelerometer)."""
         return tuple(self._gain)
+
+    @property
+    def acceleration_gain(self) -> tuple[float, ...] | None:
+        """The gain by the accelerometer (x: s^2, v: s, d: N s^2/m, ..) or None."""
+        return None if self._acceleration_gain is None else tuple(self._acceleration_gain)
+
+    @property
+    def fuses_acceleration(self) -> bool:
+        """The filter takes an accelerometer reading every step (take_acceleration)."""
+        return self._fuses
 
     @property
     def transition(self) -> list[list[float]]:
         """A: the model's transition over one period (input apart)."""
         return [list(row) for row in self._a]
+
+    @property
+    def measurement(self) -> list[list[float]]:
+        """C: the rows of the measurements (the counts, then the accelerometer)."""
+        return [list(row) for row in self._c]
 
     @property
     def input_paths(self) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -252,11 +338,15 @@ class KalmanObserver(Estimator):
     def error_matrix(self) -> list[list[float]]:
         """A (I - K_f C): the a-priori estimation error's dynamics e(k+1) = .. e(k), with
         the gain in use."""
-        return _error_matrix(self._a, self._gain)
+        gains = [self._gain]
+        if self._acceleration_gain is not None:
+            gains.append(self._acceleration_gain)
+        return _error_matrix(self._a, self._c, gains)
 
     @property
     def standstill_gain(self) -> tuple[float, ...] | None:
-        """The steady-state gain of the standstill noise set (None without one)."""
+        """The steady-state gain by the counts of the standstill noise set (None without
+        one)."""
         return tuple(self._sets[-1][1]) if len(self._sets) > 1 else None
 
     def schedule(self, blend: float) -> None:
@@ -267,17 +357,32 @@ class KalmanObserver(Estimator):
         if index == self._set_index:
             return
         self._set_index = index
-        self._covariance, self._gain = self._sets[index]
+        self._covariance, self._gain, self._acceleration_gain = self._sets[index]
 
     # ------------------------------------------------------------------ the protocol
     def reset(self, position: float, velocity: float = 0.0) -> None:
-        """Start from a known state (m, m/s), no disturbance, no current sent."""
+        """Start from a known state (m, m/s), no disturbance, no offset, no current sent."""
         self._state = [position, velocity] + [0.0] * (len(self._a) - 2)
+        if self._fuses:
+            self._state[self._previous_velocity] = velocity
         self._inputs = [0.0] * len(self._inputs)
 
+    def take_acceleration(self, reading: float) -> None:
+        """The accelerometer's reading of this step (m/s^2), before estimate_values()
+        and advance() of the step."""
+        self._acceleration = reading
+
     def _filtered(self, measured_position: float) -> list[float]:
-        innovation = measured_position - self._state[0]
-        return [s + k * innovation for s, k in zip(self._state, self._gain)]
+        state = self._state
+        innovation = measured_position - state[0]
+        if self._acceleration_gain is None:
+            return [s + k * innovation for s, k in zip(state, self._gain)]
+        predicted = (state[1] - state[self._previous_velocity]) / self._h + state[-1]
+        surprise = self._acceleration - predicted
+        return [
+            s + k * innovation + k_a * surprise
+            for s, k, k_a in zip(state, self._gain, self._acceleration_gain)
+        ]
 
     def _carry(self, state: list[float], u_new: float, u_old: float) -> list[float]:
         """One period of the model from state with the two currents acting in it."""
@@ -318,8 +423,8 @@ class KalmanObserver(Estimator):
 
     def describe(self) -> dict:
         """Kind, model and noise, gains."""
-        force_noise, disturbance_noise, measurement_noise = self._noise
-        return {
+        force_noise, disturbance_noise, measurement_noise = self._noise[:3]
+        described = {
             'kind': 'kalman',
             'kalman_input_delay': self._delay[0] * self._h + self._delay[1],
             'kalman_force_noise': force_noise,
@@ -327,5 +432,11 @@ class KalmanObserver(Estimator):
             'kalman_measurement_noise': measurement_noise,
             'kalman_disturbance_order': self._order,
             'kalman_gain': list(self._sets[0][1]),
-            **({'kalman_standstill_gain': list(self._sets[-1][1])} if len(self._sets) > 1 else {}),
         }
+        if len(self._sets) > 1:
+            described['kalman_standstill_gain'] = list(self._sets[-1][1])
+        if self._fuses:
+            described['kalman_acceleration_noise'] = self._noise[3]
+            described['kalman_acceleration_bias_noise'] = self._bias_noise
+            described['kalman_acceleration_gain'] = list(self._sets[0][2] or ())
+        return described

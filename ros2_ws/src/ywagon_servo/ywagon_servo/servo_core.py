@@ -242,6 +242,7 @@ class ServoCycle:
     amplifier_ready: bool
     current_monitor: float
     applied_step: int
+    acceleration: float
     in_position: bool
     fault: Fault
     target_position: float
@@ -453,6 +454,12 @@ class ServoController:
         self._estimator = make_estimator(config)
         self._estimate = self._estimator.estimate_values
         self._advance = self._estimator.advance
+        #: the estimator's accelerometer input (kalman_acceleration_noise), else None
+        self._take_acceleration = (
+            getattr(self._estimator, 'take_acceleration', None)
+            if config.kalman_acceleration_noise > 0.0
+            else None
+        )
         self._resolution = config.encoder_resolution
         self._force_constant = config.force_constant
         self._current_limit = config.current_limit
@@ -725,6 +732,7 @@ class ServoController:
         amplifier_ready: bool = True,
         current_monitor: float | None = None,
         applied_step: int = -1,
+        acceleration: float | None = None,
     ) -> ServoCycle:
         """Run the control step of sample period ``step`` from the latched inputs.
 
@@ -734,16 +742,24 @@ class ServoController:
         the amplifier's ready line and current monitor (A) at the sample instant, the end
         of the previous period; None: not wired (no check).  applied_step: the step whose
         command drove that period (-1: none yet, 0 A enabled), which the monitor is held
-        against.  Steps must increase; a gap is periods without a sample (see the module
-        docstring).
+        against.  acceleration: the wagon's accelerometer (m/s^2, the mean over the period
+        just ended); NaN or None: none -- which a servo that fuses it
+        (kalman_acceleration_noise) takes as a lost sensor signal.  Steps must increase; a
+        gap is periods without a sample (see the module docstring).
         """
         measured = encoder_ticks * self._resolution
         last_step = self._last_step
         if last_step is None or step != last_step + 1 or self._fault_clear_requested:
             self._advance_time_base(step, measured)
         self._last_step = step
+        take_acceleration = self._take_acceleration
+        sensed = True
+        if take_acceleration is not None:
+            sensed = acceleration is not None and math.isfinite(acceleration)
+            if sensed:
+                take_acceleration(acceleration)
         driving = self._supervise_inputs(
-            step, encoder_ok, air_pressure, amplifier_ready, current_monitor, applied_step
+            step, encoder_ok, air_pressure, amplifier_ready, current_monitor, applied_step, sensed
         )
         p_ref, v_ref, a_ref, j_ref = self._reference(step)
         self._watch_counter(encoder_ticks, p_ref)
@@ -799,6 +815,7 @@ class ServoController:
             amplifier_ready,
             math.nan if current_monitor is None else current_monitor,
             applied_step,
+            math.nan if acceleration is None else acceleration,
             in_position,
             self._fault,
             target,
@@ -829,12 +846,19 @@ class ServoController:
         amplifier_ready: bool,
         current_monitor: float | None,
         applied_step: int,
+        accelerometer_ok: bool = True,
     ) -> bool:
-        """Check the encoder signal, the amplifier against what was sent and the air
-        supply; latch what they show.  Returns whether the output drives this period."""
+        """Check the encoder signal (and the accelerometer's, where it is fused), the
+        amplifier against what was sent and the air supply; latch what they show.
+        Returns whether the output drives this period."""
         driving = self._fault is _NO_FAULT or self._fault is _AIR_PRESSURE
         if not encoder_ok and driving:
             self._enter_fault(Fault.ENCODER, step, 'encoder signal lost: output off')
+            driving = False
+        if not accelerometer_ok and driving:
+            self._enter_fault(
+                Fault.ENCODER, step, 'no accelerometer reading (it is fused): output off'
+            )
             driving = False
         if current_monitor is not None and driving:
             sent = _POWER_UP if applied_step < 0 else self._sent.get(applied_step)

@@ -214,7 +214,8 @@ class ServoNode(Node):
         self._air_pressure.add(instant_ns, msg.fluid_pressure)
 
     def _on_encoder(self, raw: bytes) -> None:
-        # stamp, step, ticks, status, amplifier ready, current monitor, applied step
+        # stamp, step, ticks, status, amplifier ready, current monitor, applied step,
+        # acceleration
         sample = self._encoder_layout.decode(raw)
         if self._sim:
             if self._lockstep.on_sample(sample):
@@ -315,9 +316,7 @@ class ServoNode(Node):
             self._try_sim_step()
 
     # --------------------------------------------------------------- control step
-    def _run_cycle(
-        self, step: int, sample: tuple[int, int, int, int], stamp_ns: int, started: float
-    ) -> None:
+    def _run_cycle(self, step: int, sample: tuple, stamp_ns: int, started: float) -> None:
         """The control step; stamp_ns stamps its output (the sample instant in sim mode)."""
         instant_ns = sample[0] if self._sim else step * self._period_ns
         cycle = self._core.update(
@@ -328,6 +327,7 @@ class ServoNode(Node):
             sample[4],
             sample[5],
             sample[6],
+            sample[7],
         )
         compute = time.perf_counter() - started
         if compute > self._period_s:
