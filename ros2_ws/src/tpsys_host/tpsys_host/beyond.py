@@ -457,9 +457,13 @@ def markdown(section: dict) -> list[str]:
     lines = [
         '## Beyond the seed (issue 15): seed controller vs ours, as-built rigs',
         '',
-        f"In-process (not through the ROS graph), {section['beyond_wall_time_s']:.0f} s.  "
+        f"In-process, {section['beyond_wall_time_s']:.0f} s (the six steps of ours give "
+        'the same numbers through the ROS graph: test/graph/test_beyond_graph.py).  '
         'Ours: `tpsys_host.beyond.ours()` (docs/beyond.md); seed: each rig file\'s '
-        'servo settings.  Steps: undershoot / overshoot um, settling to +-1 um ms '
+        'servo settings.  The plant: the as-built rig with an accelerometer on the wagon '
+        f'(noise {ACCELEROMETER["accelerometer_noise"]:g} m/s^2 RMS per sample, offset '
+        f'{ACCELEROMETER["accelerometer_bias"]:g} m/s^2), which only ours reads.  '
+        'Steps: undershoot / overshoot um, settling to +-1 um ms '
         f'(spec: <= {SPEC_UM:g} um, <= {SPEC_MS:g} ms); points: the plant\'s mass and '
         "force constant away from the servo's belief.",
         '',
