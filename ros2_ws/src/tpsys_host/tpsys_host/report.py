@@ -22,7 +22,8 @@ import random
 import sys
 import tempfile
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+import multiprocessing
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -526,30 +527,43 @@ class Report:
     document: dict
 
 
+def _in_process_sections(
+    values: dict[str, float], draws: int, seed: int, pool: Executor
+) -> tuple[list[dict], dict, dict]:
+    """The ablation, the robustness draws and the beyond section, on the pool."""
+    ablation_rows = ablation(values, pool)
+    robust = robustness(values, draws, seed, pool)
+    _progress('beyond the seed (issue 15), in-process')
+    return ablation_rows, robust, beyond.report_section(pool=pool)
+
+
 def make_report(out_dir: Path, graph: bool, draws: int, seed: int, workers: int = 2) -> Report:
     """Run everything, write report.md, report.json and the plots into out_dir (the
-    in-process ablation and robustness runs on workers processes)."""
+    in-process ablation, robustness and beyond sections on workers processes, while the
+    experiments run: through the graph they leave a core mostly idle)."""
     started = time.monotonic()
     out_dir.mkdir(parents=True, exist_ok=True)
-    total = sum(len(ex.experiments(rigs)) for rigs in RIG_SETS.values())
-    counter = [0]
-    comparisons, built_outcomes = {}, None
-    with tempfile.TemporaryDirectory(prefix='ywagon-report-') as work:
-        for set_name, rigs in RIG_SETS.items():
-            outcomes = run_set(
-                set_name, rigs, graph and set_name == 'as_built', Path(work), counter, total
-            )
-            comparisons[set_name] = compare(outcomes)
-            if set_name == 'as_built':
-                built_outcomes = outcomes
     values = cal.values_of_overlays(rig_file(cal.AS_BUILT_RIGS['air']).parent)
     if values is None:
         raise FileNotFoundError('the as-built overlays hold no fitted values (run scripts/fit.sh)')
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        ablation_rows = ablation(values, pool)
-        robust = robustness(values, draws, seed, pool)
-        _progress('beyond the seed (issue 15), in-process')
-        beyond_section = beyond.report_section(pool=pool)
+    total = sum(len(ex.experiments(rigs)) for rigs in RIG_SETS.values())
+    counter = [0]
+    comparisons, built_outcomes = {}, None
+    with (
+        # forkserver: the workers start while this process has threads (and children)
+        ProcessPoolExecutor(workers, multiprocessing.get_context('forkserver')) as pool,
+        ThreadPoolExecutor(max_workers=1) as side,
+    ):
+        sections = side.submit(_in_process_sections, values, draws, seed, pool)
+        with tempfile.TemporaryDirectory(prefix='ywagon-report-') as work:
+            for set_name, rigs in RIG_SETS.items():
+                outcomes = run_set(
+                    set_name, rigs, graph and set_name == 'as_built', Path(work), counter, total
+                )
+                comparisons[set_name] = compare(outcomes)
+                if set_name == 'as_built':
+                    built_outcomes = outcomes
+        ablation_rows, robust, beyond_section = sections.result()
     readings = half_period_readings(built_outcomes['steps_air'])
     plots = _plots(built_outcomes, out_dir)
     mode = (
