@@ -158,6 +158,30 @@ def test_truth_batches_carry_the_per_cycle_truth():
         assert_batches_match(batches, truths, [t.step for t in truths if t.step <= 40])
 
 
+def test_the_accelerometer_reading_is_in_the_sample_and_nan_without_one():
+    """With accelerometer true the sample carries the reading: on the default rig (no
+    frame motion) the truth's acceleration plus the offset and the seeded noise, a new
+    value every sample; without one, NaN."""
+    with plant_graph([], answer=True) as nodes:
+        assert spin_until(nodes['executor'], lambda: len(nodes['samples']) >= 5)
+        assert all(math.isnan(s.acceleration) for s in nodes['samples'])
+    offset, noise = 0.1, 0.01
+    parameters = [
+        Parameter('accelerometer', value=True),
+        Parameter('accelerometer_bias', value=offset),
+        Parameter('accelerometer_noise', value=noise),
+    ]
+    with plant_graph(parameters, answer=True) as nodes:
+        samples, batches = nodes['samples'], nodes['batches']
+        assert spin_until(nodes['executor'], lambda: 199 in batch_rows(batches))
+        readings = {s.step: s.acceleration for s in samples}  # a resend repeats its reading
+        truth = batch_rows(batches)
+        errors = [readings[step] - truth[step]['acceleration'] - offset for step in range(200)]
+        assert max(abs(e) for e in errors) < 6 * noise
+        assert len(set(errors)) == len(errors)  # a new noise value every sample
+        assert abs(sum(errors) / len(errors)) < 4 * noise / math.sqrt(len(errors))
+
+
 def test_inconsistent_cogging_arrays_fail_at_declaration():
     """Cogging arrays of different lengths are a configuration error naming the parameter."""
     with private_context() as (context, _domain):
