@@ -14,6 +14,8 @@ from __future__ import annotations
 import pytest
 
 from tpsys_host import beyond
+from tpsys_host.rigs import scenario_file
+from ywagon_common.parameters import load_yaml
 
 
 @pytest.fixture(scope='module')
@@ -28,6 +30,24 @@ def test_steps_meet_the_specification(case):
         assert undershoot <= beyond.SPEC_UM, (case, label, undershoot)
         assert overshoot <= beyond.SPEC_UM, (case, label, overshoot)
         assert settling <= beyond.SPEC_MS, (case, label, settling)
+
+
+def test_the_beyond_steps_scenario_is_ours_with_the_specification():
+    """scenarios/beyond_steps.yaml, for a user's run through the graph: the document the
+    figures come from (the same on both rigs), each step expecting the specification."""
+    document = load_yaml(scenario_file('beyond_steps'))
+    moves = [{k: v for k, v in move.items() if k != 'expect'} for move in document['moves']]
+    for name in beyond.AS_BUILT:
+        assert (
+            dict(document, moves=moves)
+            == beyond.steps_experiment(name, beyond.ours(name)).document
+        )
+    spec = {
+        'undershoot_um': beyond.SPEC_UM,
+        'overshoot_um': beyond.SPEC_UM,
+        'settling_ms': beyond.SPEC_MS,
+    }
+    assert [move.get('expect') for move in document['moves']] == [None] + [spec] * 6
 
 
 def test_seed_controller_still_reproduces_its_steps(seed_air):
