@@ -51,8 +51,11 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_CONFIGURATION = 2
 
-#: How long one executor call may run before the loop checks for a stop request, in s.
-SPIN_SLICE = 0.1
+#: How long one executor call may run before the loop checks for a stop request, in s:
+#: well below the plant's reference watchdog (reference_timeout, 50 ms), so that plant and
+#: servo, sent SIGINT together, leave within it of each other (with 0.1 s the plant,
+#: still ticking after the servo had gone, tripped it at 210 us on the wall clock).
+SPIN_SLICE = 0.01
 
 #: Timer slack of the node processes, ns.  Linux may end a thread's timed wait up to its
 #: slack late -- 50 us by default, an eighth of the sample period -- to batch wake-ups.
