@@ -31,6 +31,7 @@ from rcl_interfaces.msg import (
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -51,11 +52,15 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_CONFIGURATION = 2
 
-#: How long one executor call may run before the loop checks for a stop request, in s:
-#: well below the plant's reference watchdog (reference_timeout, 50 ms), so that plant and
-#: servo, sent SIGINT together, leave within it of each other (with 0.1 s the plant,
-#: still ticking after the servo had gone, tripped it at 210 us on the wall clock).
-SPIN_SLICE = 0.01
+#: How long one executor call may run before the loop checks for a stop request, in s
+#: (re-entering the executor is not free: 10 ms slices cut the lockstep's real-time
+#: factor by a quarter).
+SPIN_SLICE = 0.1
+#: How often a steady-clock timer looks at the stop request and ends the spin, in s: well
+#: below the plant's reference watchdog (reference_timeout, 50 ms), so that plant and
+#: servo, sent SIGINT together, leave within it of each other (polled only between 0.1 s
+#: slices, the plant, ticking on after the servo had gone, tripped it at shutdown).
+STOP_POLL = 0.01
 
 #: Timer slack of the node processes, ns.  Linux may end a thread's timed wait up to its
 #: slack late -- 50 us by default, an eighth of the sample period -- to batch wake-ups.
@@ -332,6 +337,14 @@ def run_node(
         # so that a collection in the loop scans only the loop's own objects.
         gc.freeze()
         finished: Future = getattr(node, 'finished', None) or Future()
+
+        def end_on_stop_request() -> None:
+            if stop.signal_number is not None and not finished.done():
+                finished.set_result(EXIT_OK)
+
+        node.create_timer(
+            STOP_POLL, end_on_stop_request, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         executor = make_executor()
         executor.add_node(node)
         while stop.signal_number is None and not finished.done() and rclpy.ok():
