@@ -53,8 +53,8 @@ EXIT_FAILURE = 1
 EXIT_CONFIGURATION = 2
 
 #: How long one executor call may run before the loop checks for a stop request, in s
-#: (re-entering the executor is not free: 10 ms slices cut the lockstep's real-time
-#: factor by a quarter).
+#: (re-entering the executor is not free: with 10 ms slices the lockstep's real-time
+#: factor was 1.1-1.9 against 1.4-2.1, five runs each on a busy host).
 SPIN_SLICE = 0.1
 #: How often a steady-clock timer looks at the stop request and ends the spin, in s: well
 #: below the plant's reference watchdog (reference_timeout, 50 ms), so that plant and
