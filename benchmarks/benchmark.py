@@ -228,9 +228,9 @@ def core_step_times(steps: int = 20000) -> dict:
     servo_times, plant_times = np.empty(steps), np.empty(steps)
     clock = time.perf_counter
     for step in range(steps):
-        _, ticks, signal_ok, ready, current = plant.latch()
+        _, ticks, signal_ok, ready, current, acceleration = plant.latch()
         started = clock()
-        cycle = servo.update(step, ticks, signal_ok, None, ready, current, step - 2)
+        cycle = servo.update(step, ticks, signal_ok, None, ready, current, step - 2, acceleration)
         middle = clock()
         plant.update(*line.send(cycle.current_command, cycle.amplifier_enable))
         servo_times[step], plant_times[step] = middle - started, clock() - middle
