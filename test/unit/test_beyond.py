@@ -72,9 +72,7 @@ def test_without_the_accelerometer_table_6_2_misses_on_some_noise_realisation():
     """The ablation's point: the encoder-only settings hold Table 6.2 within 0.2 um on
     the rig's own noise realisation but not on every other; fusing the accelerometer at
     standstill is what holds it on all."""
-    encoder_only = {
-        key: value for key, value in beyond.ours('air').items() if 'acceleration' not in key
-    }
+    encoder_only = beyond.encoder_only(beyond.ours('air'))
     found = [beyond.hand_disturbance('air', encoder_only, n)[0] for n in beyond.NOISE_SEEDS]
     assert found[0] <= beyond.SPEC_6_2_UM < max(found), found
 

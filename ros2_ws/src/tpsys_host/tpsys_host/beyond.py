@@ -303,12 +303,17 @@ def no_worse(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
     }
 
 
+def encoder_only(servo: dict) -> dict:
+    """Servo settings without the accelerometer's: the filter on the counts alone."""
+    return {key: value for key, value in servo.items() if 'acceleration' not in key}
+
+
 def improvements(name: str) -> list[tuple[str, dict]]:
     """The ablation's steps on a rig, each adding one improvement to the one before (from
     the seed controller, the rig's own settings, to ours())."""
     mine = ours(name)
-    encoder_only = {key: value for key, value in mine.items() if 'acceleration' not in key}
-    measured = dict(encoder_only, position_feedback='measured')
+    counts = encoder_only(mine)
+    measured = dict(counts, position_feedback='measured')
     moving = {key: value for key, value in measured.items() if not key.startswith('standstill')}
     delay_model = {key: mine[key] for key in ('velocity_estimator', 'kalman_input_delay')}
     return [
@@ -320,7 +325,7 @@ def improvements(name: str) -> list[tuple[str, dict]]:
         ),
         ('+ its noise tuned, poles [-80, -60, -45] Hz', moving),
         ('+ standstill settings (blended to once in position)', measured),
-        ('+ position feedback on the estimate', encoder_only),
+        ('+ position feedback on the estimate', counts),
         ("+ the wagon's accelerometer, fused once in position (= ours)", mine),
     ]
 

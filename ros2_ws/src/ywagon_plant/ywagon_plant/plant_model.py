@@ -205,6 +205,7 @@ class WagonPlant:
         self._accelerometer_noise = GaussianNoise(
             config.accelerometer_noise, config.noise_seed, 'accelerometer'
         )
+        self._accelerometer = config.accelerometer
         self._inertial_velocity: float | None = None  # m/s, at the last instant
         self._acceleration_reading = math.nan  # m/s^2, latched with the counter
         # the kernel's arrays (ywagon_plant.kernels)
@@ -322,7 +323,7 @@ class WagonPlant:
                 frame_displacement += disturbances.frame_displacement(time)
             if disturbances.has_force:
                 disturbance = disturbances.force(time)
-        if self._config.accelerometer:
+        if self._accelerometer:
             self._acceleration_reading = self._read_accelerometer(velocity)
         self._truth = truth = PlantSample(
             step,
