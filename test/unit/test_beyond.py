@@ -32,16 +32,17 @@ def test_steps_meet_the_specification(case):
         assert settling <= beyond.SPEC_MS, (case, label, settling)
 
 
-def test_the_beyond_steps_scenario_is_ours_with_the_specification():
-    """scenarios/beyond_steps.yaml, for a user's run through the graph: the document the
-    figures come from (the same on both rigs), each step expecting the specification."""
-    document = load_yaml(scenario_file('beyond_steps'))
+SCENARIOS = {'air': 'beyond_steps', 'ball': 'beyond_steps_ball'}
+
+
+@pytest.mark.parametrize('name', sorted(beyond.AS_BUILT))
+def test_the_beyond_steps_scenario_is_ours_with_the_specification(name):
+    """scenarios/beyond_steps.yaml (air) and beyond_steps_ball.yaml, for a user's run
+    through the graph: the document the rig's figures come from, each step expecting the
+    specification."""
+    document = load_yaml(scenario_file(SCENARIOS[name]))
     moves = [{k: v for k, v in move.items() if k != 'expect'} for move in document['moves']]
-    for name in beyond.AS_BUILT:
-        assert (
-            dict(document, moves=moves)
-            == beyond.steps_experiment(name, beyond.ours(name)).document
-        )
+    assert dict(document, moves=moves) == beyond.steps_experiment(name, beyond.ours(name)).document
     spec = {
         'undershoot_um': beyond.SPEC_UM,
         'overshoot_um': beyond.SPEC_UM,
@@ -92,10 +93,22 @@ def test_without_the_standstill_settings_the_ripple_is_the_moving_sets(seed_air)
     assert beyond.steps('air', moving, 'nominal').ripple_a > 3.0 * seed_air.ripple_a
 
 
+@pytest.mark.parametrize('case', list(beyond.CASES))
+def test_ball_steps_meet_the_specification(case):
+    steps = beyond.steps('ball', beyond.ours('ball'), case)
+    assert steps.meets(), (case, steps.rows)
+
+
+def test_ball_accelerometer_trusted_while_moving_is_what_holds_mass_minus_20():
+    """The ball rig's own tuning: with the air rig's (the accelerometer hardly trusted
+    while moving) one step at mass -20 % settles in over 25 ms."""
+    assert not beyond.steps('ball', beyond.chosen(), 'mass-20').meets()
+
+
 def test_ball_rig_no_worse_than_its_seed_but_for_the_overshoot():
-    """The ball rig with the same options and values: undershoot, settling, ripple,
-    Table 6.2 and tracking no worse than its seed's at the nominal point.  The overshoot
-    is 1-2.5 um where the seed's is 0-0.5 um (docs/beyond.md says why)."""
+    """The ball rig with the same options: undershoot, settling, ripple, Table 6.2 and
+    tracking no worse than its seed's at the nominal point.  The overshoot is 1 um (two
+    counts) where the seed's is 0-0.5 um (docs/beyond.md says why)."""
     ours = beyond.figures('ball', beyond.ours('ball'), ('nominal',))
     seed = beyond.figures('ball', {}, ('nominal',))
     verdict = beyond.no_worse(ours, seed)

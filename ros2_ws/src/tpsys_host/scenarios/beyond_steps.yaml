@@ -1,8 +1,10 @@
 # Table D.1's six steps with the servo options beyond the seed (issue 15, docs/beyond.md):
-# tpsys_host.beyond.ours() at 210 us on a plant with an accelerometer on the wagon
+# tpsys_host.beyond.ours('air') at 210 us on a plant with an accelerometer on the wagon
 # (beyond.ACCELEROMETER), each step expected within the specification (8 um, 25 ms).
-# For the as-built rigs (their delay is in the filter's model; on the ideal air_y, which
-# has none, the 1 mm steps never settle and the run fails):
+# For the as-built air rig (its delay is in the filter's model; on the ideal air_y, which
+# has none, the 1 mm steps never settle and the run fails; the ball rig's own tuning is
+# beyond_steps_ball.yaml, though these settings meet the specification at its nominal
+# point too):
 #   ./scripts/run.sh --rig air_y_as_built --scenario beyond_steps
 # test/unit/test_beyond.py holds this file to beyond.steps_experiment().
 name: beyond_steps

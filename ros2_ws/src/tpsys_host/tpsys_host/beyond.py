@@ -105,8 +105,13 @@ BALL_SEARCHED = {
     'pole_2': math.log10(60.0),
     'pole_3': math.log10(45.0),
 }
-#: Per-rig tuning values on top of CHOSEN (the option set is the same on both rigs).
-OURS_PER_RIG: dict[str, dict] = {'air': {}, 'ball': {}}
+#: Per-rig tuning values on top of CHOSEN (the option set is the same on both rigs).  The
+#: ball wagon is stiff, so its accelerometer and its counts agree while it moves and the
+#: filter may trust the sensor then too (0.1 m/s^2, 2026-12-22 by hand: unstable at 0.03,
+#: the five points met at 0.05-0.2); the air wagon's read head turns with its yaw mode,
+#: which the rigid-body filter cannot reconcile with the sensor (under 3 m/s^2 the steps
+#: miss).  docs/beyond.md.
+OURS_PER_RIG: dict[str, dict] = {'air': {}, 'ball': {'kalman_acceleration_noise': 0.1}}
 
 _RIGS: dict[str, Rig] = {}
 
@@ -326,7 +331,7 @@ def improvements(name: str) -> list[tuple[str, dict]]:
         ('+ its noise tuned, poles [-80, -60, -45] Hz', moving),
         ('+ standstill settings (blended to once in position)', measured),
         ('+ position feedback on the estimate', counts),
-        ("+ the wagon's accelerometer, fused once in position (= ours)", mine),
+        ("+ the wagon's accelerometer (= ours)", mine),
     ]
 
 
@@ -464,7 +469,7 @@ def markdown(section: dict) -> list[str]:
         '',
         f"In-process, {section['beyond_wall_time_s']:.0f} s (the six steps of ours give "
         'the same numbers through the ROS graph: test/graph/test_beyond_graph.py).  '
-        'Ours: `tpsys_host.beyond.ours()` (docs/beyond.md); seed: each rig file\'s '
+        'Ours: `tpsys_host.beyond.ours(rig)` (docs/beyond.md); seed: each rig file\'s '
         'servo settings.  The plant: the as-built rig with an accelerometer on the wagon '
         f'(noise {ACCELEROMETER["accelerometer_noise"]:g} m/s^2 RMS per sample, offset '
         f'{ACCELEROMETER["accelerometer_bias"]:g} m/s^2), which only ours reads.  '
