@@ -2,10 +2,10 @@
 
 Our settings (tpsys_host.beyond.ours: the Kalman filter with the rig's delay in its
 model at 210 us, poles [-80, -60, -45] Hz, and the standstill settings it blends to once
-in position, the wagon's accelerometer fused there) against the six steps of Table D.1 at
-the nominal plant and the four robustness points, the standstill current ripple and
-Table 6.2's hand disturbance against the seed's on five noise realisations, and the
-constant-speed tracking.  What is not met is stated in
+in position, the wagon's accelerometer fused there and, on the ball rig, while moving too)
+against the six steps of Table D.1 at the nominal plant and the four robustness points,
+the standstill current ripple and Table 6.2's hand disturbance against the seed's on five
+noise realisations, and the constant-speed tracking.  What is not met is stated in
 docs/beyond.md, not held here.
 """
 

@@ -363,7 +363,9 @@ def test_fused_error_follows_the_error_matrix_and_finds_force_and_offset():
         got = np.array([xs[k] - est[0], vs[k] - est[1], force - est[2], 0.0, offset - est[4]])
         got[3] = (vs[k - 1] if k >= 1 else 0.0) - est[3]
         assert got[0] == pytest.approx(e[0], abs=1e-12)
+        assert got[1] == pytest.approx(e[1], abs=1e-9)
         assert got[2] == pytest.approx(e[2], abs=1e-6 * abs(force))
+        assert got[3] == pytest.approx(e[3], abs=1e-9)
         assert got[4] == pytest.approx(e[4], abs=1e-6 * offset)
         obs.take_acceleration(readings[k])
         _, v, d = obs.estimate_values(xs[k])
@@ -428,3 +430,60 @@ def test_fused_settings_are_checked_at_declaration():
     assert not make_estimator(
         dataclasses.replace(config, kalman_acceleration_noise=0.0)
     ).fuses_acceleration
+
+
+def test_fused_standstill_family_is_the_design_of_each_point():
+    """With the accelerometer, each point of the family is the filter designed with the
+    noise values geometric between the sets (the accelerometer's too): both gains."""
+    points = 4
+    still_fused = STILL + (0.3,)
+    obs = fused(standstill_noise=still_fused, blend_points=points)
+    moving = (*NOISE.values(), ACCELEROMETER['acceleration_noise'])
+    for point in range(points):
+        a = point / (points - 1)
+        noise = [m ** (1 - a) * s**a for m, s in zip(moving, still_fused)]
+        alone = fused(
+            force_noise=noise[0],
+            disturbance_noise=noise[1],
+            measurement_noise=noise[2],
+            acceleration_noise=noise[3],
+        )
+        obs.schedule(a)
+        np.testing.assert_allclose(obs.gain, alone.gain, rtol=1e-9)
+        np.testing.assert_allclose(obs.acceleration_gain, alone.acceleration_gain, rtol=1e-9)
+    assert obs.describe()['kalman_standstill_acceleration_gain'] == list(obs.acceleration_gain)
+
+
+def test_a_missing_reading_leaves_the_step_to_the_counts():
+    """Steps without a reading correct by the counts alone: a wagon at rest stays at rest
+    in the estimate, where the last reading held (3 m/s^2) would move the disturbance
+    and the velocity (here mostly taken up by the offset state)."""
+    found = {}
+    for label, reading in (('missing', None), ('held', 3.0)):
+        obs = fused()
+        obs.reset(0.1, 0.0)
+        for _ in range(50):
+            obs.take_acceleration(reading)
+            obs.advance(0.1, 0.0)
+        found[label] = obs.estimate_values(0.1)
+    assert found['missing'] == (0.1, 0.0, 0.0)
+    assert abs(found['held'][2]) > 1e-3 and abs(found['held'][1]) > 1e-7, found['held']
+
+
+def test_advance_reuses_the_correction_of_the_same_counts_only():
+    """advance() after estimate_values() of the same counts gives the state advance()
+    alone gives, bit for bit; after other counts it corrects by its own."""
+    u = currents(400)
+    plain, asked, other = fused(), fused(), fused()
+    for obs in (plain, asked, other):
+        obs.reset(0.1, 0.0)
+    for step in range(400):
+        y = 0.1 + 1e-6 * math.sin(step / 17.0)
+        for obs in (plain, asked, other):
+            obs.take_acceleration(0.2 * math.cos(step / 9.0))
+        asked.estimate_values(y)
+        other.estimate_values(y + 5e-7)
+        for obs in (plain, asked, other):
+            obs.advance(y, u[step])
+        assert asked._state == plain._state
+        assert other._state == plain._state

@@ -136,7 +136,8 @@ def rig(
     name: str, servo: dict | None = None, case: str = 'nominal', noise_seed: int | None = None
 ) -> Rig:
     """The as-built rig ('air' or 'ball') with servo settings and a robustness point
-    (noise_seed: another realisation of the current and encoder noise; None: the rig's)."""
+    (noise_seed: another realisation of the current, encoder and accelerometer noise;
+    None: the rig's)."""
     if name not in _RIGS:
         _RIGS[name] = load_rig(rig_file(AS_BUILT[name]))
     loaded = _RIGS[name]
@@ -308,9 +309,17 @@ def no_worse(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
     }
 
 
+#: The servo settings of the accelerometer's fusion.
+ACCELERATION_SETTINGS = (
+    'kalman_acceleration_noise',
+    'standstill_kalman_acceleration_noise',
+    'kalman_acceleration_bias_noise',
+)
+
+
 def encoder_only(servo: dict) -> dict:
     """Servo settings without the accelerometer's: the filter on the counts alone."""
-    return {key: value for key, value in servo.items() if 'acceleration' not in key}
+    return {key: value for key, value in servo.items() if key not in ACCELERATION_SETTINGS}
 
 
 def improvements(name: str) -> list[tuple[str, dict]]:

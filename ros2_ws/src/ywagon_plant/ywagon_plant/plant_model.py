@@ -206,6 +206,7 @@ class WagonPlant:
             config.accelerometer_noise, config.noise_seed, 'accelerometer'
         )
         self._accelerometer = config.accelerometer
+        self._accelerometer_bias = config.accelerometer_bias  # m/s^2
         self._inertial_velocity: float | None = None  # m/s, at the last instant
         self._acceleration_reading = math.nan  # m/s^2, latched with the counter
         # the kernel's arrays (ywagon_plant.kernels)
@@ -352,7 +353,7 @@ class WagonPlant:
         if self._disturbances.has_frame_motion:
             inertial += self._disturbances.frame_velocity(self._step * self._period)
         previous, self._inertial_velocity = self._inertial_velocity, inertial
-        reading = self._config.accelerometer_bias
+        reading = self._accelerometer_bias
         if previous is not None:
             reading += (inertial - previous) / self._period
         if self._accelerometer_noise:

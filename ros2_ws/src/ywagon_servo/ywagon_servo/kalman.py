@@ -175,7 +175,7 @@ class KalmanObserver(Estimator):
             raise ValueError("the accelerometer's offset needs a positive random walk")
         whole = math.floor(input_delay / h + 1e-9)
         fraction = max(0.0, input_delay - whole * h)
-        self._h, self._mass, self._kf = h, mass, force_constant
+        self._h, self._mass = h, mass
         self._order = disturbance_order
         self._delay = (whole, fraction)
         self._received = received_delay_periods
@@ -229,7 +229,11 @@ class KalmanObserver(Estimator):
         self._set_index = 0
         self._state = [0.0] * n  # x^(k|k-1)
         self._inputs = [0.0] * (whole + 2)  # u(k-received), u(k-received-1), ...
-        self._acceleration = 0.0  # m/s^2, the reading of this step (take_acceleration)
+        #: m/s^2, the reading of this step (take_acceleration); None: none this step
+        self._acceleration: float | None = 0.0
+        #: x^(k|k) of the step estimate_values() corrected, and the counts it took
+        self._corrected: list[float] | None = None
+        self._corrected_for = math.nan
 
     def _transition(self, t: float) -> list[list[float]]:
         """Exact transition over t seconds of [x, v, d(, d')] with the input held at 0;
@@ -366,16 +370,18 @@ class KalmanObserver(Estimator):
         if self._fuses:
             self._state[self._previous_velocity] = velocity
         self._inputs = [0.0] * len(self._inputs)
+        self._corrected = None
 
-    def take_acceleration(self, reading: float) -> None:
+    def take_acceleration(self, reading: float | None) -> None:
         """The accelerometer's reading of this step (m/s^2), before estimate_values()
-        and advance() of the step."""
+        and advance() of the step; None: no reading, the counts alone correct the step
+        (a held old reading would wind the offset and the disturbance up)."""
         self._acceleration = reading
 
     def _filtered(self, measured_position: float) -> list[float]:
         state = self._state
         innovation = measured_position - state[0]
-        if self._acceleration_gain is None:
+        if self._acceleration_gain is None or self._acceleration is None:
             return [s + k * innovation for s, k in zip(state, self._gain)]
         predicted = (state[1] - state[self._previous_velocity]) / self._h + state[-1]
         surprise = self._acceleration - predicted
@@ -395,12 +401,18 @@ class KalmanObserver(Estimator):
 
     def estimate_values(self, measured_position: float) -> tuple[float, float, float]:
         """x^(k|k) and d^ (N)."""
-        state = self._filtered(measured_position)
+        state = self._corrected = self._filtered(measured_position)
+        self._corrected_for = measured_position
         return state[0], state[1], state[2]
 
     def advance(self, measured_position: float, model_current: float) -> None:
-        """Correct with y(k), then predict step k+1 with the currents that drive period k."""
-        self._state = self._carry(self._filtered(measured_position), *self._take(model_current))
+        """Correct with y(k) (the correction estimate_values() made of the same counts,
+        if it did), then predict step k+1 with the currents that drive period k."""
+        state = self._corrected
+        if state is None or measured_position != self._corrected_for:
+            state = self._filtered(measured_position)
+        self._corrected = None
+        self._state = self._carry(state, *self._take(model_current))
 
     def _take(self, model_current: float) -> tuple[float, float]:
         """Enter the current the servo passes (u(k - received)); return the two that
@@ -439,4 +451,6 @@ class KalmanObserver(Estimator):
             described['kalman_acceleration_noise'] = self._noise[3]
             described['kalman_acceleration_bias_noise'] = self._bias_noise
             described['kalman_acceleration_gain'] = list(self._sets[0][2] or ())
+            if len(self._sets) > 1:
+                described['kalman_standstill_acceleration_gain'] = list(self._sets[-1][2] or ())
         return described

@@ -456,8 +456,8 @@ class ServoController:
         self._advance = self._estimator.advance
         #: the estimator's accelerometer input (kalman_acceleration_noise), else None
         self._take_acceleration = (
-            getattr(self._estimator, 'take_acceleration', None)
-            if config.kalman_acceleration_noise > 0.0
+            getattr(self._estimator, 'take_acceleration')
+            if getattr(self._estimator, 'fuses_acceleration', False)
             else None
         )
         self._resolution = config.encoder_resolution
@@ -756,8 +756,7 @@ class ServoController:
         sensed = True
         if take_acceleration is not None:
             sensed = acceleration is not None and math.isfinite(acceleration)
-            if sensed:
-                take_acceleration(acceleration)
+            take_acceleration(acceleration if sensed else None)
         driving = self._supervise_inputs(
             step, encoder_ok, air_pressure, amplifier_ready, current_monitor, applied_step, sensed
         )
