@@ -23,9 +23,12 @@ def seed_air():
     return beyond.steps('air', {}, 'nominal')
 
 
+@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS)
 @pytest.mark.parametrize('case', list(beyond.CASES))
-def test_steps_meet_the_specification(case):
-    steps = beyond.steps('air', beyond.ours('air'), case)
+def test_steps_meet_the_specification(case, noise_seed):
+    """At every point and on every noise realisation tried: settling to +-1 um is the
+    last passage of a noisy error, so one realisation could pass by luck."""
+    steps = beyond.steps('air', beyond.ours('air'), case, noise_seed)
     for label, (undershoot, overshoot, settling) in zip(beyond.move_labels(), steps.rows):
         assert undershoot <= beyond.SPEC_UM, (case, label, undershoot)
         assert overshoot <= beyond.SPEC_UM, (case, label, overshoot)
@@ -93,16 +96,20 @@ def test_without_the_standstill_settings_the_ripple_is_the_moving_sets(seed_air)
     assert beyond.steps('air', moving, 'nominal').ripple_a > 3.0 * seed_air.ripple_a
 
 
+@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS)
 @pytest.mark.parametrize('case', list(beyond.CASES))
-def test_ball_steps_meet_the_specification(case):
-    steps = beyond.steps('ball', beyond.ours('ball'), case)
-    assert steps.meets(), (case, steps.rows)
+def test_ball_steps_meet_the_specification(case, noise_seed):
+    steps = beyond.steps('ball', beyond.ours('ball'), case, noise_seed)
+    assert steps.meets(), (case, noise_seed, steps.rows)
 
 
 def test_ball_accelerometer_trusted_while_moving_is_what_holds_mass_minus_20():
     """The ball rig's own tuning: with the air rig's (the accelerometer hardly trusted
-    while moving) one step at mass -20 % settles in over 25 ms."""
-    assert not beyond.steps('ball', beyond.chosen(), 'mass-20').meets()
+    while moving) a step at mass -20 % settles in over 25 ms on some noise realisation."""
+    assert not all(
+        beyond.steps('ball', beyond.chosen(), 'mass-20', seed).meets()
+        for seed in beyond.NOISE_SEEDS
+    )
 
 
 def test_ball_rig_no_worse_than_its_seed_but_for_the_overshoot():

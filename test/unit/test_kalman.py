@@ -356,6 +356,7 @@ def test_fused_error_follows_the_error_matrix_and_finds_force_and_offset():
     readings = np.diff(np.concatenate(([0.0], vs))) / H + offset
     obs = fused()
     obs.reset(0.1, 0.0)
+    obs.take_acceleration(0.0)  # the first reading sets the offset estimate: start it at 0
     m = np.array(obs.error_matrix())
     e = np.array([0.0, 0.0, force, 0.0, offset])
     for k in range(n):
@@ -462,6 +463,8 @@ def test_a_missing_reading_leaves_the_step_to_the_counts():
     for label, reading in (('missing', None), ('held', 3.0)):
         obs = fused()
         obs.reset(0.1, 0.0)
+        obs.take_acceleration(0.0)  # the reading before the loss (and the offset)
+        obs.advance(0.1, 0.0)
         for _ in range(50):
             obs.take_acceleration(reading)
             obs.advance(0.1, 0.0)
@@ -487,3 +490,16 @@ def test_advance_reuses_the_correction_of_the_same_counts_only():
             obs.advance(y, u[step])
         assert asked._state == plain._state
         assert other._state == plain._state
+
+
+def test_the_first_reading_after_a_reset_is_the_offset():
+    """A resting wagon whose accelerometer reads a 2 m/s^2 offset: the filter takes it
+    as the offset at once and stays at rest; after a reset it takes the new one."""
+    obs = fused()
+    for offset in (2.0, -0.5):
+        obs.reset(0.1, 0.0)
+        for _ in range(200):
+            obs.take_acceleration(offset)
+            assert obs.estimate_values(0.1) == (0.1, 0.0, 0.0)
+            obs.advance(0.1, 0.0)
+        assert obs._state[-1] == offset

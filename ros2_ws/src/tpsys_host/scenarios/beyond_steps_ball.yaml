@@ -26,11 +26,11 @@ servo:
   kalman_disturbance_noise: 5.0
   controller_poles_hz: [-80.0, -60.0, -45.0]
   standstill_delay: 0.05
-  standstill_poles_hz: [-23.479, -16.02, -12.083]
-  standstill_kalman_force_noise: 4.951
-  standstill_kalman_disturbance_noise: 2.201
-  standstill_kalman_measurement_noise: 6.22e-07
-  standstill_blend_time: 0.1157
+  standstill_poles_hz: [-21.743, -19.773, -16.917]
+  standstill_kalman_force_noise: 1.375
+  standstill_kalman_disturbance_noise: 1.659
+  standstill_kalman_measurement_noise: 4.114e-07
+  standstill_blend_time: 0.1252
   kalman_acceleration_noise: 0.1         # trusted while moving (air: 10)
   standstill_kalman_acceleration_noise: 0.03
   kalman_acceleration_bias_noise: 0.03

@@ -49,8 +49,9 @@ CMOT_PERIODS, AMPLIFIER_DELAY = 2, 215e-6
 #: period), which the beyond settings keep at their period: after a saturating step the
 #: current loop's lag decays in time, not in periods.
 AMPLIFIER_FAULT_TIME = ServoConfig().amplifier_fault_periods * ServoConfig().sample_period
-#: Noise realisations (the plant's noise_seed) the standstill figures are also judged on
-#: (the rig's own is 1): the ripple and Table 6.2's RMS depend on which counts flicker.
+#: Noise realisations (the plant's noise_seed) the standstill figures and the steps at
+#: every point are also judged on (the rig's own is 1): the ripple, Table 6.2's RMS and
+#: the settling to +-1 um depend on which counts flicker.
 NOISE_SEEDS = (1, 2, 3, 4, 5)
 #: How long the servo stands in position before it blends to its standstill settings, s
 #: (with the blend time at most 0.126 s the blend ends before the standstill figures'
@@ -67,20 +68,20 @@ STANDSTILL_START = {
     'standstill_kalman_measurement_noise': -6.2725,
     'standstill_blend_time': -1.097,
 }
-#: The settings chosen (2026-12-18, judged with this module's figures: docs/beyond.md) on
-#: top of settings(): the moving set's Kalman noise and poles (by hand around the tuner's
-#: space), and the standstill set (`tpsys_host.tuning --standstill --noise-seeds 1`, 60
-#: evaluations, objective 0.171, from STANDSTILL_START).
+#: The settings chosen (judged with this module's figures: docs/beyond.md) on top of
+#: settings(): the moving set's Kalman noise and poles (2026-12-18, by hand around the
+#: tuner's space), and the standstill set (2026-12-22, `tpsys_host.tuning --standstill
+#: --from-chosen --noise-seeds 1,2,3,4,5`: every point on every noise seed; its docstring).
 CHOSEN = {
     'kalman_force_noise': 0.5,
     'kalman_disturbance_noise': 5.0,
     'controller_poles_hz': [-80.0, -60.0, -45.0],
     'standstill_delay': STANDSTILL_DELAY,
-    'standstill_poles_hz': [-23.479, -16.02, -12.083],
-    'standstill_kalman_force_noise': 4.951,
-    'standstill_kalman_disturbance_noise': 2.201,
-    'standstill_kalman_measurement_noise': 6.22e-07,
-    'standstill_blend_time': 0.1157,
+    'standstill_poles_hz': [-21.743, -19.773, -16.917],
+    'standstill_kalman_force_noise': 1.375,
+    'standstill_kalman_disturbance_noise': 1.659,
+    'standstill_kalman_measurement_noise': 4.114e-07,
+    'standstill_blend_time': 0.1252,
     **{
         # the wagon's accelerometer (ACCELEROMETER), hardly trusted while moving and fused
         # once in position, its offset a walk fast enough to take up Table 6.2's shaken
@@ -440,6 +441,13 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                 for a, b in zip(mine['ripple_a_per_noise_seed'], theirs['ripple_a_per_noise_seed'])
             ),
             'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed']) <= SPEC_6_2_UM,
+            'steps_every_noise_seed': all(
+                found['ours'].steps[case].meets()
+                if seed == 1
+                else steps(name, ours(name), case, seed).meets()
+                for case in CASES
+                for seed in NOISE_SEEDS
+            ),
         },
         'no_worse_than_seed': no_worse(found['ours'], found['seed']),
     }

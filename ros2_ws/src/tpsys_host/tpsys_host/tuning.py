@@ -1,7 +1,8 @@
 """Tuning of the 'beyond' servo options on the as-built air rig, by the emulator (no rclpy).
 
     python -m tpsys_host.tuning [--evaluations 120] [--seed 1] [--period 210e-6]
-    python -m tpsys_host.tuning --standstill [--evaluations 60] [--seed 1] [--noise-seeds 1,2,3]
+    python -m tpsys_host.tuning --standstill [--from-chosen] [--evaluations 60] [--seed 1]
+        [--noise-seeds 1,2,3] [--workers 2]
     python -m tpsys_host.tuning --rig ball [--evaluations 80] [--seed 1]
 
 Searches the Kalman filter's noise settings and the state feedback's poles with a
@@ -27,18 +28,23 @@ standstill Kalman noise, standstill_blend_time; standstill_delay fixed at
 tpsys_host.beyond.STANDSTILL_DELAY, so that the blend ends before the standstill
 figures' window opens, 0.2 s after the reference ends) on top of
 tpsys_host.beyond.CHOSEN's moving ones, SPACE_STANDSTILL.  Objective: the worst over
-the five points of the step term above, plus at the nominal point
+the five points and the plant's noise seeds --noise-seeds of the step term above, plus
 
     4 relu(ripple / ripple_seed - 1) + 4 relu(rms_6.2 / 0.2 um - 1)
-  + 0.1 (ripple / ripple_seed + rms_6.2 / 0.2 um)      (margin: the lower the better)
+  + 0.1 (ripple / ripple_seed + rms_6.2 / 0.2 um + s_max / 25 ms)   (margin)
 
-with rms_6.2 the standstill RMS error under Table 6.2's hand disturbance, each the mean
-over the plant's noise seeds --noise-seeds (ripple_seed too: the seed controller's mean),
-so that the settings do not fit one noise realisation.  The chosen standstill settings
-(tpsys_host.beyond.CHOSEN) are `--standstill --noise-seeds 1 --seed 1 --evaluations 60`
-from beyond.STANDSTILL_START; `--noise-seeds 1,2,3 --seed 3 --evaluations 50` finds
-others that are better on average over the noise and worse on the rig's own
-(docs/beyond.md).
+with ripple / ripple_seed the worst over the noise seeds of the nominal point's ripple
+over the seed controller's on the same noise, rms_6.2 the worst standstill RMS error
+under Table 6.2's hand disturbance and s_max the longest settling time of all the steps:
+the settings must hold on every noise realisation judged, not on average (settling to
++-1 um is the last passage of a noisy error).  The runs go to --workers processes.  The
+chosen standstill settings (tpsys_host.beyond.CHOSEN, 2026-12-22) are
+`--standstill --from-chosen --noise-seeds 1,2,3,4,5 --seed 11 --evaluations 40`
+(objective 0.2718, 17 minutes) started from the best point of an earlier run of the
+same (seed 7, with the means over the noise seeds in place of the worst: poles
+[-31.1, -19.7, -12.3] Hz), itself from the settings before, which
+`--noise-seeds 1 --seed 1 --evaluations 60` had found from beyond.STANDSTILL_START on the
+rig's own noise alone (docs/beyond.md).
 
 With --rig ball it searches the moving set (SPACE, the standstill set kept as chosen)
 on the as-built ball rig, where the target is to be no worse than its seed controller
@@ -56,6 +62,7 @@ import math
 import random
 import sys
 from collections.abc import Callable
+from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
 
 from tpsys_host import beyond
@@ -98,40 +105,63 @@ def standstill_settings_of(point: dict[str, float], base: dict) -> dict:
     return found
 
 
+def standstill_point_of(settings: dict) -> dict[str, float]:
+    """The point of SPACE_STANDSTILL that standstill_settings_of() makes settings of."""
+    poles = sorted((-p for p in settings['standstill_poles_hz']), reverse=True)
+    point = {f'pole_{i}': math.log10(p) for i, p in enumerate(poles, start=1)}
+    for name in SPACE_STANDSTILL:
+        if not name.startswith('pole_'):
+            point[name] = math.log10(settings[name])
+    return point
+
+
+def _steps_at(job: tuple[dict, str, int]) -> beyond.Steps | None:
+    """The six steps of settings at a point and noise seed (None: the servo refuses)."""
+    settings, case, noise_seed = job
+    try:
+        return beyond.steps('air', settings, case, noise_seed)
+    except Exception:  # noqa: BLE001 -- a design the servo refuses scores worst
+        return None
+
+
+def _hand_at(job: tuple[dict, int]) -> float:
+    """Table 6.2's RMS (um) of settings at a noise seed."""
+    settings, noise_seed = job
+    return beyond.hand_disturbance('air', settings, noise_seed)[0]
+
+
 def standstill_objective(
-    settings: dict, ripple_seed: float, noise_seeds: tuple[int, ...] = (1, 2, 3)
+    settings: dict,
+    ripple_seed: dict[int, float],
+    pool: Executor | None = None,
 ) -> float:
-    """The --standstill objective (see the module docstring)."""
-    terms = []
-    ripple = math.nan
-    for case in beyond.CASES:
-        try:
-            steps = beyond.steps('air', settings, case)
-        except Exception:  # noqa: BLE001 -- a design the servo refuses scores worst
-            return 1e3
-        terms.append(penalty(steps.rows, 0.0, ripple_seed))
-        if case == 'nominal':
-            ripple = sum(
-                [steps.ripple_a]
-                + [
-                    beyond.steps('air', settings, case, seed).ripple_a
-                    for seed in noise_seeds
-                    if seed != 1
-                ]
-            ) / len(noise_seeds)
-        if terms[-1] >= 100.0:
-            return max(terms)
-    rms = sum(beyond.hand_disturbance('air', settings, seed)[0] for seed in noise_seeds) / len(
-        noise_seeds
+    """The --standstill objective (see the module docstring); ripple_seed: the seed
+    controller's ripple (A) per noise seed, the seeds judged."""
+    mapped = pool.map if pool is not None else map
+    noise_seeds = tuple(ripple_seed)
+    jobs = [(settings, case, seed) for case in beyond.CASES for seed in noise_seeds]
+    found = list(mapped(_steps_at, jobs))
+    if any(steps is None for steps in found):
+        return 1e3
+    steps_found = [steps for steps in found if steps is not None]
+    terms = [penalty(steps.rows, 0.0, 1.0) for steps in steps_found]
+    if max(terms) >= 100.0:
+        return max(terms)
+    ratio_ripple = max(
+        steps.ripple_a / ripple_seed[seed]
+        for (_, case, seed), steps in zip(jobs, steps_found)
+        if case == 'nominal'
     )
-    if math.isnan(ripple) or math.isnan(rms):
+    rms = max(mapped(_hand_at, [(settings, seed) for seed in noise_seeds]))
+    settling = [row[2] for steps in steps_found for row in steps.rows]
+    if math.isnan(ratio_ripple) or math.isnan(rms) or any(math.isnan(s) for s in settling):
         return 100.0
-    ratio_ripple, ratio_rms = ripple / ripple_seed, rms / beyond.SPEC_6_2_UM
+    ratio_rms = rms / beyond.SPEC_6_2_UM
     return (
         max(terms)
         + 4.0 * max(0.0, ratio_ripple - 1.0)
         + 4.0 * max(0.0, ratio_rms - 1.0)
-        + 0.1 * (ratio_ripple + ratio_rms)
+        + 0.1 * (ratio_ripple + ratio_rms + max(settling) / beyond.SPEC_MS)
     )
 
 
@@ -210,6 +240,14 @@ def main(argv: list[str] | None = None) -> int:
         help='--standstill: the plant noise seeds its figures average over',
     )
     parser.add_argument(
+        '--from-chosen',
+        action='store_true',
+        help='--standstill: start from beyond.CHOSEN, not beyond.STANDSTILL_START',
+    )
+    parser.add_argument(
+        '--workers', type=int, default=2, help='--standstill: processes for the runs'
+    )
+    parser.add_argument(
         '--rig',
         choices=('air', 'ball'),
         default='air',
@@ -217,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     generator = random.Random(args.seed)
+    pool: ProcessPoolExecutor | None = None
     ripple_seed: Any = beyond.steps('air', {}, 'nominal').ripple_a
     score_of: Callable[[dict, Any], float]
     start: dict | None
@@ -228,14 +267,14 @@ def main(argv: list[str] | None = None) -> int:
         seeds = tuple(int(seed) for seed in args.noise_seeds.split(','))
         if 1 not in seeds:
             parser.error('--noise-seeds must hold 1, the rig\'s own noise')
-        ripple_seed = sum(
-            beyond.steps('air', {}, 'nominal', seed).ripple_a for seed in seeds
-        ) / len(seeds)
+        ripple_seed = {seed: beyond.steps('air', {}, 'nominal', seed).ripple_a for seed in seeds}
         base, space = beyond.chosen(args.period), SPACE_STANDSTILL
-        start, make = beyond.STANDSTILL_START, standstill_settings_of
+        start = standstill_point_of(base) if args.from_chosen else beyond.STANDSTILL_START
+        make = standstill_settings_of
+        pool = ProcessPoolExecutor(max_workers=args.workers)
 
         def score_of(settings: dict, ripple: Any) -> float:
-            return standstill_objective(settings, ripple, seeds)
+            return standstill_objective(settings, ripple, pool)
     else:
         base, space = beyond.settings(args.period), SPACE
         start, make, score_of = None, settings_of, objective  # (from the middle of SPACE)
@@ -261,6 +300,8 @@ def main(argv: list[str] | None = None) -> int:
             sigma = max(0.01, sigma * 1.5**-0.25)
     print('best point:', {name: round(value, 4) for name, value in point.items()})
     print('best settings:', make(point, base))
+    if pool is not None:
+        pool.shutdown()
     return 0
 
 

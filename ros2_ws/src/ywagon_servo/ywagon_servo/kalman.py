@@ -234,6 +234,8 @@ class KalmanObserver(Estimator):
         #: x^(k|k) of the step estimate_values() corrected, and the counts it took
         self._corrected: list[float] | None = None
         self._corrected_for = math.nan
+        #: the next reading sets the offset estimate (after a reset)
+        self._offset_unknown = False
 
     def _transition(self, t: float) -> list[list[float]]:
         """Exact transition over t seconds of [x, v, d(, d')] with the input held at 0;
@@ -365,18 +367,26 @@ class KalmanObserver(Estimator):
 
     # ------------------------------------------------------------------ the protocol
     def reset(self, position: float, velocity: float = 0.0) -> None:
-        """Start from a known state (m, m/s), no disturbance, no offset, no current sent."""
+        """Start from a known state (m, m/s), no disturbance, no current sent; the
+        accelerometer's offset is taken from its first reading (take_acceleration)."""
         self._state = [position, velocity] + [0.0] * (len(self._a) - 2)
         if self._fuses:
             self._state[self._previous_velocity] = velocity
+            self._offset_unknown = True
         self._inputs = [0.0] * len(self._inputs)
         self._corrected = None
 
     def take_acceleration(self, reading: float | None) -> None:
         """The accelerometer's reading of this step (m/s^2), before estimate_values()
         and advance() of the step; None: no reading, the counts alone correct the step
-        (a held old reading would wind the offset and the disturbance up)."""
+        (a held old reading would wind the offset and the disturbance up).  The first
+        reading after a reset sets the offset estimate: the wagon is not accelerating
+        then (reset's state), so all of it is offset, and the filter starts without the
+        transient of an offset it would otherwise learn from zero."""
         self._acceleration = reading
+        if self._offset_unknown and reading is not None:
+            self._state[-1] = reading
+            self._offset_unknown = False
 
     def _filtered(self, measured_position: float) -> list[float]:
         state = self._state
