@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         '--noise-seeds',
         default='1,2,3',
-        help='--standstill: the plant noise seeds its figures average over',
+        help='--standstill: the plant noise seeds every figure is judged on (the worst)',
     )
     parser.add_argument(
         '--from-chosen',

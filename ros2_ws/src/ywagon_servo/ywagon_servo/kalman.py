@@ -364,6 +364,7 @@ class KalmanObserver(Estimator):
             return
         self._set_index = index
         self._covariance, self._gain, self._acceleration_gain = self._sets[index]
+        self._corrected = None
 
     # ------------------------------------------------------------------ the protocol
     def reset(self, position: float, velocity: float = 0.0) -> None:
@@ -384,6 +385,7 @@ class KalmanObserver(Estimator):
         then (reset's state), so all of it is offset, and the filter starts without the
         transient of an offset it would otherwise learn from zero."""
         self._acceleration = reading
+        self._corrected = None
         if self._offset_unknown and reading is not None:
             self._state[-1] = reading
             self._offset_unknown = False
