@@ -82,14 +82,12 @@ CHOSEN = {
     'standstill_kalman_disturbance_noise': 1.659,
     'standstill_kalman_measurement_noise': 4.114e-07,
     'standstill_blend_time': 0.1252,
-    **{
-        # the wagon's accelerometer (ACCELEROMETER), hardly trusted while moving and fused
-        # once in position, its offset a walk fast enough to take up Table 6.2's shaken
-        # frame (2026-12-22, by hand: docs/beyond.md)
-        'kalman_acceleration_noise': 10.0,
-        'standstill_kalman_acceleration_noise': 0.03,
-        'kalman_acceleration_bias_noise': 0.03,
-    },
+    # the wagon's accelerometer (ACCELEROMETER), hardly trusted while moving and fused
+    # once in position, its offset a walk fast enough to take up Table 6.2's shaken frame
+    # (2026-12-22, by hand: docs/beyond.md)
+    'kalman_acceleration_noise': 10.0,
+    'standstill_kalman_acceleration_noise': 0.03,
+    'kalman_acceleration_bias_noise': 0.03,
 }
 #: The accelerometer on the wagon of the beyond rigs (the as-built rigs have none): a
 #: MEMS part of about 25 ug/sqrt(Hz) over the 2.4 kHz band of a 210 us sample, its offset
@@ -386,6 +384,8 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
     (seed, then ours), its verdicts and its ablation."""
     entries, standstill, speeds = [], [], []
     found = {'seed': figures(name, {}), 'ours': figures(name, ours(name))}
+    #: the steps per (point, noise seed): every point for ours, the nominal for the seed
+    by_seed: dict[str, dict[tuple[str, int], Steps]] = {}
     for controller, figs in found.items():
         for case, result in figs.steps.items():
             for label, (under, over, settle) in zip(move_labels(), result.rows):
@@ -401,6 +401,11 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                     }
                 )
         servo = {} if controller == 'seed' else ours(name)
+        by_seed[controller] = {
+            (case, seed): figs.steps[case] if seed == 1 else steps(name, servo, case, seed)
+            for case in (CASES if controller == 'ours' else ('nominal',))
+            for seed in NOISE_SEEDS
+        }
         standstill.append(
             {
                 'rig': name,
@@ -413,8 +418,7 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                 },
                 'noise_seeds': list(NOISE_SEEDS),
                 'ripple_a_per_noise_seed': [
-                    figs.ripple_a if seed == 1 else steps(name, servo, 'nominal', seed).ripple_a
-                    for seed in NOISE_SEEDS
+                    by_seed[controller][('nominal', seed)].ripple_a for seed in NOISE_SEEDS
                 ],
                 'hand_rms_um_per_noise_seed': [
                     figs.hand_um[0] if seed == 1 else hand_disturbance(name, servo, seed)[0]
@@ -441,13 +445,7 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                 for a, b in zip(mine['ripple_a_per_noise_seed'], theirs['ripple_a_per_noise_seed'])
             ),
             'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed']) <= SPEC_6_2_UM,
-            'steps_every_noise_seed': all(
-                found['ours'].steps[case].meets()
-                if seed == 1
-                else steps(name, ours(name), case, seed).meets()
-                for case in CASES
-                for seed in NOISE_SEEDS
-            ),
+            'steps_every_noise_seed': all(run.meets() for run in by_seed['ours'].values()),
         },
         'no_worse_than_seed': no_worse(found['ours'], found['seed']),
     }

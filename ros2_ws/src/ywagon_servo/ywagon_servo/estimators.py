@@ -72,6 +72,16 @@ class Estimator(Protocol):
         """True when estimate() returns a disturbance force the servo may compensate."""
         return False
 
+    @property
+    def fuses_acceleration(self) -> bool:
+        """True when the estimator takes the wagon's accelerometer (take_acceleration)."""
+        return False
+
+    def take_acceleration(self, reading: float | None) -> None:
+        """This step's accelerometer reading (m/s^2; None: none); the estimators that do
+        not fuse it ignore it."""
+        return None
+
 
 def _spectral_radius(matrix: np.ndarray) -> float:
     """Largest eigenvalue magnitude, in plain Python (the same on every CPU, no LAPACK)."""

@@ -456,9 +456,7 @@ class ServoController:
         self._advance = self._estimator.advance
         #: the estimator's accelerometer input (kalman_acceleration_noise), else None
         self._take_acceleration = (
-            getattr(self._estimator, 'take_acceleration')
-            if getattr(self._estimator, 'fuses_acceleration', False)
-            else None
+            self._estimator.take_acceleration if self._estimator.fuses_acceleration else None
         )
         self._resolution = config.encoder_resolution
         self._force_constant = config.force_constant
