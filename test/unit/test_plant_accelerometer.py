@@ -115,3 +115,37 @@ def test_the_accelerometers_noise_leaves_the_encoder_noise_unchanged():
         plain.update(0.1)
         fused.update(0.1)
         assert plain.latch().ticks == fused.latch().ticks
+
+
+def test_its_filter_answers_a_constant_force_like_a_first_order_lag():
+    """From rest, a constant acceleration a through a first-order filter of corner f
+    reads a (1 - exp(-2 pi f t)) at t = k h: the continuous step response, sampled."""
+    corner = 300.0
+    plant = WagonPlant(replace(WITH_ACCELEROMETER, accelerometer_bandwidth=corner))
+    readings = _readings(plant, 2.0, 100)
+    steady = KF * 2.0 / FREE.mass
+    times = PERIOD * np.arange(1, 101)
+    expected = steady * (1.0 - np.exp(-2.0 * math.pi * corner * times))
+    assert readings == pytest.approx(expected.tolist(), rel=1e-9)
+
+
+def test_its_filter_passes_half_the_power_at_its_corner():
+    """A sinusoidal force at the corner frequency, well below the sample rate, reads
+    1/sqrt(2) of its acceleration amplitude once the start has died out (the continuous
+    filter's gain; the period's mean and the sampled input cost under 1 %)."""
+    corner = 50.0
+    plant = WagonPlant(replace(WITH_ACCELEROMETER, accelerometer_bandwidth=corner))
+    periods = int(0.4 / PERIOD)
+    readings = []
+    for k in range(periods):
+        plant.update(math.sin(2.0 * math.pi * corner * k * PERIOD))
+        readings.append(plant.latch().acceleration)
+    settled = np.array(readings[periods // 2 :])
+    amplitude = 0.5 * np.ptp(settled)
+    assert amplitude == pytest.approx(KF / FREE.mass / math.sqrt(2.0), rel=0.01)
+
+
+def test_its_scale_error_scales_the_reading_not_the_bias():
+    config = replace(WITH_ACCELEROMETER, accelerometer_scale_error=0.02, accelerometer_bias=0.1)
+    readings = _readings(WagonPlant(config), 2.0, 50)
+    assert readings == pytest.approx([0.1 + 1.02 * KF * 2.0 / FREE.mass] * 50, rel=1e-9)

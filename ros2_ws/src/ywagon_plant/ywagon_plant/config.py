@@ -610,6 +610,21 @@ class PlantConfig:
         minimum=0.0,
         maximum=100.0,
     )
+    accelerometer_bandwidth: float = parameter(
+        0.0,
+        "corner of the accelerometer's first-order output filter (its analog or digital "
+        "low-pass), acting on the period's mean acceleration; 0: none, the mean alone",
+        unit='Hz',
+        minimum=0.0,
+        maximum=1e5,
+    )
+    accelerometer_scale_error: float = parameter(
+        0.0,
+        "the accelerometer's sensitivity error: it reads (1 + this) times the acceleration "
+        '(the servo is not told)',
+        minimum=-0.2,
+        maximum=0.2,
+    )
 
     # --- air supply (Sec. 2.3, 4.1, 8.2) -----------------------------------------------
     air_bearings: bool = parameter(

@@ -208,6 +208,14 @@ class WagonPlant:
         self._accelerometer = config.accelerometer
         self._accelerometer_bias = config.accelerometer_bias  # m/s^2
         self._inertial_velocity: float | None = None  # m/s, at the last instant
+        self._accelerometer_sensitivity = 1.0 + config.accelerometer_scale_error
+        #: the output filter's pole per period (0: no filter) and its output, m/s^2
+        self._accelerometer_pole = (
+            math.exp(-2.0 * math.pi * config.accelerometer_bandwidth * self._period)
+            if config.accelerometer_bandwidth > 0.0
+            else 0.0
+        )
+        self._filtered_acceleration = 0.0
         self._acceleration_reading = math.nan  # m/s^2, latched with the counter
         # the kernel's arrays (ywagon_plant.kernels)
         self._model = model_array(
@@ -347,15 +355,20 @@ class WagonPlant:
     def _read_accelerometer(self, velocity: float) -> float:
         """The accelerometer at this instant (m/s^2): the wagon's mean inertial
         acceleration over the period just ended -- its velocity against the frame (m/s)
-        plus the frame's against the floor, compliant and prescribed -- with the bias and
-        the noise.  At the first instant, with no period before it, the bias and noise."""
+        plus the frame's against the floor, compliant and prescribed -- through the
+        sensor's first-order filter (exact for a constant acceleration over the period;
+        at rest before the first instant), times its sensitivity, with the bias and the
+        noise.  At the first instant, with no period before it, the bias and noise."""
         inertial = velocity + float(self._state[State.U])
         if self._disturbances.has_frame_motion:
             inertial += self._disturbances.frame_velocity(self._step * self._period)
         previous, self._inertial_velocity = self._inertial_velocity, inertial
         reading = self._accelerometer_bias
         if previous is not None:
-            reading += (inertial - previous) / self._period
+            mean = (inertial - previous) / self._period
+            pole = self._accelerometer_pole
+            self._filtered_acceleration = pole * self._filtered_acceleration + (1.0 - pole) * mean
+            reading += self._accelerometer_sensitivity * self._filtered_acceleration
         if self._accelerometer_noise:
             reading += self._accelerometer_noise.sample()
         return reading
