@@ -11,6 +11,8 @@ docs/beyond.md, not held here.
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from tpsys_host import beyond
@@ -33,6 +35,28 @@ def test_steps_meet_the_specification(case, noise_seed):
         assert undershoot <= beyond.SPEC_UM, (case, label, undershoot)
         assert overshoot <= beyond.SPEC_UM, (case, label, overshoot)
         assert settling <= beyond.SPEC_MS, (case, label, settling)
+
+
+#: Noise realisations no setting was tuned on (the tuner judged beyond.NOISE_SEEDS).
+HELD_OUT_NOISE_SEEDS = (6, 7, 8, 9, 10)
+
+
+@pytest.mark.parametrize('noise_seed', HELD_OUT_NOISE_SEEDS)
+@pytest.mark.parametrize('case', list(beyond.CASES))
+def test_steps_meet_the_specification_on_held_out_noise(case, noise_seed):
+    assert beyond.steps('air', beyond.ours('air'), case, noise_seed).meets()
+
+
+@pytest.mark.parametrize('scale_error', [-0.02, 0.0])
+def test_steps_meet_the_specification_with_another_sensitivity_error(scale_error):
+    """The filter is not told the sensor's 2 % sensitivity error: the other sign and
+    none hold the steps at the points where the margin is least."""
+    sensor = dict(beyond.ACCELEROMETER, accelerometer_scale_error=scale_error)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(beyond, 'ACCELEROMETER', sensor)
+        for case in ('mass+20', 'kf-10'):
+            steps = beyond.steps('air', beyond.ours('air'), case)
+            assert steps.meets(), (case, steps.rows)
 
 
 SCENARIOS = {'air': 'beyond_steps', 'ball': 'beyond_steps_ball'}
@@ -73,12 +97,13 @@ def test_hand_disturbance_rms_within_0_2_um(noise_seed):
 
 
 def test_without_the_accelerometer_table_6_2_misses_on_some_noise_realisation():
-    """The ablation's point: the encoder-only settings hold Table 6.2 within 0.2 um on
-    the rig's own noise realisation but not on every other; fusing the accelerometer at
-    standstill is what holds it on all."""
+    """The ablation's point: the encoder-only settings miss Table 6.2's 0.2 um on some
+    noise realisation (with the retuned moving set of 2026-12-22 on all five, by 1-10 %);
+    fusing the accelerometer at standstill is what holds it on all
+    (test_hand_disturbance_rms_within_0_2_um)."""
     encoder_only = beyond.encoder_only(beyond.ours('air'))
     found = [beyond.hand_disturbance('air', encoder_only, n)[0] for n in beyond.NOISE_SEEDS]
-    assert found[0] <= beyond.SPEC_6_2_UM < max(found), found
+    assert beyond.SPEC_6_2_UM < max(found), found
 
 
 def test_constant_speed_tracking_no_worse_than_the_seed():
@@ -104,12 +129,21 @@ def test_ball_steps_meet_the_specification(case, noise_seed):
 
 
 def test_ball_accelerometer_trusted_while_moving_is_what_holds_mass_minus_20():
-    """The ball rig's own tuning: with the air rig's (the accelerometer hardly trusted
-    while moving) a step at mass -20 % settles in over 25 ms on some noise realisation."""
-    assert not all(
-        beyond.steps('ball', beyond.chosen(), 'mass-20', seed).meets()
-        for seed in beyond.NOISE_SEEDS
+    """The ball rig's own tuning: with the air rig's trust (the accelerometer hardly
+    trusted while moving) a step at mass -20 % settles in over 25 ms on some noise
+    realisation."""
+    airs_trust = dict(
+        beyond.ours('ball'), kalman_acceleration_noise=beyond.CHOSEN['kalman_acceleration_noise']
     )
+    assert not all(
+        beyond.steps('ball', airs_trust, 'mass-20', seed).meets() for seed in beyond.NOISE_SEEDS
+    )
+
+
+def test_the_air_rigs_moving_set_does_not_hold_the_ball_at_mass_minus_20():
+    """Why the ball keeps its own moving set: with the air rig's (its 158 Hz pole) the
+    lighter ball wagon's loop does not reach the first step."""
+    assert all(math.isnan(row[2]) for row in beyond.steps('ball', beyond.chosen(), 'mass-20').rows)
 
 
 def test_ball_rig_no_worse_than_its_seed_but_for_the_overshoot():
@@ -120,6 +154,16 @@ def test_ball_rig_no_worse_than_its_seed_but_for_the_overshoot():
     seed = beyond.figures('ball', {}, ('nominal',))
     verdict = beyond.no_worse(ours, seed)
     assert {key for key, good in verdict.items() if not good} == {'overshoot'}
+
+
+def test_ball_seed_parks_short_where_ours_parks_on_the_target():
+    """Where the ball's seed controller overshoots less, it sticks short: over the holds
+    its reading is off by most of a count (0.5 um) after four of the six steps, where
+    ours is within a tenth of one after each."""
+    seed = beyond.steps('ball', {}, 'nominal')
+    ours = beyond.steps('ball', beyond.ours('ball'), 'nominal')
+    assert sum(parked > 0.3 for parked in seed.parked_um) >= 4, seed.parked_um
+    assert max(ours.parked_um) < 0.05, ours.parked_um
 
 
 def test_report_section_markdown_and_entries():
@@ -135,6 +179,7 @@ def test_report_section_markdown_and_entries():
             'undershoot_um': u,
             'overshoot_um': o,
             'settling_ms': s,
+            'parked_um': 0.25 if controller == 'seed' else 0.0,
         }
         for controller in ('seed', 'ours')
         for case in beyond.CASES
@@ -182,4 +227,5 @@ def test_report_section_markdown_and_entries():
     assert text.count('1.0/2.0/3.0') == 60  # ten rows (five points, two controllers)
     assert '| mass+20 | seed |' in text and 'ripple **no**' in text
     assert '| broken | refused: unstable |' in text
+    assert '[um] | 0.25 0.25 0.25 0.25 0.25 0.25 | 0.00 0.00 0.00 0.00 0.00 0.00 |' in text
     assert '| Table 6.2 RMS [um], noise seeds 1, 2: mean (min-max) | 0.250 (0.200-0.300) |' in text

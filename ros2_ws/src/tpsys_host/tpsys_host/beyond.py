@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import Executor
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -69,13 +69,16 @@ STANDSTILL_START = {
     'standstill_blend_time': -1.097,
 }
 #: The settings chosen (judged with this module's figures: docs/beyond.md) on top of
-#: settings(): the moving set's Kalman noise and poles (2026-12-18, by hand around the
-#: tuner's space), and the standstill set (2026-12-22, `tpsys_host.tuning --standstill
-#: --from-chosen --noise-seeds 1,2,3,4,5`: every point on every noise seed; its docstring).
+#: settings(): the moving set's Kalman noise and poles and the accelerometer's trust while
+#: moving (2026-12-22, `tpsys_host.tuning --moving --noise-seeds 1,2,3,4,5 --seed 3` with
+#: the sensor's filter and scale error, from the set of 2026-12-18 and 10.0), and the
+#: standstill set (2026-12-22, `tpsys_host.tuning --standstill --from-chosen --noise-seeds
+#: 1,2,3,4,5`, on the sensor without them): every point on every noise seed; its docstring.
 CHOSEN = {
-    'kalman_force_noise': 0.5,
-    'kalman_disturbance_noise': 5.0,
-    'controller_poles_hz': [-80.0, -60.0, -45.0],
+    'kalman_force_noise': 0.08462,
+    'kalman_disturbance_noise': 6.968,
+    'kalman_measurement_noise': 7.623e-08,
+    'controller_poles_hz': [-158.489, -65.244, -25.119],
     'standstill_delay': STANDSTILL_DELAY,
     'standstill_poles_hz': [-21.743, -19.773, -16.917],
     'standstill_kalman_force_noise': 1.375,
@@ -84,33 +87,42 @@ CHOSEN = {
     'standstill_blend_time': 0.1252,
     # the wagon's accelerometer (ACCELEROMETER), hardly trusted while moving and fused
     # once in position, its offset a walk fast enough to take up Table 6.2's shaken frame
-    # (2026-12-22, by hand: docs/beyond.md)
-    'kalman_acceleration_noise': 10.0,
+    # (2026-12-22, the standstill values by hand: docs/beyond.md)
+    'kalman_acceleration_noise': 23.88,
     'standstill_kalman_acceleration_noise': 0.03,
     'kalman_acceleration_bias_noise': 0.03,
 }
 #: The accelerometer on the wagon of the beyond rigs (the as-built rigs have none): a
 #: MEMS part of about 25 ug/sqrt(Hz) over the 2.4 kHz band of a 210 us sample, its offset
-#: 10 mg (the servo's filter is not told it).
-ACCELEROMETER = {'accelerometer': True, 'accelerometer_noise': 0.01, 'accelerometer_bias': 0.1}
+#: 10 mg, its output filter's corner 1.5 kHz and its sensitivity 2 % off (the servo's
+#: filter is told none of these three).
+ACCELEROMETER = {
+    'accelerometer': True,
+    'accelerometer_noise': 0.01,
+    'accelerometer_bias': 0.1,
+    'accelerometer_bandwidth': 1500.0,
+    'accelerometer_scale_error': 0.02,
+}
 
-#: Start point of `tpsys_host.tuning --rig ball` (log10 values of its SPACE): the air
-#: rig's moving set.
-BALL_SEARCHED = {
-    'kalman_force_noise': math.log10(0.5),
-    'kalman_disturbance_noise': math.log10(5.0),
-    'kalman_measurement_noise': math.log10(0.5e-6 / 12**0.5),
-    'pole_1': math.log10(80.0),
-    'pole_2': math.log10(60.0),
-    'pole_3': math.log10(45.0),
+#: The ball rig's moving set: the air rig's before its retune (2026-12-18, by hand; the
+#: count's own measurement noise).  The air rig's retuned set (its 158 Hz pole) is
+#: unstable on the ball rig at mass -20 % and tracks 0.1 m/s worse than the ball's seed.
+BALL_MOVING = {
+    'kalman_force_noise': 0.5,
+    'kalman_disturbance_noise': 5.0,
+    'kalman_measurement_noise': 0.5e-6 / 12**0.5,
+    'controller_poles_hz': [-80.0, -60.0, -45.0],
 }
 #: Per-rig tuning values on top of CHOSEN (the option set is the same on both rigs).  The
-#: ball wagon is stiff, so its accelerometer and its counts agree while it moves and the
-#: filter may trust the sensor then too (0.1 m/s^2, 2026-12-22 by hand: unstable at 0.03,
-#: the five points met at 0.05-0.2); the air wagon's read head turns with its yaw mode,
-#: which the rigid-body filter cannot reconcile with the sensor (under 3 m/s^2 the steps
-#: miss).  docs/beyond.md.
-OURS_PER_RIG: dict[str, dict] = {'air': {}, 'ball': {'kalman_acceleration_noise': 0.1}}
+#: ball rig keeps BALL_MOVING, and its wagon is stiff, so its accelerometer and its counts
+#: agree while it moves and the filter may trust the sensor then too (0.1 m/s^2,
+#: 2026-12-22 by hand: unstable at 0.03, the five points met at 0.05-0.2); the air wagon's
+#: read head turns with its yaw mode, which the rigid-body filter cannot reconcile with
+#: the sensor (under 3 m/s^2 the steps miss).  docs/beyond.md.
+OURS_PER_RIG: dict[str, dict] = {
+    'air': {},
+    'ball': {**BALL_MOVING, 'kalman_acceleration_noise': 0.1},
+}
 
 _RIGS: dict[str, Rig] = {}
 
@@ -186,10 +198,13 @@ def steps_experiment(name: str, servo: dict | None = None) -> ex.Experiment:
 
 @dataclass
 class Steps:
-    """Table D.1's six steps (undershoot um, overshoot um, settling ms) and the ripple (A)."""
+    """Table D.1's six steps (undershoot um, overshoot um, settling ms), the ripple (A) and
+    where each step parks: the mean |reference - reading| (um) over its hold from
+    experiments.STANDSTILL_SETTLE on (0: on the target count, 0.5: a count off)."""
 
     rows: list[tuple[float, float, float]]
     ripple_a: float
+    parked_um: list[float] = field(default_factory=list)
 
     def meets(self) -> bool:
         """Every step within the specification."""
@@ -199,12 +214,17 @@ class Steps:
 def steps(
     name: str, servo: dict | None = None, case: str = 'nominal', noise_seed: int | None = None
 ) -> Steps:
-    """The six steps on a rig, and the current ripple in the hold after the last."""
+    """The six steps on a rig, the current ripple in the hold after the last and where
+    each parks."""
     outcome = ex.run_in_process(steps_experiment(name, servo), rig(name, None, case, noise_seed))
     index = ex.standstill_indices(outcome, ex.last_move_id(outcome))
     current = outcome.servo['current_command'][index]
     ripple = float(np.std(current)) if current.size else math.nan
-    return Steps(ex.step_metrics(outcome), ripple)
+    parked = []
+    for move_id in range(2, 2 + len(D1_MOVES)):
+        error = ex.position_error(outcome, ex.standstill_indices(outcome, move_id))
+        parked.append(float(np.mean(np.abs(error))) * 1e6 if error.size else math.nan)
+    return Steps(ex.step_metrics(outcome), ripple, parked)
 
 
 def hand_disturbance(
@@ -388,7 +408,9 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
     by_seed: dict[str, dict[tuple[str, int], Steps]] = {}
     for controller, figs in found.items():
         for case, result in figs.steps.items():
-            for label, (under, over, settle) in zip(move_labels(), result.rows):
+            for label, (under, over, settle), parked in zip(
+                move_labels(), result.rows, result.parked_um
+            ):
                 entries.append(
                     {
                         'rig': name,
@@ -398,6 +420,7 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                         'undershoot_um': under,
                         'overshoot_um': over,
                         'settling_ms': settle,
+                        'parked_um': parked,
                     }
                 )
         servo = {} if controller == 'seed' else ours(name)
@@ -487,7 +510,9 @@ def markdown(section: dict) -> list[str]:
         'Ours: `tpsys_host.beyond.ours(rig)` (docs/beyond.md); seed: each rig file\'s '
         'servo settings.  The plant: the as-built rig with an accelerometer on the wagon '
         f'(noise {ACCELEROMETER["accelerometer_noise"]:g} m/s^2 RMS per sample, offset '
-        f'{ACCELEROMETER["accelerometer_bias"]:g} m/s^2), which only ours reads.  '
+        f'{ACCELEROMETER["accelerometer_bias"]:g} m/s^2, output filter '
+        f'{ACCELEROMETER["accelerometer_bandwidth"]:g} Hz, sensitivity '
+        f'{100 * ACCELEROMETER["accelerometer_scale_error"]:+g} %), which only ours reads.  '
         'Steps: undershoot / overshoot um, settling to +-1 um ms '
         f'(spec: <= {SPEC_UM:g} um, <= {SPEC_MS:g} ms); points: the plant\'s mass and '
         "force constant away from the servo's belief.",
@@ -555,6 +580,18 @@ def markdown(section: dict) -> list[str]:
                 f"{_cell(seed['peak_um'], 2)} | {_cell(mine['rms_um'], 2)} / "
                 f"{_cell(mine['peak_um'], 2)} |"
             )
+        parked = {
+            controller: [
+                by_key[(name, controller, 'nominal', label)].get('parked_um', math.nan)
+                for label in labels
+            ]
+            for controller in ('seed', 'ours')
+        }
+        lines.append(
+            '| parked: mean abs error over each hold from 0.2 s, the six steps [um] | '
+            + ' | '.join(' '.join(_cell(v, 2) for v in parked[c]) for c in ('seed', 'ours'))
+            + ' |'
+        )
         verdict = section['beyond_verdicts'][name]
         lines += [
             '',

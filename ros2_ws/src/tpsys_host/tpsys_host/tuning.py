@@ -3,6 +3,8 @@
     python -m tpsys_host.tuning [--evaluations 120] [--seed 1] [--period 210e-6]
     python -m tpsys_host.tuning --standstill [--from-chosen] [--evaluations 60] [--seed 1]
         [--noise-seeds 1,2,3] [--workers 2]
+    python -m tpsys_host.tuning --moving [--evaluations 40] [--seed 1] [--noise-seeds 1,2,3]
+        [--workers 2]
     python -m tpsys_host.tuning --rig ball [--evaluations 80] [--seed 1]
 
 Searches the Kalman filter's noise settings and the state feedback's poles with a
@@ -46,9 +48,17 @@ same (seed 7, with the means over the noise seeds in place of the worst: poles
 `--noise-seeds 1 --seed 1 --evaluations 60` had found from beyond.STANDSTILL_START on the
 rig's own noise alone (docs/beyond.md).
 
-With --rig ball it searches the moving set (SPACE, the standstill set kept as chosen)
-on the as-built ball rig, where the target is to be no worse than its seed controller
-on any figure.  Objective, at the nominal point, against the seed's figures (primed):
+With --moving it searches the moving set (SPACE_MOVING: SPACE and how little the filter
+trusts the accelerometer while moving) from tpsys_host.beyond.CHOSEN's, the standstill
+set kept as chosen, with the --standstill objective on the same runs.  The chosen moving
+set (2026-12-22) is `--moving --noise-seeds 1,2,3,4,5 --seed 3 --evaluations 40`
+(objective 0.6292 at the start, 0.2398 after 10 evaluations and no better after; 16
+minutes); two of its poles are at the space's bounds (158 and 25 Hz).
+
+With --rig ball it searches the moving set (SPACE, from beyond.ours('ball'), the
+standstill set and the accelerometer's trust kept) on the as-built ball rig, where the
+target is to be no worse than its seed controller on any figure.  Objective, at the
+nominal point, against the seed's figures (primed):
 
     sum over the six steps of  relu((u - u')/0.5 um) + relu((o - o')/0.5 um)
                               + relu((s - s')/1 ms)   (a step that never settles: 20)
@@ -66,6 +76,7 @@ from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
 
 from tpsys_host import beyond
+from ywagon_servo.config import ServoConfig
 
 #: Searched settings: name -> (low, high) on a log10 scale (the poles: of -p in Hz).
 SPACE = {
@@ -76,6 +87,9 @@ SPACE = {
     'pole_2': (1.4, 2.0),
     'pole_3': (1.0, 1.9),
 }
+
+#: The --moving search: SPACE and the accelerometer's noise while moving (log10 m/s^2).
+SPACE_MOVING = {**SPACE, 'kalman_acceleration_noise': (0.5, 1.5)}
 
 #: The standstill search: log10 of -pole (Hz), of the noise values, of the blend time (s).
 SPACE_STANDSTILL = {
@@ -130,13 +144,13 @@ def _hand_at(job: tuple[dict, int]) -> float:
     return beyond.hand_disturbance('air', settings, noise_seed)[0]
 
 
-def standstill_objective(
+def robust_objective(
     settings: dict,
     ripple_seed: dict[int, float],
     pool: Executor | None = None,
 ) -> float:
-    """The --standstill objective (see the module docstring); ripple_seed: the seed
-    controller's ripple (A) per noise seed, the seeds judged."""
+    """The --standstill and --moving objective (see the module docstring); ripple_seed:
+    the seed controller's ripple (A) per noise seed, the seeds judged."""
     mapped = pool.map if pool is not None else map
     noise_seeds = tuple(ripple_seed)
     jobs = [(settings, case, seed) for case in beyond.CASES for seed in noise_seeds]
@@ -187,13 +201,25 @@ def ball_objective(settings: dict, seed: tuple[beyond.Steps, float]) -> float:
 
 
 def settings_of(point: dict[str, float], base: dict) -> dict:
-    """The servo settings of a point in SPACE on top of base."""
+    """The servo settings of a point in SPACE or SPACE_MOVING on top of base."""
     poles = sorted((-(10.0 ** point[f'pole_{i}']) for i in (1, 2, 3)))
     found = dict(base)
-    for name in ('kalman_force_noise', 'kalman_disturbance_noise', 'kalman_measurement_noise'):
-        found[name] = 10.0 ** point[name]
+    for name, value in point.items():
+        if not name.startswith('pole_'):
+            found[name] = float(f'{10.0**value:.4g}')
     found['controller_poles_hz'] = [round(p, 3) for p in poles]
     return found
+
+
+def moving_point_of(settings: dict) -> dict[str, float]:
+    """The point of SPACE_MOVING that settings_of() makes settings of (the measurement
+    noise, where settings leave it, the servo's default)."""
+    poles = sorted((-p for p in settings['controller_poles_hz']), reverse=True)
+    point = {f'pole_{i}': math.log10(p) for i, p in enumerate(poles, start=1)}
+    for name in SPACE_MOVING:
+        if not name.startswith('pole_'):
+            point[name] = math.log10(settings.get(name, getattr(ServoConfig(), name)))
+    return point
 
 
 def penalty(rows: list[tuple[float, float, float]], ripple: float, ripple_seed: float) -> float:
@@ -235,9 +261,15 @@ def main(argv: list[str] | None = None) -> int:
         help='search the standstill settings on top of the chosen ones',
     )
     parser.add_argument(
+        '--moving',
+        action='store_true',
+        help='search the moving set from the chosen one, judged like --standstill',
+    )
+    parser.add_argument(
         '--noise-seeds',
         default='1,2,3',
-        help='--standstill: the plant noise seeds every figure is judged on (the worst)',
+        help='--standstill, --moving: the plant noise seeds every figure is judged on '
+        '(the worst)',
     )
     parser.add_argument(
         '--from-chosen',
@@ -245,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         help='--standstill: start from beyond.CHOSEN, not beyond.STANDSTILL_START',
     )
     parser.add_argument(
-        '--workers', type=int, default=2, help='--standstill: processes for the runs'
+        '--workers', type=int, default=2, help='--standstill, --moving: processes for the runs'
     )
     parser.add_argument(
         '--rig',
@@ -261,20 +293,24 @@ def main(argv: list[str] | None = None) -> int:
     start: dict | None
     if args.rig == 'ball':
         ripple_seed = (beyond.steps('ball', {}), beyond.hand_disturbance('ball', {})[0])
-        base, space = beyond.chosen(args.period), SPACE
-        start, make, score_of = beyond.BALL_SEARCHED, settings_of, ball_objective
-    elif args.standstill:
+        base, space = {**beyond.ours('ball'), **beyond.settings(args.period)}, SPACE
+        start = {name: value for name, value in moving_point_of(base).items() if name in SPACE}
+        make, score_of = settings_of, ball_objective
+    elif args.standstill or args.moving:
         seeds = tuple(int(seed) for seed in args.noise_seeds.split(','))
         if 1 not in seeds:
             parser.error('--noise-seeds must hold 1, the rig\'s own noise')
         ripple_seed = {seed: beyond.steps('air', {}, 'nominal', seed).ripple_a for seed in seeds}
-        base, space = beyond.chosen(args.period), SPACE_STANDSTILL
-        start = standstill_point_of(base) if args.from_chosen else beyond.STANDSTILL_START
-        make = standstill_settings_of
+        base = beyond.chosen(args.period)
+        if args.moving:
+            space, start, make = SPACE_MOVING, moving_point_of(base), settings_of
+        else:
+            space, make = SPACE_STANDSTILL, standstill_settings_of
+            start = standstill_point_of(base) if args.from_chosen else beyond.STANDSTILL_START
         pool = ProcessPoolExecutor(max_workers=args.workers)
 
         def score_of(settings: dict, ripple: Any) -> float:
-            return standstill_objective(settings, ripple, pool)
+            return robust_objective(settings, ripple, pool)
     else:
         base, space = beyond.settings(args.period), SPACE
         start, make, score_of = None, settings_of, objective  # (from the middle of SPACE)
