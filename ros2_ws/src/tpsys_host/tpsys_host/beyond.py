@@ -356,7 +356,12 @@ def improvements(name: str) -> list[tuple[str, dict]]:
             "+ Kalman filter with the delay in its model (default noise, the rig's poles)",
             {'sample_period': mine['sample_period'], **delay_model},
         ),
-        ('+ its noise tuned, poles [-80, -60, -45] Hz', moving),
+        (
+            '+ its noise tuned, poles '
+            + ', '.join(f'{pole:g}' for pole in mine['controller_poles_hz'])
+            + ' Hz',
+            moving,
+        ),
         ('+ standstill settings (blended to once in position)', measured),
         ('+ position feedback on the estimate', counts),
         ("+ the wagon's accelerometer (= ours)", mine),
