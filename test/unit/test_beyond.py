@@ -37,11 +37,7 @@ def test_steps_meet_the_specification(case, noise_seed):
         assert settling <= beyond.SPEC_MS, (case, label, settling)
 
 
-#: Noise realisations no setting was tuned on (the tuner judged beyond.NOISE_SEEDS).
-HELD_OUT_NOISE_SEEDS = (6, 7, 8, 9, 10)
-
-
-@pytest.mark.parametrize('noise_seed', HELD_OUT_NOISE_SEEDS)
+@pytest.mark.parametrize('noise_seed', beyond.HELD_OUT_NOISE_SEEDS)
 @pytest.mark.parametrize('case', list(beyond.CASES))
 def test_steps_meet_the_specification_on_held_out_noise(case, noise_seed):
     assert beyond.steps('air', beyond.ours('air'), case, noise_seed).meets()

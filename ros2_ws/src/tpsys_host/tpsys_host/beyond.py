@@ -53,6 +53,9 @@ AMPLIFIER_FAULT_TIME = ServoConfig().amplifier_fault_periods * ServoConfig().sam
 #: every point are also judged on (the rig's own is 1): the ripple, Table 6.2's RMS and
 #: the settling to +-1 um depend on which counts flicker.
 NOISE_SEEDS = (1, 2, 3, 4, 5)
+#: Noise realisations no setting was tuned on (the tuner judges NOISE_SEEDS): the steps
+#: at every point are checked on these too.
+HELD_OUT_NOISE_SEEDS = (6, 7, 8, 9, 10)
 #: How long the servo stands in position before it blends to its standstill settings, s
 #: (with the blend time at most 0.126 s the blend ends before the standstill figures'
 #: window, experiments.STANDSTILL_SETTLE after the reference ends).
@@ -221,7 +224,7 @@ def steps(
     current = outcome.servo['current_command'][index]
     ripple = float(np.std(current)) if current.size else math.nan
     parked = []
-    for move_id in range(2, 2 + len(D1_MOVES)):
+    for move_id in range(ex.FIRST_STEP_MOVE, ex.FIRST_STEP_MOVE + len(D1_MOVES)):
         error = ex.position_error(outcome, ex.standstill_indices(outcome, move_id))
         parked.append(float(np.mean(np.abs(error))) * 1e6 if error.size else math.nan)
     return Steps(ex.step_metrics(outcome), ripple, parked)
@@ -474,6 +477,11 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
             ),
             'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed']) <= SPEC_6_2_UM,
             'steps_every_noise_seed': all(run.meets() for run in by_seed['ours'].values()),
+            'steps_held_out_noise_seeds': all(
+                steps(name, ours(name), case, seed).meets()
+                for case in CASES
+                for seed in HELD_OUT_NOISE_SEEDS
+            ),
         },
         'no_worse_than_seed': no_worse(found['ours'], found['seed']),
     }
@@ -593,7 +601,8 @@ def markdown(section: dict) -> list[str]:
             for controller in ('seed', 'ours')
         }
         lines.append(
-            '| parked: mean abs error over each hold from 0.2 s, the six steps [um] | '
+            f'| parked: mean abs error over each hold from {ex.STANDSTILL_SETTLE:g} s, the six '
+            'steps [um] | '
             + ' | '.join(' '.join(_cell(v, 2) for v in parked[c]) for c in ('seed', 'ours'))
             + ' |'
         )

@@ -41,6 +41,9 @@ from ywagon_common.parameters import load_yaml
 CRUISE_TRANSIENT = 0.1
 #: Time after the reference ends before a standstill window starts, s.
 STANDSTILL_SETTLE = 0.2
+#: The id of the first of Table D.1's six steps in a steps document (move 1 goes to
+#: the start position).
+FIRST_STEP_MOVE = 2
 #: Table 6.1's speed, m/s.
 CRUISE_6_1 = 1.8
 #: The servo settings of the Tables 5.1-5.4 controllers: the seed's benchmark (state
@@ -369,7 +372,7 @@ def position_error(outcome: Outcome, index: np.ndarray) -> np.ndarray:
 
 
 def step_metrics(
-    outcome: Outcome, first_move: int = 2, count: int = len(D1_MOVES)
+    outcome: Outcome, first_move: int = FIRST_STEP_MOVE, count: int = len(D1_MOVES)
 ) -> list[tuple[float, float, float]]:
     """(undershoot um, overshoot um, settling ms) of count steps from move first_move on
     (NaN settling for a move that never settled; all NaN for one the run did not reach,
