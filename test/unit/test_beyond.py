@@ -1,11 +1,12 @@
 """Issue 15's specification on the as-built rigs, in-process (tpsys_host.beyond).
 
 Our settings (tpsys_host.beyond.ours: the Kalman filter with the rig's delay in its
-model at 210 us, poles [-80, -60, -45] Hz, and the standstill settings it blends to once
-in position, the wagon's accelerometer fused there and, on the ball rig, while moving too)
-against the six steps of Table D.1 at the nominal plant and the four robustness points,
-the standstill current ripple and Table 6.2's hand disturbance against the seed's on five
-noise realisations, and the constant-speed tracking.  What is not met is stated in
+model at 210 us, each rig's moving set, and the standstill settings it blends to once in
+position, the wagon's accelerometer fused there and, on the ball rig, while moving too)
+against the six steps of Table D.1 at the nominal plant and the four robustness points
+on the five noise realisations tuned on and five held out, the standstill current
+ripple and Table 6.2's hand disturbance against the seed's on five noise realisations,
+and the constant-speed tracking.  What is not met is stated in
 docs/beyond.md, not held here.
 """
 
@@ -94,7 +95,7 @@ def test_hand_disturbance_rms_within_0_2_um(noise_seed):
 
 def test_without_the_accelerometer_table_6_2_misses_on_some_noise_realisation():
     """The ablation's point: the encoder-only settings miss Table 6.2's 0.2 um on some
-    noise realisation (with the retuned moving set of 2026-12-22 on all five, by 1-10 %);
+    noise realisation (with the retuned moving set of 2026-12-22 on all five, by 0.5-10 %);
     fusing the accelerometer at standstill is what holds it on all
     (test_hand_disturbance_rms_within_0_2_um)."""
     encoder_only = beyond.encoder_only(beyond.ours('air'))
@@ -136,10 +137,24 @@ def test_ball_accelerometer_trusted_while_moving_is_what_holds_mass_minus_20():
     )
 
 
-def test_the_air_rigs_moving_set_does_not_hold_the_ball_at_mass_minus_20():
-    """Why the ball keeps its own moving set: with the air rig's (its 158 Hz pole) the
-    lighter ball wagon's loop does not reach the first step."""
+def test_the_air_rigs_settings_do_not_hold_the_ball_at_mass_minus_20():
+    """With the air rig's settings as a whole (its moving set and its trust in the
+    accelerometer) the lighter ball wagon's loop does not reach the first step."""
     assert all(math.isnan(row[2]) for row in beyond.steps('ball', beyond.chosen(), 'mass-20').rows)
+
+
+def test_the_air_rigs_moving_set_tracks_the_ball_worse_than_its_seed():
+    """Why the ball keeps its own moving set (beyond.BALL_MOVING): with the air rig's
+    (and the ball's trust in the accelerometer) it tracks 0.1 m/s worse than the seed."""
+    airs_moving = dict(
+        beyond.ours('ball'), **{key: beyond.CHOSEN[key] for key in beyond.BALL_MOVING}
+    )
+    slow = '0.1 m/s'
+    assert beyond.tracking('ball', airs_moving)[slow][0] > beyond.tracking('ball', {})[slow][0]
+    assert (
+        beyond.tracking('ball', beyond.ours('ball'))[slow][0]
+        < beyond.tracking('ball', {})[slow][0]
+    )
 
 
 def test_ball_rig_no_worse_than_its_seed_but_for_the_overshoot():

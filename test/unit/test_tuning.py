@@ -40,7 +40,6 @@ def test_the_chosen_standstill_set_is_its_own_point():
         'standstill_kalman_disturbance_noise',
         'standstill_kalman_measurement_noise',
         'standstill_blend_time',
-        'standstill_delay',
     ):
         assert again[key] == pytest.approx(chosen[key], rel=1e-3), key
 

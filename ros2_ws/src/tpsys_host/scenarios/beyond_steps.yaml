@@ -4,7 +4,7 @@
 # For the as-built air rig (its delay is in the filter's model; on the ideal air_y, which
 # has none, the steps do not settle within the 0.3 s holds and the run fails; the ball
 # rig's own tuning is beyond_steps_ball.yaml: these settings meet the specification at
-# its nominal point too, but at mass -20 % the loop is unstable there):
+# its nominal point too, but not at mass -20 %):
 #   ./scripts/run.sh --rig air_y_as_built --scenario beyond_steps
 # test/unit/test_beyond.py holds this file to beyond.steps_experiment().
 name: beyond_steps

@@ -108,8 +108,9 @@ ACCELEROMETER = {
 }
 
 #: The ball rig's moving set: the air rig's before its retune (2026-12-18, by hand; the
-#: count's own measurement noise).  The air rig's retuned set (its 158 Hz pole) is
-#: unstable on the ball rig at mass -20 % and tracks 0.1 m/s worse than the ball's seed.
+#: count's own measurement noise).  The air rig's retuned set holds the ball's steps
+#: (with the ball's trust in the accelerometer) but tracks 0.1 m/s worse than the ball's
+#: seed; with the air rig's trust as well the ball loop fails at mass -20 %.
 BALL_MOVING = {
     'kalman_force_noise': 0.5,
     'kalman_disturbance_noise': 5.0,
@@ -416,9 +417,8 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
     by_seed: dict[str, dict[tuple[str, int], Steps]] = {}
     for controller, figs in found.items():
         for case, result in figs.steps.items():
-            for label, (under, over, settle), parked in zip(
-                move_labels(), result.rows, result.parked_um
-            ):
+            parked_um = result.parked_um or [math.nan] * len(result.rows)
+            for label, (under, over, settle), parked in zip(move_labels(), result.rows, parked_um):
                 entries.append(
                     {
                         'rig': name,
@@ -595,7 +595,7 @@ def markdown(section: dict) -> list[str]:
             )
         parked = {
             controller: [
-                by_key[(name, controller, 'nominal', label)].get('parked_um', math.nan)
+                by_key.get((name, controller, 'nominal', label), {}).get('parked_um', math.nan)
                 for label in labels
             ]
             for controller in ('seed', 'ours')

@@ -3,8 +3,8 @@
     python -m tpsys_host.tuning [--evaluations 120] [--seed 1] [--period 210e-6]
     python -m tpsys_host.tuning --standstill [--from-chosen] [--evaluations 60] [--seed 1]
         [--noise-seeds 1,2,3] [--workers 2]
-    python -m tpsys_host.tuning --moving [--evaluations 40] [--seed 1] [--noise-seeds 1,2,3]
-        [--workers 2]
+    python -m tpsys_host.tuning --moving [--from-chosen] [--evaluations 40] [--seed 1]
+        [--noise-seeds 1,2,3] [--workers 2]
     python -m tpsys_host.tuning --rig ball [--evaluations 80] [--seed 1]
 
 Searches the Kalman filter's noise settings and the state feedback's poles with a
@@ -50,10 +50,11 @@ rig's own noise alone (docs/beyond.md).
 
 With --moving it searches the moving set (SPACE_MOVING: SPACE and how little the filter
 trusts the accelerometer while moving) from tpsys_host.beyond.CHOSEN's, the standstill
-set kept as chosen, with the --standstill objective on the same runs.  The chosen moving
-set (2026-12-22) is `--moving --noise-seeds 1,2,3,4,5 --seed 3 --evaluations 40`
-(objective 0.6292 at the start, 0.2398 after 10 evaluations and no better after; 16
-minutes); two of its poles are at the space's bounds (158 and 25 Hz).
+set kept as chosen, with the --standstill objective on the same runs, from MOVING_START
+(--from-chosen: from CHOSEN's).  The chosen moving set (2026-12-22) is `--moving
+--noise-seeds 1,2,3,4,5 --seed 3 --evaluations 40` (objective 0.6292 at the start,
+0.2398 after 10 evaluations and no better after; 16 minutes); its fastest pole is at the
+space's bound (158 Hz).
 
 With --rig ball it searches the moving set (SPACE, from beyond.ours('ball'), the
 standstill set and the accelerometer's trust kept) on the as-built ball rig, where the
@@ -90,6 +91,16 @@ SPACE = {
 
 #: The --moving search: SPACE and the accelerometer's noise while moving (log10 m/s^2).
 SPACE_MOVING = {**SPACE, 'kalman_acceleration_noise': (0.5, 1.5)}
+#: Where --moving starts (without --from-chosen): the moving set of 2026-12-18 (by hand)
+#: and the accelerometer's trust while moving of the morning of 2026-12-22, the count's
+#: own measurement noise.
+MOVING_START = {
+    'kalman_force_noise': 0.5,
+    'kalman_disturbance_noise': 5.0,
+    'kalman_measurement_noise': 0.5e-6 / math.sqrt(12.0),
+    'controller_poles_hz': [-80.0, -60.0, -45.0],
+    'kalman_acceleration_noise': 10.0,
+}
 
 #: The standstill search: log10 of -pole (Hz), of the noise values, of the blend time (s).
 SPACE_STANDSTILL = {
@@ -139,9 +150,12 @@ def _steps_at(job: tuple[dict, str, int]) -> beyond.Steps | None:
 
 
 def _hand_at(job: tuple[dict, int]) -> float:
-    """Table 6.2's RMS (um) of settings at a noise seed."""
+    """Table 6.2's RMS (um) of settings at a noise seed (NaN: the servo refuses)."""
     settings, noise_seed = job
-    return beyond.hand_disturbance('air', settings, noise_seed)[0]
+    try:
+        return beyond.hand_disturbance('air', settings, noise_seed)[0]
+    except Exception:  # noqa: BLE001 -- a design the servo refuses scores worst
+        return math.nan
 
 
 def robust_objective(
@@ -161,15 +175,16 @@ def robust_objective(
     terms = [penalty(steps.rows, 0.0, 1.0) for steps in steps_found]
     if max(terms) >= 100.0:
         return max(terms)
-    ratio_ripple = max(
+    ratios = [
         steps.ripple_a / ripple_seed[seed]
         for (_, case, seed), steps in zip(jobs, steps_found)
         if case == 'nominal'
-    )
-    rms = max(mapped(_hand_at, [(settings, seed) for seed in noise_seeds]))
+    ]
+    rms_values = list(mapped(_hand_at, [(settings, seed) for seed in noise_seeds]))
     settling = [row[2] for steps in steps_found for row in steps.rows]
-    if math.isnan(ratio_ripple) or math.isnan(rms) or any(math.isnan(s) for s in settling):
+    if any(math.isnan(value) for value in (*ratios, *rms_values, *settling)):
         return 100.0
+    ratio_ripple, rms = max(ratios), max(rms_values)
     ratio_rms = rms / beyond.SPEC_6_2_UM
     return (
         max(terms)
@@ -213,12 +228,16 @@ def settings_of(point: dict[str, float], base: dict) -> dict:
 
 def moving_point_of(settings: dict) -> dict[str, float]:
     """The point of SPACE_MOVING that settings_of() makes settings of (the measurement
-    noise, where settings leave it, the servo's default)."""
+    noise, where settings leave it, the servo's default).  Raises ValueError for
+    settings that do not fuse the accelerometer."""
     poles = sorted((-p for p in settings['controller_poles_hz']), reverse=True)
     point = {f'pole_{i}': math.log10(p) for i, p in enumerate(poles, start=1)}
     for name in SPACE_MOVING:
         if not name.startswith('pole_'):
-            point[name] = math.log10(settings.get(name, getattr(ServoConfig(), name)))
+            value = settings.get(name, getattr(ServoConfig(), name))
+            if value <= 0.0:
+                raise ValueError(f'{name} is {value}: the search needs it positive')
+            point[name] = math.log10(value)
     return point
 
 
@@ -255,15 +274,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--evaluations', type=int, default=120)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--period', type=float, default=beyond.BEYOND_PERIOD)
-    parser.add_argument(
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument(
         '--standstill',
         action='store_true',
         help='search the standstill settings on top of the chosen ones',
     )
-    parser.add_argument(
+    mode.add_argument(
         '--moving',
         action='store_true',
-        help='search the moving set from the chosen one, judged like --standstill',
+        help='search the moving set, judged like --standstill (from MOVING_START)',
+    )
+    mode.add_argument(
+        '--rig',
+        choices=('ball',),
+        help='ball: the moving set against the ball seed (docstring)',
     )
     parser.add_argument(
         '--noise-seeds',
@@ -274,23 +299,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         '--from-chosen',
         action='store_true',
-        help='--standstill: start from beyond.CHOSEN, not beyond.STANDSTILL_START',
+        help='--standstill, --moving: start from beyond.CHOSEN, not STANDSTILL_START / '
+        'MOVING_START',
     )
     parser.add_argument(
         '--workers', type=int, default=2, help='--standstill, --moving: processes for the runs'
     )
-    parser.add_argument(
-        '--rig',
-        choices=('air', 'ball'),
-        default='air',
-        help='ball: the moving set against the ball seed (docstring)',
-    )
     args = parser.parse_args(argv)
-    generator = random.Random(args.seed)
-    pool: ProcessPoolExecutor | None = None
-    ripple_seed: Any = beyond.steps('air', {}, 'nominal').ripple_a
+    ripple_seed: Any = None
     score_of: Callable[[dict, Any], float]
     start: dict | None
+    pool: ProcessPoolExecutor | None = None
     if args.rig == 'ball':
         ripple_seed = (beyond.steps('ball', {}), beyond.hand_disturbance('ball', {})[0])
         base, space = {**beyond.ours('ball'), **beyond.settings(args.period)}, SPACE
@@ -303,7 +322,8 @@ def main(argv: list[str] | None = None) -> int:
         ripple_seed = {seed: beyond.steps('air', {}, 'nominal', seed).ripple_a for seed in seeds}
         base = beyond.chosen(args.period)
         if args.moving:
-            space, start, make = SPACE_MOVING, moving_point_of(base), settings_of
+            space, make = SPACE_MOVING, settings_of
+            start = moving_point_of(base if args.from_chosen else {**base, **MOVING_START})
         else:
             space, make = SPACE_STANDSTILL, standstill_settings_of
             start = standstill_point_of(base) if args.from_chosen else beyond.STANDSTILL_START
@@ -312,13 +332,33 @@ def main(argv: list[str] | None = None) -> int:
         def score_of(settings: dict, ripple: Any) -> float:
             return robust_objective(settings, ripple, pool)
     else:
+        ripple_seed = beyond.steps('air', {}, 'nominal').ripple_a
         base, space = beyond.settings(args.period), SPACE
         start, make, score_of = None, settings_of, objective  # (from the middle of SPACE)
+    try:
+        _search(args, space, start, lambda point: make(point, base), score_of, ripple_seed)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    return 0
+
+
+def _search(
+    args: argparse.Namespace,
+    space: dict[str, tuple[float, float]],
+    start: dict | None,
+    make: Callable[[dict], dict],
+    score_of: Callable[[dict, Any], float],
+    ripple_seed: Any,
+) -> None:
+    """The (1+1) evolution strategy from start (None: the middle of space), printing
+    each improvement and the best settings."""
+    generator = random.Random(args.seed)
     point = (
         dict(start) if start else {name: 0.5 * (low + high) for name, (low, high) in space.items()}
     )
-    best = score_of(make(point, base), ripple_seed)
-    print(f'start {best:.4f} {make(point, base)}', flush=True)
+    best = score_of(make(point), ripple_seed)
+    print(f'start {best:.4f} {make(point)}', flush=True)
     sigma = 0.15
     for evaluation in range(args.evaluations):
         candidate = {
@@ -327,18 +367,15 @@ def main(argv: list[str] | None = None) -> int:
             )
             for name, (low, high) in space.items()
         }
-        score = score_of(make(candidate, base), ripple_seed)
+        score = score_of(make(candidate), ripple_seed)
         if score < best:
             point, best = candidate, score
             sigma *= 1.5
-            print(f'[{evaluation + 1}] {best:.4f} {make(point, base)}', flush=True)
+            print(f'[{evaluation + 1}] {best:.4f} {make(point)}', flush=True)
         else:
             sigma = max(0.01, sigma * 1.5**-0.25)
     print('best point:', {name: round(value, 4) for name, value in point.items()})
-    print('best settings:', make(point, base))
-    if pool is not None:
-        pool.shutdown()
-    return 0
+    print('best settings:', make(point))
 
 
 if __name__ == '__main__':
