@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import argparse
+import ast
 import math
 
 import pytest
@@ -60,3 +62,26 @@ def test_penalty_is_zero_within_the_specification_and_grows_past_it():
     assert tuning.penalty(never, 0.05, 0.05) == pytest.approx(4.0)
     assert tuning.penalty(within, 0.1, 0.05) == pytest.approx(4.0)  # twice the ripple
     assert tuning.penalty([(math.nan, 1.0, 1.0)] + within[1:], 0.05, 0.05) == 100.0
+
+
+def test_the_search_improves_a_seeded_bowl(capsys):
+    """The (1+1) evolution strategy on a bowl with its minimum inside the space: from
+    the space's middle it ends much nearer the minimum (printed as the best point)."""
+    space = {'a': (0.0, 1.0), 'b': (0.0, 1.0)}
+    bottom = {'a': 0.8, 'b': 0.3}
+
+    def score_of(settings: dict, _: object) -> float:
+        return sum((settings[name] - bottom[name]) ** 2 for name in space)
+
+    args = argparse.Namespace(seed=1, evaluations=60)
+    tuning._search(args, space, None, dict, score_of, None)
+    lines = capsys.readouterr().out.splitlines()
+    start = float(lines[0].split()[1])
+    best = ast.literal_eval(lines[-1].split(':', 1)[1].strip())
+    assert start == pytest.approx(0.09 + 0.04)
+    assert score_of(best, None) < 0.01 * start
+
+
+def test_the_modes_exclude_each_other():
+    with pytest.raises(SystemExit):
+        tuning.main(['--moving', '--standstill', '--evaluations', '0'])
