@@ -28,6 +28,6 @@ def test_beyond_steps_through_the_graph_are_the_in_process_ones(name, tmp_path):
         np.testing.assert_array_equal(graph.servo[field], column, err_msg=field)
     for field, column in in_process.truth.items():
         np.testing.assert_array_equal(graph.truth[field], column, err_msg=field)
-    found = beyond.Steps(ex.step_metrics(graph), ripple_a=float('nan'))
+    found = beyond.Steps(ex.step_metrics(graph), ripple_a=float('nan'), parked_um=[])
     assert found.rows == beyond.steps(name, servo).rows
     assert found.meets(), found.rows

@@ -26,22 +26,17 @@ def seed_air():
     return beyond.steps('air', {}, 'nominal')
 
 
-@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS)
+@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS + beyond.HELD_OUT_NOISE_SEEDS)
 @pytest.mark.parametrize('case', list(beyond.CASES))
 def test_steps_meet_the_specification(case, noise_seed):
-    """At every point and on every noise realisation tried: settling to +-1 um is the
-    last passage of a noisy error, so one realisation could pass by luck."""
+    """At every point, on the noise realisations tuned on and on five held out:
+    settling to +-1 um is the last passage of a noisy error, so one realisation could
+    pass by luck."""
     steps = beyond.steps('air', beyond.ours('air'), case, noise_seed)
     for label, (undershoot, overshoot, settling) in zip(beyond.move_labels(), steps.rows):
         assert undershoot <= beyond.SPEC_UM, (case, label, undershoot)
         assert overshoot <= beyond.SPEC_UM, (case, label, overshoot)
         assert settling <= beyond.SPEC_MS, (case, label, settling)
-
-
-@pytest.mark.parametrize('noise_seed', beyond.HELD_OUT_NOISE_SEEDS)
-@pytest.mark.parametrize('case', list(beyond.CASES))
-def test_steps_meet_the_specification_on_held_out_noise(case, noise_seed):
-    assert beyond.steps('air', beyond.ours('air'), case, noise_seed).meets()
 
 
 @pytest.mark.parametrize('scale_error', [-0.02, 0.0])
@@ -150,11 +145,9 @@ def test_the_air_rigs_moving_set_tracks_the_ball_worse_than_its_seed():
         beyond.ours('ball'), **{key: beyond.CHOSEN[key] for key in beyond.BALL_MOVING}
     )
     slow = '0.1 m/s'
-    assert beyond.tracking('ball', airs_moving)[slow][0] > beyond.tracking('ball', {})[slow][0]
-    assert (
-        beyond.tracking('ball', beyond.ours('ball'))[slow][0]
-        < beyond.tracking('ball', {})[slow][0]
-    )
+    seed = beyond.tracking('ball', {})[slow][0]
+    assert beyond.tracking('ball', airs_moving)[slow][0] > seed
+    assert beyond.tracking('ball', beyond.ours('ball'))[slow][0] < seed
 
 
 def test_ball_rig_no_worse_than_its_seed_but_for_the_overshoot():

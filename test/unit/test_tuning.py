@@ -21,10 +21,10 @@ MOVING_KEYS = (
 
 
 def test_the_chosen_moving_set_is_its_own_point():
-    """moving_point_of() and settings_of() invert each other on the chosen settings (to
+    """point_of() and settings_of() invert each other on the chosen settings (to
     the four digits settings_of() keeps), and the point is inside SPACE_MOVING."""
     chosen = beyond.chosen()
-    point = tuning.moving_point_of(chosen)
+    point = tuning.point_of(chosen, tuning.SPACE_MOVING)
     assert set(point) == set(tuning.SPACE_MOVING)
     for name, (low, high) in tuning.SPACE_MOVING.items():
         assert low - 1e-9 <= point[name] <= high + 1e-9, name
@@ -35,7 +35,8 @@ def test_the_chosen_moving_set_is_its_own_point():
 
 def test_the_chosen_standstill_set_is_its_own_point():
     chosen = beyond.chosen()
-    again = tuning.standstill_settings_of(tuning.standstill_point_of(chosen), chosen)
+    point = tuning.point_of(chosen, tuning.SPACE_STANDSTILL, 'standstill_poles_hz')
+    again = tuning.standstill_settings_of(point, chosen)
     for key in (
         'standstill_poles_hz',
         'standstill_kalman_force_noise',
@@ -49,7 +50,7 @@ def test_the_chosen_standstill_set_is_its_own_point():
 def test_a_point_without_the_measurement_noise_takes_the_servos_default():
     settings = dict(beyond.chosen())
     del settings['kalman_measurement_noise']
-    point = tuning.moving_point_of(settings)
+    point = tuning.point_of(settings, tuning.SPACE_MOVING)
     assert 10.0 ** point['kalman_measurement_noise'] == pytest.approx(0.5e-6 / math.sqrt(12.0))
 
 

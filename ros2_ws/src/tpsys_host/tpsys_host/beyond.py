@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import Executor
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -108,13 +108,14 @@ ACCELEROMETER = {
 }
 
 #: The ball rig's moving set: the air rig's before its retune (2026-12-18, by hand; the
-#: count's own measurement noise).  The air rig's retuned set holds the ball's steps
-#: (with the ball's trust in the accelerometer) but tracks 0.1 m/s worse than the ball's
-#: seed; with the air rig's trust as well the ball loop fails at mass -20 %.
+#: servo's default measurement noise, the count's).  The air rig's retuned set holds the
+#: ball's steps (with the ball's trust in the accelerometer) but tracks 0.1 m/s worse
+#: than the ball's seed; with the air rig's trust as well the ball loop fails at mass
+#: -20 %.
 BALL_MOVING = {
     'kalman_force_noise': 0.5,
     'kalman_disturbance_noise': 5.0,
-    'kalman_measurement_noise': 0.5e-6 / 12**0.5,
+    'kalman_measurement_noise': ServoConfig().kalman_measurement_noise,
     'controller_poles_hz': [-80.0, -60.0, -45.0],
 }
 #: Per-rig tuning values on top of CHOSEN (the option set is the same on both rigs).  The
@@ -208,7 +209,7 @@ class Steps:
 
     rows: list[tuple[float, float, float]]
     ripple_a: float
-    parked_um: list[float] = field(default_factory=list)
+    parked_um: list[float]
 
     def meets(self) -> bool:
         """Every step within the specification."""
@@ -417,8 +418,9 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
     by_seed: dict[str, dict[tuple[str, int], Steps]] = {}
     for controller, figs in found.items():
         for case, result in figs.steps.items():
-            parked_um = result.parked_um or [math.nan] * len(result.rows)
-            for label, (under, over, settle), parked in zip(move_labels(), result.rows, parked_um):
+            for label, (under, over, settle), parked in zip(
+                move_labels(), result.rows, result.parked_um
+            ):
                 entries.append(
                     {
                         'rig': name,

@@ -91,16 +91,10 @@ SPACE = {
 
 #: The --moving search: SPACE and the accelerometer's noise while moving (log10 m/s^2).
 SPACE_MOVING = {**SPACE, 'kalman_acceleration_noise': (0.5, 1.5)}
-#: Where --moving starts (without --from-chosen): the moving set of 2026-12-18 (by hand)
-#: and the accelerometer's trust while moving of the morning of 2026-12-22, the count's
-#: own measurement noise.
-MOVING_START = {
-    'kalman_force_noise': 0.5,
-    'kalman_disturbance_noise': 5.0,
-    'kalman_measurement_noise': 0.5e-6 / math.sqrt(12.0),
-    'controller_poles_hz': [-80.0, -60.0, -45.0],
-    'kalman_acceleration_noise': 10.0,
-}
+#: Where --moving starts (without --from-chosen): the moving set of 2026-12-18 (by hand,
+#: the ball rig's since) and the accelerometer's trust while moving of the morning of
+#: 2026-12-22.
+MOVING_START = {**beyond.BALL_MOVING, 'kalman_acceleration_noise': 10.0}
 
 #: The standstill search: log10 of -pole (Hz), of the noise values, of the blend time (s).
 SPACE_STANDSTILL = {
@@ -128,16 +122,6 @@ def standstill_settings_of(point: dict[str, float], base: dict) -> dict:
     ):
         found[name] = float(f'{10.0 ** point[name]:.4g}')
     return found
-
-
-def standstill_point_of(settings: dict) -> dict[str, float]:
-    """The point of SPACE_STANDSTILL that standstill_settings_of() makes settings of."""
-    poles = sorted((-p for p in settings['standstill_poles_hz']), reverse=True)
-    point = {f'pole_{i}': math.log10(p) for i, p in enumerate(poles, start=1)}
-    for name in SPACE_STANDSTILL:
-        if not name.startswith('pole_'):
-            point[name] = math.log10(settings[name])
-    return point
 
 
 def _steps_at(job: tuple[dict, str, int]) -> beyond.Steps | None:
@@ -226,13 +210,17 @@ def settings_of(point: dict[str, float], base: dict) -> dict:
     return found
 
 
-def moving_point_of(settings: dict) -> dict[str, float]:
-    """The point of SPACE_MOVING that settings_of() makes settings of (the measurement
-    noise, where settings leave it, the servo's default).  Raises ValueError for
-    settings that do not fuse the accelerometer."""
-    poles = sorted((-p for p in settings['controller_poles_hz']), reverse=True)
-    point = {f'pole_{i}': math.log10(p) for i, p in enumerate(poles, start=1)}
-    for name in SPACE_MOVING:
+def point_of(
+    settings: dict, space: dict[str, tuple[float, float]], poles: str = 'controller_poles_hz'
+) -> dict[str, float]:
+    """The point of a space (SPACE, SPACE_MOVING; SPACE_STANDSTILL with poles
+    'standstill_poles_hz') that settings_of() or standstill_settings_of() makes settings
+    of (a value settings leave out: the servo's default).  Raises ValueError for a value
+    that is not positive (e.g. the accelerometer's noise of settings that do not fuse
+    it)."""
+    ordered = sorted((-p for p in settings[poles]), reverse=True)
+    point = {f'pole_{i}': math.log10(p) for i, p in enumerate(ordered, start=1)}
+    for name in space:
         if not name.startswith('pole_'):
             value = settings.get(name, getattr(ServoConfig(), name))
             if value <= 0.0:
@@ -313,7 +301,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.rig == 'ball':
         ripple_seed = (beyond.steps('ball', {}), beyond.hand_disturbance('ball', {})[0])
         base, space = {**beyond.ours('ball'), **beyond.settings(args.period)}, SPACE
-        start = {name: value for name, value in moving_point_of(base).items() if name in SPACE}
+        start = point_of(base, SPACE)
         make, score_of = settings_of, ball_objective
     elif args.standstill or args.moving:
         seeds = tuple(int(seed) for seed in args.noise_seeds.split(','))
@@ -323,10 +311,14 @@ def main(argv: list[str] | None = None) -> int:
         base = beyond.chosen(args.period)
         if args.moving:
             space, make = SPACE_MOVING, settings_of
-            start = moving_point_of(base if args.from_chosen else {**base, **MOVING_START})
+            start = point_of(base if args.from_chosen else {**base, **MOVING_START}, space)
         else:
             space, make = SPACE_STANDSTILL, standstill_settings_of
-            start = standstill_point_of(base) if args.from_chosen else beyond.STANDSTILL_START
+            start = (
+                point_of(base, space, 'standstill_poles_hz')
+                if args.from_chosen
+                else beyond.STANDSTILL_START
+            )
         pool = ProcessPoolExecutor(max_workers=args.workers)
 
         def score_of(settings: dict, ripple: Any) -> float:
