@@ -194,7 +194,8 @@ def test_a_servo_fault_is_reported_with_the_servo_s_own_log_line(tmp_path):
         tmp_path, 'tight', '--rig', str(rig), '--scenario', 'smoke'
     )
     assert code == 1
-    assert any('servo fault at step' in error for error in summary['results']['errors'])
+    errors = summary['results']['errors']
+    assert any('servo fault at step' in error for error in errors), errors
     assert any(
         line.startswith('servo: [ERROR]') and 'following_error_limit 1e-06 m' in line
         for line in output.splitlines()
