@@ -17,7 +17,7 @@ D1_IN_BAND_AT_LEAST = 28
 @pytest.fixture(scope='module')
 def d1_cells():
     rigs = {rig: load_rig(rig_file(name)) for rig, name in cal.AS_BUILT_RIGS.items()}
-    return table_d1(cal.run_experiments(rigs, ('steps_air', 'steps_ball')))
+    return table_d1(cal.run_experiments(rigs, cal.STEPS))
 
 
 def test_as_built_rigs_stay_in_the_table_d1_band(d1_cells):

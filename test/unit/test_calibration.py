@@ -119,7 +119,21 @@ def test_cell_loss_is_zero_on_the_thesis_and_bounded_for_a_run_that_never_settle
     assert cal.cell_loss(100, math.nan, 'D.1 ms') == pytest.approx(math.log(10.0))
 
 
+def test_robustness_draws_run_on_the_one_realisation_or_on_fresh_ones():
+    assert [cal.draw_noise_seed(i, (1,)) for i in range(3)] == [1, 1, 1]
+    assert [cal.draw_noise_seed(i, (1, 2, 3, 4)) for i in range(3)] == [5, 6, 7]
+
+
 # ------------------------------------------------------------------ the installed overlays
+def test_installed_overlays_give_the_objective_they_were_written_with(ideal):
+    """The default objective is the one the overlays were fitted with: the installed
+    values give the objective their header states (the fit judges what it writes)."""
+    header = rig_file(cal.AS_BUILT_RIGS['air']).read_text(encoding='utf-8')
+    written = float(header.split('objective ', 1)[1].split('.  ', 1)[0])
+    values = cal.values_of_overlays(rig_file(cal.AS_BUILT_RIGS['air']).parent)
+    assert round(cal.objective(values, ideal), 4) == written
+
+
 @pytest.mark.parametrize('rig', ['air', 'ball'])
 def test_as_built_rig_keeps_the_seeds_servo_and_changes_only_the_plant(rig, ideal):
     built = load_rig(rig_file(cal.AS_BUILT_RIGS[rig]))
@@ -137,6 +151,16 @@ def test_as_built_plant_is_what_its_written_values_give(rig, ideal):
             assert getattr(built.plant, name) == value, name
         else:
             assert getattr(built.plant, name) == pytest.approx(value, rel=1e-5), name
+
+
+def test_another_noise_realisation_changes_only_the_noise_seed(ideal):
+    values = overlay_values('air')
+    own = cal.as_built_rig(ideal['air'], 'air', values)
+    other = cal.as_built_rig(ideal['air'], 'air', values, noise_seed=7)
+    assert own.plant.noise_seed != 7
+    assert other.plant.noise_seed == 7
+    assert asdict(other.plant) == {**asdict(own.plant), 'noise_seed': 7}
+    assert other.servo == own.servo
 
 
 def test_hardware_both_rigs_share_takes_one_value():

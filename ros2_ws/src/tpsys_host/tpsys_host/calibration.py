@@ -37,10 +37,11 @@ from ywagon_common.parameters import build_config
 IDEAL_RIGS = {'air': 'air_y', 'ball': 'ball_y'}
 #: The as-built overlays.
 AS_BUILT_RIGS = {'air': 'air_y_as_built', 'ball': 'ball_y_as_built'}
+#: Table D.1's experiments.
+STEPS = ('steps_air', 'steps_ball')
 #: The experiments the fit runs (Table D.1 and Tables 5.1-5.4).
 FITTED = (
-    'steps_air',
-    'steps_ball',
+    *STEPS,
     'tables5_benchmark',
     'tables5_cogging_ff',
     'tables5_dual_observer',
@@ -220,6 +221,11 @@ UNKNOWNS = (
     ),
 )
 BY_NAME = {unknown.name: unknown for unknown in UNKNOWNS}
+#: The noise realisations (the plant's noise_seed) the fit judges Table D.1 on at the
+#: values, by its mean loss: the rigs' own alone (1), as the installed overlays were
+#: fitted.  With noise and a 0.5 um counter the closed loop is chaotic, so one
+#: realisation's cells are one sample of the rig's (`fit --noise-seeds 1,2,3,4`).
+NOISE_SEEDS = (1,)
 #: The fit's robustness term: Table D.1 at this many joint draws within +-ROBUST_SPREAD.
 ROBUST_DRAWS = 3
 ROBUST_SPREAD = 0.05
@@ -277,11 +283,15 @@ def plant_values(values: dict[str, float], rig: str, ideal: Any) -> dict[str, An
     return out
 
 
-def as_built_rig(ideal: Rig, rig: str, values: dict[str, float]) -> Rig:
-    """The ideal rig with the as-built plant for the unknowns' values."""
-    plant = build_config(
-        type(ideal.plant), {**asdict(ideal.plant), **plant_values(values, rig, ideal.plant)}
-    )
+def as_built_rig(
+    ideal: Rig, rig: str, values: dict[str, float], noise_seed: int | None = None
+) -> Rig:
+    """The ideal rig with the as-built plant for the unknowns' values (noise_seed: another
+    realisation of its current and encoder noise; None: the rig's own)."""
+    changes = plant_values(values, rig, ideal.plant)
+    if noise_seed is not None:
+        changes['noise_seed'] = noise_seed
+    plant = build_config(type(ideal.plant), {**asdict(ideal.plant), **changes})
     return replace(ideal, plant=plant)
 
 
@@ -319,8 +329,15 @@ def _d1_loss(outcomes: dict[str, ex.Outcome]) -> float:
     ) / len(cells)
 
 
-def _as_built(values: dict[str, float], ideal: dict[str, Rig]) -> dict[str, Rig]:
-    return {rig: as_built_rig(ideal[rig], rig, values) for rig in ideal}
+def _as_built(
+    values: dict[str, float], ideal: dict[str, Rig], noise_seed: int | None = None
+) -> dict[str, Rig]:
+    return {rig: as_built_rig(ideal[rig], rig, values, noise_seed) for rig in ideal}
+
+
+def _steps_loss(values: dict[str, float], ideal: dict[str, Rig], noise_seed: int) -> float:
+    """Table D.1's mean cell loss for the values on one noise realisation."""
+    return _d1_loss(run_experiments(_as_built(values, ideal, noise_seed), STEPS))
 
 
 def clipped(name: str, value: float) -> float:
@@ -339,26 +356,34 @@ def perturbed(
     }
 
 
+def draw_noise_seed(draw: int, noise_seeds: tuple[int, ...]) -> int:
+    """The noise realisation the fit's robustness draw `draw` (from 0) runs on: the one
+    realisation judged, or, with several, one after them per draw."""
+    return noise_seeds[0] if len(noise_seeds) == 1 else max(noise_seeds) + 1 + draw
+
+
 def objective(
-    values: dict[str, float], ideal: dict[str, Rig] | None = None, draws: int = ROBUST_DRAWS
+    values: dict[str, float],
+    ideal: dict[str, Rig] | None = None,
+    draws: int = ROBUST_DRAWS,
+    noise_seeds: tuple[int, ...] = NOISE_SEEDS,
 ) -> float:
     """The fit's objective for the unknowns' values: half the mean cell loss of Table D.1
-    and Tables 5.1-5.4 at the values (each table weighted alike), half the mean Table D.1
-    loss at ROBUST_DRAWS seeded joint draws within +-5 % (a fit that holds only at one
-    point is no model of a rig)."""
+    (its mean over noise_seeds) and Tables 5.1-5.4 at the values (each table weighted
+    alike), half the mean Table D.1 loss at `draws` seeded joint draws within +-5 %
+    (draw_noise_seed's realisations): a fit that holds only at one point, or on one
+    realisation, is no model of a rig."""
     ideal = ideal or ideal_rigs()
-    outcomes = run_experiments(_as_built(values, ideal), FITTED)
+    outcomes = run_experiments(_as_built(values, ideal), FITTED[len(STEPS) :])
     t5 = [cell_loss(c.seed, c.emulator, '5.x um') for c in tables_5(outcomes)]
-    nominal = 0.5 * (_d1_loss(outcomes) + sum(t5) / len(t5))
+    d1 = [_steps_loss(values, ideal, seed) for seed in noise_seeds]
+    nominal = 0.5 * (sum(d1) / len(d1) + sum(t5) / len(t5))
     generator = random.Random(ROBUST_SEED)
     spread = [
-        _d1_loss(
-            run_experiments(
-                _as_built(perturbed(values, generator, ROBUST_SPREAD), ideal),
-                ('steps_air', 'steps_ball'),
-            )
+        _steps_loss(
+            perturbed(values, generator, ROBUST_SPREAD), ideal, draw_noise_seed(i, noise_seeds)
         )
-        for _ in range(draws)
+        for i in range(draws)
     ]
     return 0.5 * nominal + 0.5 * sum(spread) / len(spread) if spread else nominal
 
@@ -370,10 +395,14 @@ def _values_at(fractions: tuple[float, ...]) -> dict[str, float]:
     return {u.name: float(_number(u.value_at(f))) for u, f in zip(UNKNOWNS, fractions)}
 
 
-def _evaluate(fractions: tuple[float, ...], draws: int = ROBUST_DRAWS) -> float:
+def _evaluate(
+    fractions: tuple[float, ...],
+    draws: int = ROBUST_DRAWS,
+    noise_seeds: tuple[int, ...] = NOISE_SEEDS,
+) -> float:
     values = _values_at(fractions)
     try:
-        return objective(values, draws=draws)
+        return objective(values, draws=draws, noise_seeds=noise_seeds)
     except Exception:  # a value the plant or servo refuses: as bad as can be
         return math.inf
 
@@ -385,6 +414,7 @@ def fit(
     seed: int,
     workers: int,
     draws: int = ROBUST_DRAWS,
+    noise_seeds: tuple[int, ...] = NOISE_SEEDS,
 ) -> tuple[dict[str, float], float]:
     """A seeded (1+lambda) evolution strategy in the unknowns' bounds (as fractions):
     each candidate moves a random third of the unknowns from the best point so far by a
@@ -394,7 +424,7 @@ def fit(
     best = tuple(u.fraction_of(start[u.name]) for u in UNKNOWNS)
     moved = max(1, len(UNKNOWNS) // 3)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        evaluate = functools.partial(_evaluate, draws=draws)
+        evaluate = functools.partial(_evaluate, draws=draws, noise_seeds=noise_seeds)
         best_loss, step = evaluate(best), 0.15
         for generation in range(generations):
             candidates = []
@@ -501,6 +531,13 @@ def main(argv: list[str] | None = None) -> int:
         help='joint +-5 %% draws in the objective (0: the values alone)',
     )
     parser.add_argument(
+        '--noise-seeds',
+        type=lambda text: tuple(int(seed) for seed in text.split(',')),
+        default=NOISE_SEEDS,
+        help='noise realisations Table D.1 is judged on at the values, comma-separated '
+        '(default: the rigs\' own, 1)',
+    )
+    parser.add_argument(
         '--from-scratch',
         action='store_true',
         help='start from the middle of the bounds, not from the overlays',
@@ -511,7 +548,13 @@ def main(argv: list[str] | None = None) -> int:
         start = {u.name: u.value_at(0.5) for u in UNKNOWNS}
     started = time.monotonic()
     values, loss = fit(
-        start, args.generations, args.population, args.seed, args.workers, args.robust_draws
+        start,
+        args.generations,
+        args.population,
+        args.seed,
+        args.workers,
+        args.robust_draws,
+        args.noise_seeds,
     )
     for unknown in UNKNOWNS:
         print(f'{unknown.name:32s} {_number(values[unknown.name]):>12s} {unknown.unit}')

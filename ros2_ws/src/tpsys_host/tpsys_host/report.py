@@ -61,6 +61,9 @@ SOURCES = {
 PERTURBATION = cal.ROBUST_SPREAD
 #: D.1 cells that must stay in band in every draw.
 ROBUST_D1_CELLS = 26
+#: Noise realisations (the plant's noise_seed; the rigs' own is 1) Table D.1 also runs
+#: on at the fitted values: the share of the draws' spread that is the noise's.
+NOISE_SEEDS = tuple(range(1, 11))
 #: Sec. 8.2 does not say how the servo was redesigned for half the sample period.  The
 #: report's figure keeps the continuous design (the seed's poles in Hz); these readings
 #: keep instead the z-plane poles the 420 us design had (z = exp(s h): at h/2 the same z
@@ -178,16 +181,17 @@ def _mean(values) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
-def _d1_in_band(values: dict[str, float]) -> int:
+def _d1_in_band(values: dict[str, float], noise_seed: int | None = None) -> int:
     ideal = cal.ideal_rigs()
-    rigs = {rig: cal.as_built_rig(ideal[rig], rig, values) for rig in ideal}
-    return sum(c.in_band for c in table_d1(cal.run_experiments(rigs, ('steps_air', 'steps_ball'))))
+    rigs = {rig: cal.as_built_rig(ideal[rig], rig, values, noise_seed) for rig in ideal}
+    return sum(c.in_band for c in table_d1(cal.run_experiments(rigs, cal.STEPS)))
 
 
 def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) -> dict:
     """Table D.1 cells in band with the unknowns perturbed (within their bounds): each
     alone by -5 % and +5 %, and all jointly in seeded uniform draws within +-5 % (other
-    draws than the fit's own); run on the pool."""
+    draws than the fit's own); and the values themselves on other noise realisations
+    (NOISE_SEEDS); run on the pool."""
     alone = [
         {**values, name: cal.clipped(name, value * (1.0 + sign * PERTURBATION))}
         for name, value in values.items()
@@ -195,7 +199,8 @@ def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) 
     ]
     generator = random.Random(seed)
     jointly = [cal.perturbed(values, generator, PERTURBATION) for _ in range(draws)]
-    counts = pool.map(_d1_in_band, alone + jointly)
+    runs = alone + jointly + [values] * len(NOISE_SEEDS)
+    counts = pool.map(_d1_in_band, runs, [None] * len(alone + jointly) + list(NOISE_SEEDS))
     per_unknown = {}
     for name in values:
         per_unknown[name] = [next(counts), next(counts)]
@@ -207,6 +212,8 @@ def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) 
     for draw in range(draws):
         joint.append(next(counts))
         _progress(f'draw {draw + 1}/{draws}: D.1 {joint[-1]}/36 in band')
+    noise = list(counts)
+    _progress(f'noise realisations {NOISE_SEEDS[0]}-{NOISE_SEEDS[-1]}: D.1 {noise} in band')
     return {
         'perturbation': PERTURBATION,
         'seed': seed,
@@ -215,6 +222,8 @@ def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) 
         'joint_min': min(joint) if joint else None,
         'target_every_draw_at_least': ROBUST_D1_CELLS,
         'holds': bool(joint) and min(joint) >= ROBUST_D1_CELLS,
+        'noise_seeds': list(NOISE_SEEDS),
+        'noise_d1_in_band': noise,
     }
 
 
@@ -410,7 +419,9 @@ def markdown(
         '1/2).',
         f"* Robustness: D.1 cells in band over {len(robust['joint_draws_d1_in_band'])} "
         f"draws of +-5 %: min **{robust['joint_min']}** (target at least "
-        f'{ROBUST_D1_CELLS} in every draw).',
+        f'{ROBUST_D1_CELLS} in every draw); the fitted values on '
+        f"{len(robust['noise_d1_in_band'])} noise realisations: "
+        f"{min(robust['noise_d1_in_band'])}-{max(robust['noise_d1_in_band'])}.",
         '',
         '## Orderings (as built)',
         '',
@@ -510,6 +521,10 @@ def markdown(
         '',
         f"Joint draws (seed {robust['seed']}): "
         f"{', '.join(str(n) for n in robust['joint_draws_d1_in_band'])}.",
+        '',
+        f"The fitted values on other noise realisations (noise seeds "
+        f"{robust['noise_seeds'][0]}-{robust['noise_seeds'][-1]}; the rigs' own is 1), "
+        f"nothing perturbed: {', '.join(str(n) for n in robust['noise_d1_in_band'])}.",
         '',
     ]
     if beyond_section is not None:
