@@ -17,6 +17,8 @@ from plant_support import FREE, KF, PERIOD
 from tpsys_host.rigs import load_rig, rig_file
 from tpsys_host.scenario import parse_scenario
 from tpsys_host.simulation import simulate
+from ywagon_common.parameters import ParameterError
+from ywagon_plant.config import PlantConfig
 from ywagon_plant.plant_model import WagonPlant
 
 BALL_NO_COGGING = replace(
@@ -93,6 +95,46 @@ def test_payload_and_frame_settle_to_their_static_deflections():
     assert sample.payload_displacement == pytest.approx(
         -config.payload_mass * acceleration / payload_stiffness, rel=1e-4
     )
+
+
+def _clamped_payload(clamp_force: float) -> PlantConfig:
+    """A free 30 kg wagon carrying 20 kg on a stiff, damped mount with a clamp."""
+    return replace(
+        FREE,
+        mass=30.0,
+        payload_mass=20.0,
+        payload_frequency=1000.0,
+        payload_damping_ratio=0.5,
+        payload_clamp_force=clamp_force,
+    )
+
+
+def test_a_clamp_that_holds_leaves_the_payload_mode_as_it_was():
+    """300 N on 30 kg asks 200 N of the mount: a clamp of 1000 N never slips, so the
+    wagon moves exactly as with no clamp at all."""
+    runs = []
+    for clamp in (0.0, 1000.0):
+        plant = WagonPlant(_clamped_payload(clamp))
+        runs.append([plant.update(300.0 / KF) for _ in range(500)])
+    assert [s.position for s in runs[0]] == [s.position for s in runs[1]]
+    assert [s.payload_displacement for s in runs[0]] == [s.payload_displacement for s in runs[1]]
+
+
+def test_a_clamp_that_slips_passes_its_friction_and_lets_the_payload_lag():
+    """300 N with a 100 N clamp: the 10 kg wagon accelerates at (300 - 100) / 10 and the
+    payload at 100 / 20 m/s^2, so the payload falls back by (20 - 5) t^2 / 2."""
+    plant = WagonPlant(_clamped_payload(100.0))
+    samples = [plant.update(300.0 / KF) for _ in range(int(0.1 / PERIOD))]
+    later = samples[len(samples) // 2 :]
+    assert np.mean([s.acceleration for s in later]) == pytest.approx(20.0, rel=1e-3)
+    elapsed = len(samples) * PERIOD
+    # from rest; the mount's elastic deflection (100 N / k_p, under 1 um) is the rest
+    assert samples[-1].payload_displacement == pytest.approx(-7.5 * elapsed**2, rel=1e-3)
+
+
+def test_a_clamp_without_a_payload_is_refused():
+    with pytest.raises(ParameterError, match="'payload_clamp_force' = 50.0"):
+        replace(FREE, payload_clamp_force=50.0)
 
 
 def test_frame_moves_at_most_a_tenth_of_a_millimetre_on_a_full_stroke_move():

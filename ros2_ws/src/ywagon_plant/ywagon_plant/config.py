@@ -383,6 +383,15 @@ class PlantConfig:
         minimum=0.0,
         maximum=10.0,
     )
+    payload_clamp_force: float = parameter(
+        0.0,
+        'force at which the payload slips on the wagon: the friction of its clamp (the '
+        "air rig's plates held on a bolt by a nut's friction, Sec. 4.1); the mode's spring "
+        'and damper pass at most this much (0: no slip)',
+        unit='N',
+        minimum=0.0,
+        maximum=100_000.0,
+    )
 
     # --- frame (Sec. 4.1: the rig moved at most 0.1 mm at full stroke) ----------------
     frame_mass: float = parameter(
@@ -712,6 +721,12 @@ class PlantConfig:
                 'initial_position',
                 self.initial_position,
                 f'must lie between the end stops ({self.end_stop_min}, {self.end_stop_max})',
+            )
+        if self.payload_clamp_force > 0.0 and self.payload_mass == 0.0:
+            raise ParameterError(
+                'payload_clamp_force',
+                self.payload_clamp_force,
+                'needs a payload (payload_mass > 0) to hold',
             )
         if self.payload_mass >= self.mass:
             raise ParameterError(

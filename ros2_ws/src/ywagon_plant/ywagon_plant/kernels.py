@@ -69,6 +69,7 @@ class State(Layout):
     U = auto()  # s', m/s
     COGGING = auto()  # out: the cogging force at the new position, N
     ANCHOR = auto()  # where a stuck wagon's presliding spring is relaxed, m
+    SLIP = auto()  # how far the payload has slipped on the wagon (q is the rest), m
 
 
 class Drive(Layout):
@@ -111,6 +112,7 @@ class Model(Layout):
     CHAIN_NEGATIVE_BUMPS = auto()  # rows of the v < 0 cable-chain table
     PRESLIDING_STIFFNESS = auto()  # N/m (0: no presliding)
     PRESLIDING_DAMPING = auto()  # N s/m
+    PAYLOAD_CLAMP_FORCE = auto()  # most force the payload's mount passes, N (0: no slip)
 
 
 #: After the Model fields the model array holds the rig's friction coefficients
@@ -161,6 +163,7 @@ def model_array(
         model[Model.PRESLIDING_DAMPING] = (
             2.0 * config.friction_presliding_damping_ratio * math.sqrt(stiffness * config.mass)
         )
+    model[Model.PAYLOAD_CLAMP_FORCE] = config.payload_clamp_force if has_payload else 0.0
     model[FRICTION_START:TABLES_START] = friction_coefficients(config)
     return np.concatenate(
         (model, cogging.terms.ravel(), chain.positive.ravel(), chain.negative.ravel())
@@ -228,7 +231,7 @@ def advance_period(state, drive, model, contact, constant_force):
         float(state[State.V]),
         float(state[State.FRICTION]),
         float(state[State.COGGING]),
-        float(state[State.Q]),
+        float(state[State.Q] + state[State.SLIP]),
         float(state[State.S]),
         bool(state[State.STUCK] != 0.0),
     )
@@ -314,6 +317,7 @@ def _integrate(state, drive, model, constant_force, law, cogging):
     damping = model[Model.PRESLIDING_DAMPING]
     x, v, anchor = state[State.X], state[State.V], state[State.ANCHOR]
     q, w, s, u = state[State.Q], state[State.W], state[State.S], state[State.U]
+    slip = state[State.SLIP]
     direction, stuck = state[State.DIRECTION], state[State.STUCK] != 0.0
     friction_force = state[State.FRICTION]
     drive_start = drive_mid = drive_end = constant_force
@@ -354,6 +358,7 @@ def _integrate(state, drive, model, constant_force, law, cogging):
                         model,
                         cogging,
                     )
+                    q, slip = _payload_slip(q, slip, model)
                 friction_force = applied
                 continue
         slide = _Slide(
@@ -378,6 +383,7 @@ def _integrate(state, drive, model, constant_force, law, cogging):
                 model,
                 cogging,
             )
+            q, slip = _payload_slip(q, slip, model)
         else:
             x_new, v_new, friction_force = _rigid_step(
                 x, v, dt, drive_start, drive_mid, drive_end, slide, inverse_mass, cogging
@@ -401,6 +407,7 @@ def _integrate(state, drive, model, constant_force, law, cogging):
         x, v = x_new, v_new
     state[State.X], state[State.V], state[State.ANCHOR] = x, v, anchor
     state[State.Q], state[State.W], state[State.S], state[State.U] = q, w, s, u
+    state[State.SLIP] = slip
     state[State.DIRECTION], state[State.STUCK] = direction, 1.0 if stuck else 0.0
     state[State.FRICTION] = friction_force
 
@@ -424,6 +431,31 @@ def _rigid_step(x, v, dt, drive_start, drive_mid, drive_end, slide, inverse_mass
     return _rk4(x, v, v2, v3, v4, sixth_dt), _rk4(v, a1, a2, a3, a4, sixth_dt), friction_force
 
 
+@njit(cache=True)
+def _payload_force(q, w, model):
+    """The payload mount's force on the wagon (N): its spring and damper, at most the
+    clamp's friction when one is set."""
+    force = model[Model.PAYLOAD_STIFFNESS] * q + model[Model.PAYLOAD_DAMPING] * w
+    clamp = model[Model.PAYLOAD_CLAMP_FORCE]
+    if clamp > 0.0:
+        return min(clamp, max(-clamp, force))
+    return force
+
+
+@njit(cache=True)
+def _payload_slip(q, slip, model):
+    """(q, slip) after a sub-step: what of the spring's deflection q (m) lies past the
+    clamp's friction has slipped (an elastoplastic mount)."""
+    clamp = model[Model.PAYLOAD_CLAMP_FORCE]
+    if clamp > 0.0:
+        limit = clamp / model[Model.PAYLOAD_STIFFNESS]
+        if q > limit:
+            return limit, slip + q - limit
+        if q < -limit:
+            return -limit, slip + q + limit
+    return q, slip
+
+
 @njit(cache=True, inline='always')
 def _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, cogging):
     """Friction that keeps the wagon at rest on the frame (N)."""
@@ -433,8 +465,7 @@ def _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, coggin
     inverse_wagon = model[Model.INVERSE_WAGON_MASS]
     inverse_frame = model[Model.INVERSE_FRAME_MASS]
     return (
-        (free + model[Model.PAYLOAD_STIFFNESS] * q + model[Model.PAYLOAD_DAMPING] * w)
-        * inverse_wagon
+        (free + _payload_force(q, w, model)) * inverse_wagon
         + (free + model[Model.FRAME_STIFFNESS] * s + model[Model.FRAME_DAMPING] * u)
         * inverse_frame
         - frame_acceleration
@@ -445,7 +476,7 @@ def _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, coggin
 def _rates(drive_force, frame_acceleration, friction, x, q, w, s, u, model, cogging):
     """(x'', q'', s'') of the coupled bodies for the given friction force (m/s^2)."""
     internal = drive_force - friction - harmonic_series(x, cogging)
-    spring = model[Model.PAYLOAD_STIFFNESS] * q + model[Model.PAYLOAD_DAMPING] * w
+    spring = _payload_force(q, w, model)
     wagon = (internal + spring) * model[Model.INVERSE_WAGON_MASS]
     frame = (
         -(internal + model[Model.FRAME_STIFFNESS] * s + model[Model.FRAME_DAMPING] * u)
