@@ -4,6 +4,7 @@ and the band rule the report judges cells by (pure: no rclpy)."""
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict
 
 import pytest
@@ -126,12 +127,24 @@ def test_robustness_draws_run_on_the_one_realisation_or_on_fresh_ones():
 
 # ------------------------------------------------------------------ the installed overlays
 def test_installed_overlays_give_the_objective_they_were_written_with(ideal):
-    """The default objective is the one the overlays were fitted with: the installed
-    values give the objective their header states (the fit judges what it writes)."""
+    """The installed values give the objective their header states, judged with the
+    settings it names (the fit judges what it writes); the rigs' own noise realisation
+    is the one the default objective judges."""
     header = rig_file(cal.AS_BUILT_RIGS['air']).read_text(encoding='utf-8')
-    written = float(header.split('objective ', 1)[1].split('.  ', 1)[0])
+    match = re.search(r'objective (\S+) \(--noise-seeds (\S+) --robust-draws (\d+)\)', header)
+    assert match, header[:400]
+    written, seeds, draws = float(match[1]), match[2], int(match[3])
+    noise_seeds = tuple(int(seed) for seed in seeds.split(','))
     values = cal.values_of_overlays(rig_file(cal.AS_BUILT_RIGS['air']).parent)
-    assert round(cal.objective(values, ideal), 4) == written
+    loss = cal.objective(values, ideal, draws=draws, noise_seeds=noise_seeds)
+    assert round(loss, 4) == written
+    assert ideal['air'].plant.noise_seed == ideal['ball'].plant.noise_seed == cal.NOISE_SEEDS[0]
+
+
+def test_fit_refuses_noise_seeds_it_cannot_run():
+    for text in ('1,1', '-1', '1,x'):
+        with pytest.raises(SystemExit):
+            cal.main(['--output-dir', '/nonexistent', '--noise-seeds', text])
 
 
 @pytest.mark.parametrize('rig', ['air', 'ball'])

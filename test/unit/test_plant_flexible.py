@@ -98,7 +98,7 @@ def test_payload_and_frame_settle_to_their_static_deflections():
 
 
 def _clamped_payload(clamp_force: float) -> PlantConfig:
-    """A free 30 kg wagon carrying 20 kg on a stiff, damped mount with a clamp."""
+    """A free 30 kg wagon, 20 kg of it a payload on a stiff, damped mount with a clamp."""
     return replace(
         FREE,
         mass=30.0,
@@ -120,16 +120,24 @@ def test_a_clamp_that_holds_leaves_the_payload_mode_as_it_was():
     assert [s.payload_displacement for s in runs[0]] == [s.payload_displacement for s in runs[1]]
 
 
-def test_a_clamp_that_slips_passes_its_friction_and_lets_the_payload_lag():
-    """300 N with a 100 N clamp: the 10 kg wagon accelerates at (300 - 100) / 10 and the
-    payload at 100 / 20 m/s^2, so the payload falls back by (20 - 5) t^2 / 2."""
+def test_a_clamp_that_slips_passes_its_friction_and_holds_again_once_the_slip_stops():
+    """300 N with a 100 N clamp: the wagon (10 kg without its payload) accelerates at
+    (300 - 100) / 10 and the 20 kg payload at 100 / 20 m/s^2, so after t = 0.1 s the
+    payload has fallen back by (20 - 5) t^2 / 2 and lags by 15 t m/s.  With the force off
+    the clamp's 100 N closes that at 10 + 5 m/s^2 in another 0.1 s, the payload falling
+    back as far again, and then holds: both move on at the momentum's 300 N x t / 30 kg."""
     plant = WagonPlant(_clamped_payload(100.0))
-    samples = [plant.update(300.0 / KF) for _ in range(int(0.1 / PERIOD))]
-    later = samples[len(samples) // 2 :]
+    pushed = [plant.update(300.0 / KF) for _ in range(int(round(0.1 / PERIOD)))]
+    later = pushed[len(pushed) // 2 :]
     assert np.mean([s.acceleration for s in later]) == pytest.approx(20.0, rel=1e-3)
-    elapsed = len(samples) * PERIOD
-    # from rest; the mount's elastic deflection (100 N / k_p, under 1 um) is the rest
-    assert samples[-1].payload_displacement == pytest.approx(-7.5 * elapsed**2, rel=1e-3)
+    coasting = [plant.update(0.0) for _ in range(int(round(0.4 / PERIOD)))]
+    elapsed = len(pushed) * PERIOD
+    assert coasting[-1].payload_displacement == pytest.approx(-15.0 * elapsed**2, rel=1e-3)
+    assert coasting[-1].velocity == pytest.approx(300.0 * elapsed / 30.0, rel=1e-3)
+    # held again: over the last 0.2 s the payload no longer moves on the wagon
+    assert coasting[-1].payload_displacement == pytest.approx(
+        coasting[len(coasting) // 2].payload_displacement, abs=1e-9
+    )
 
 
 def test_a_clamp_without_a_payload_is_refused():

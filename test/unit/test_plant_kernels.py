@@ -41,6 +41,11 @@ COMPILED = {
 
 SUB_MODELS = {
     'payload': {'payload_mass': 10.0},
+    'payload_clamp': {
+        'payload_mass': 10.0,
+        'payload_frequency': 800.0,
+        'payload_clamp_force': 5.0,
+    },
     'frame': {'frame_mass': 100.0},
     'frame_motion': {
         'frame_motion_amplitudes': (100e-6,),

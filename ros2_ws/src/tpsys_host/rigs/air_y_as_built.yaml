@@ -1,7 +1,7 @@
 # Air-bearing Y rig as the thesis measured it: an overlay on air_y.yaml (the nodes read
 # both, in this order: --params-file air_y.yaml --params-file air_y_as_built.yaml).
-# Written by `ros2 run tpsys_host fit` (scripts/fit.sh); objective 0.4644.  The servo keeps air_y.yaml's
-# settings: only the plant, the truth, differs.  Each unknown, its bound and why: docs/calibration.md.
+# Written by `ros2 run tpsys_host fit` (scripts/fit.sh); objective 0.4644 (--noise-seeds 1 --robust-draws 3).
+# The servo keeps air_y.yaml's settings: only the plant, the truth, differs.  Each unknown, its bound and why: docs/calibration.md.
 #
 #   motor_force_factor = 0.9 1 (bound 0.9 .. 1.1)
 #   flying_height_force_factor = 0.823632 1 (bound 0.6 .. 1.0)

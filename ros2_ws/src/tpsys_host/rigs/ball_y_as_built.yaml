@@ -1,7 +1,7 @@
 # Ball-bearing Y rig as the thesis measured it: an overlay on ball_y.yaml (the nodes read
 # both, in this order: --params-file ball_y.yaml --params-file ball_y_as_built.yaml).
-# Written by `ros2 run tpsys_host fit` (scripts/fit.sh); objective 0.4644.  The servo keeps ball_y.yaml's
-# settings: only the plant, the truth, differs.  Each unknown, its bound and why: docs/calibration.md.
+# Written by `ros2 run tpsys_host fit` (scripts/fit.sh); objective 0.4644 (--noise-seeds 1 --robust-draws 3).
+# The servo keeps ball_y.yaml's settings: only the plant, the truth, differs.  Each unknown, its bound and why: docs/calibration.md.
 #
 #   motor_force_factor = 0.9 1 (bound 0.9 .. 1.1)
 #   cmot_delay_periods = 2.0 periods (bound 1.0 .. 4.0)

@@ -463,8 +463,15 @@ def _number(value: float, digits: int | None = 6) -> str:
     return text
 
 
-def overlay_text(rig: str, values: dict[str, float], loss: float) -> str:
-    """The as-built overlay file of a rig for the unknowns' values."""
+def overlay_text(
+    rig: str,
+    values: dict[str, float],
+    loss: float,
+    noise_seeds: tuple[int, ...] = NOISE_SEEDS,
+    draws: int = ROBUST_DRAWS,
+) -> str:
+    """The as-built overlay file of a rig for the unknowns' values, with the fit's
+    objective and the settings it was judged with."""
     ideal = ideal_rigs()[rig]
     parameters = plant_values(values, rig, ideal.plant)
     lines = [
@@ -473,8 +480,10 @@ def overlay_text(rig: str, values: dict[str, float], loss: float) -> str:
         f'# both, in this order: --params-file {IDEAL_RIGS[rig]}.yaml --params-file '
         f'{AS_BUILT_RIGS[rig]}.yaml).',
         '# Written by `ros2 run tpsys_host fit` (scripts/fit.sh); objective '
-        f'{loss:.4f}.  The servo keeps {IDEAL_RIGS[rig]}.yaml\'s',
-        '# settings: only the plant, the truth, differs.  Each unknown, its bound and '
+        f'{loss:.4f} (--noise-seeds {",".join(str(seed) for seed in noise_seeds)} '
+        f'--robust-draws {draws}).',
+        f"# The servo keeps {IDEAL_RIGS[rig]}.yaml's"
+        ' settings: only the plant, the truth, differs.  Each unknown, its bound and '
         'why: docs/calibration.md.',
         '#',
     ]
@@ -510,6 +519,17 @@ def values_of_overlays(directory: Path) -> dict[str, float] | None:
     return values if set(values) == set(BY_NAME) else None
 
 
+def _noise_seeds(text: str) -> tuple[int, ...]:
+    """--noise-seeds: distinct plant noise seeds, comma-separated."""
+    try:
+        seeds = tuple(int(seed) for seed in text.split(','))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r}: not comma-separated integers') from None
+    if len(set(seeds)) != len(seeds) or min(seeds) < 0:
+        raise argparse.ArgumentTypeError(f'{text!r}: the seeds must be distinct and >= 0')
+    return seeds
+
+
 def main(argv: list[str] | None = None) -> int:
     """``ros2 run tpsys_host fit``: search the unknowns, write the as-built overlays."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -532,7 +552,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         '--noise-seeds',
-        type=lambda text: tuple(int(seed) for seed in text.split(',')),
+        type=_noise_seeds,
         default=NOISE_SEEDS,
         help='noise realisations Table D.1 is judged on at the values, comma-separated '
         '(default: the rigs\' own, 1)',
@@ -559,9 +579,15 @@ def main(argv: list[str] | None = None) -> int:
     for unknown in UNKNOWNS:
         print(f'{unknown.name:32s} {_number(values[unknown.name]):>12s} {unknown.unit}')
     print(f'objective {loss:.4f} in {time.monotonic() - started:.0f} s')
+    if not math.isfinite(loss):
+        print('no candidate ran (every one refused): the overlays are left as they were')
+        return 1
     for rig, name in AS_BUILT_RIGS.items():
         path = args.output_dir / f'{name}.yaml'
-        path.write_text(overlay_text(rig, values, loss), encoding='utf-8')
+        path.write_text(
+            overlay_text(rig, values, loss, args.noise_seeds, args.robust_draws),
+            encoding='utf-8',
+        )
         print(f'written {path}')
     return 0
 

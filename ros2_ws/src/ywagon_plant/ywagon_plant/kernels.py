@@ -207,8 +207,8 @@ def advance_period(state, drive, model, contact, constant_force):
 
     contact: the pads' contact friction (N); constant_force: the drive force (N) of
     every sub-step when Model.CONSTANT_DRIVE is set (the force columns are then not read).
-    Returns what a sample reports of the new state: (x, v, friction, cogging, q, s, stuck)
-    as Python floats and a bool (cheaper than reading them from the array).
+    Returns what a sample reports of the new state: (x, v, friction, cogging, q + slip, s,
+    stuck) as Python floats and a bool (cheaper than reading them from the array).
     """
     cogging, positive_bumps, negative_bumps = _tables(model)
     inverse_width = model[Model.CHAIN_INVERSE_WIDTH]
@@ -464,8 +464,12 @@ def _holding_force(drive_force, frame_acceleration, x, q, w, s, u, model, coggin
         return free
     inverse_wagon = model[Model.INVERSE_WAGON_MASS]
     inverse_frame = model[Model.INVERSE_FRAME_MASS]
+    if model[Model.PAYLOAD_CLAMP_FORCE] > 0.0:
+        on_wagon = free + _payload_force(q, w, model)
+    else:  # summed in this order since before the clamp: the runs stay bit for bit
+        on_wagon = free + model[Model.PAYLOAD_STIFFNESS] * q + model[Model.PAYLOAD_DAMPING] * w
     return (
-        (free + _payload_force(q, w, model)) * inverse_wagon
+        on_wagon * inverse_wagon
         + (free + model[Model.FRAME_STIFFNESS] * s + model[Model.FRAME_DAMPING] * u)
         * inverse_frame
         - frame_acceleration

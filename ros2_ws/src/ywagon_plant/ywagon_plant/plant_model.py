@@ -318,7 +318,7 @@ class WagonPlant:
         """Make the wagon state (SI units) that of instant self._step: scale, faults, truth.
 
         The scale count is floor((x + head offset + jitter) / resolution); frame_displacement is s
-        without the prescribed frame motion, payload_displacement q.
+        without the prescribed frame motion, payload_displacement q (with what has slipped).
         """
         offset = self._encoder_offset
         jitter = self._encoder_noise.sample() if self._encoder_noise else 0.0
