@@ -181,10 +181,11 @@ def _mean(values) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
-def _d1_in_band(values: dict[str, float], noise_seed: int | None = None) -> int:
+def _d1_cells_in_band(values: dict[str, float], noise_seed: int | None = None) -> list[bool]:
+    """Which Table D.1 cells are in band (table_d1's order) for the unknowns' values."""
     ideal = cal.ideal_rigs()
     rigs = {rig: cal.as_built_rig(ideal[rig], rig, values, noise_seed) for rig in ideal}
-    return sum(c.in_band for c in table_d1(cal.run_experiments(rigs, cal.STEPS)))
+    return [c.in_band for c in table_d1(cal.run_experiments(rigs, cal.STEPS))]
 
 
 def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) -> dict:
@@ -200,7 +201,8 @@ def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) 
     generator = random.Random(seed)
     jointly = [cal.perturbed(values, generator, PERTURBATION) for _ in range(draws)]
     runs = alone + jointly + [values] * len(NOISE_SEEDS)
-    counts = pool.map(_d1_in_band, runs, [None] * len(alone + jointly) + list(NOISE_SEEDS))
+    flags = pool.map(_d1_cells_in_band, runs, [None] * len(alone + jointly) + list(NOISE_SEEDS))
+    counts = (sum(cells) for cells in flags)
     per_unknown = {}
     for name in values:
         per_unknown[name] = [next(counts), next(counts)]
@@ -212,7 +214,8 @@ def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) 
     for draw in range(draws):
         joint.append(next(counts))
         _progress(f'draw {draw + 1}/{draws}: D.1 {joint[-1]}/36 in band')
-    noise = list(counts)
+    noise_cells = [next(flags) for _ in NOISE_SEEDS]
+    noise = [sum(cells) for cells in noise_cells]
     _progress(f'noise realisations {NOISE_SEEDS[0]}-{NOISE_SEEDS[-1]}: D.1 {noise} in band')
     return {
         'perturbation': PERTURBATION,
@@ -224,6 +227,8 @@ def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) 
         'holds': bool(joint) and min(joint) >= ROBUST_D1_CELLS,
         'noise_seeds': list(NOISE_SEEDS),
         'noise_d1_in_band': noise,
+        # per Table D.1 cell (table_d1's order): on how many of those it is in band
+        'noise_d1_cells_in_band': [sum(column) for column in zip(*noise_cells)],
     }
 
 
@@ -352,15 +357,22 @@ def _figure(value: float, digits: int = 1) -> str:
 
 
 def _cells_md(
-    comparisons: dict[str, Comparison], table: str, keys: tuple[str, str], digits: int
+    comparisons: dict[str, Comparison],
+    table: str,
+    keys: tuple[str, str],
+    digits: int,
+    realisations: list[int] | None = None,
 ) -> list[str]:
-    """A fitted table's cells, as built beside the thesis and the ideal rigs."""
+    """A fitted table's cells, as built beside the thesis and the ideal rigs (and, given
+    per cell, on how many of the NOISE_SEEDS realisations it is in band)."""
+    extra = f' in band on {len(NOISE_SEEDS)} realisations |' if realisations else ''
     lines = [
-        f'| {keys[0]} | {keys[1]} | metric | thesis | as built | residual | in band | ideal |',
-        '| --- | --- | --- | ---: | ---: | ---: | :---: | ---: |',
+        f'| {keys[0]} | {keys[1]} | metric | thesis | as built | residual | in band | ideal |'
+        + extra,
+        '| --- | --- | --- | ---: | ---: | ---: | :---: | ---: |' + (' ---: |' if extra else ''),
     ]
     ideal = {(c.key, c.metric): c for c in getattr(comparisons['ideal'], table)}
-    for cell in getattr(comparisons['as_built'], table):
+    for index, cell in enumerate(getattr(comparisons['as_built'], table)):
         key = dict(cell.key)
         lines.append(
             f"| {key[keys[0]]} | {key[keys[1]]} | {cell.metric} | {cell.seed:g} | "
@@ -368,6 +380,7 @@ def _cells_md(
             f"{_figure(cell.emulator - cell.seed, digits)} | "
             f"{'yes' if cell.in_band else 'no'} | "
             f"{_figure(ideal[(cell.key, cell.metric)].emulator, digits)} |"
+            + (f' {realisations[index]} |' if realisations else '')
         )
     return lines
 
@@ -429,8 +442,15 @@ def markdown(
         '| --- | :---: |',
     ]
     lines += [f"| {o['name']} | {'yes' if o['holds'] else 'no'} |" for o in built.orderings]
-    lines += ['', '## Table D.1: steps (undershoot, overshoot um; settling to +-1 um, ms)', '']
-    lines += _cells_md(comparisons, 'd1', ('rig', 'move'), 1)
+    lines += [
+        '',
+        '## Table D.1: steps (undershoot, overshoot um; settling to +-1 um, ms)',
+        '',
+        f'The last column: on how many of the noise realisations {NOISE_SEEDS[0]}-'
+        f'{NOISE_SEEDS[-1]} (the fitted values, nothing perturbed) the cell is in band.',
+        '',
+    ]
+    lines += _cells_md(comparisons, 'd1', ('rig', 'move'), 1, robust['noise_d1_cells_in_band'])
     lines += [
         '',
         '## Tables 5.1-5.4: air rig, position error (um) at constant speed and at standstill',
