@@ -9,7 +9,7 @@
 #   amplifier_delay = 6.42504e-05 s (bound 0.0 .. 0.0005)
 #   current_loop_bandwidth = 1052.25 Hz (bound 300.0 .. 5000.0)
 #   current_noise = 0.0429193 A (bound 0.0 .. 0.1)
-#   encoder_noise = 5.85934e-08 m (bound 0.0 .. 3.0e-07)
+#   encoder_noise = 5.85934e-08 m (bound 2.0e-08 .. 3.0e-07)
 #   bearing_mount_stiffness = 1.04791e+06 N/m (bound 20000.0 .. 5.0e+06)
 #   bearing_mount_damping_ratio = 0.0861699 1 (bound 0.01 .. 0.3)
 #   motor_force_offset = 0.0308979 m (bound -0.05 .. 0.05)

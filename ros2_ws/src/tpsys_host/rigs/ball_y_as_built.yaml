@@ -8,7 +8,7 @@
 #   amplifier_delay = 6.42504e-05 s (bound 0.0 .. 0.0005)
 #   current_loop_bandwidth = 1052.25 Hz (bound 300.0 .. 5000.0)
 #   current_noise = 0.0429193 A (bound 0.0 .. 0.1)
-#   encoder_noise = 5.85934e-08 m (bound 0.0 .. 3.0e-07)
+#   encoder_noise = 5.85934e-08 m (bound 2.0e-08 .. 3.0e-07)
 #   friction_stribeck_velocity = 7.60038e-05 m/s (bound 1.0e-05 .. 0.01)
 #   friction_presliding_distance = 2.0e-05 m (bound 5.0e-07 .. 2.0e-05)
 #   friction_breakaway = 30.0 N (bound 30.0 .. 45.0)

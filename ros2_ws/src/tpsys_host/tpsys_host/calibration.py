@@ -151,11 +151,13 @@ UNKNOWNS = (
     Unknown(
         'encoder_noise',
         ('air', 'ball'),
-        0.0,
+        0.02e-6,
         0.3e-6,
         'm',
         "RMS of the read head's jitter against the scale before the 0.5 um counter "
-        '(interpolation and vibration; up to 0.6 count)',
+        '(interpolation and vibration; up to 0.6 count).  Never none: an interpolating '
+        "read head's own jitter is some 0.01 um and the air wagon floats (Sec. 8.1), so "
+        'at least 0.02 um (the bound was 0 for the installed fit, which found 0.059)',
     ),
     Unknown(
         'bearing_mount_stiffness',
