@@ -156,8 +156,9 @@ UNKNOWNS = (
         'm',
         "RMS of the read head's jitter against the scale before the 0.5 um counter "
         '(interpolation and vibration; up to 0.6 count).  Never none: an interpolating '
-        "read head's own jitter is some 0.01 um and the air wagon floats (Sec. 8.1), so "
-        'at least 0.02 um (the bound was 0 for the installed fit, which found 0.059)',
+        "read head's own jitter is typically of the order of 0.01 um (not given by the "
+        'thesis) and the air wagon floats (Sec. 8.1), so at least 0.02 um (the bound was '
+        '0 for the installed fit, which found 0.059)',
     ),
     Unknown(
         'bearing_mount_stiffness',
@@ -337,9 +338,17 @@ def _as_built(
     return {rig: as_built_rig(ideal[rig], rig, values, noise_seed) for rig in ideal}
 
 
+def steps_outcomes(
+    values: dict[str, float], ideal: dict[str, Rig], noise_seed: int | None = None
+) -> dict[str, ex.Outcome]:
+    """Table D.1's runs on both as-built rigs for the unknowns' values (noise_seed: another
+    realisation of their noise; None: the rigs' own)."""
+    return run_experiments(_as_built(values, ideal, noise_seed), STEPS)
+
+
 def _steps_loss(values: dict[str, float], ideal: dict[str, Rig], noise_seed: int) -> float:
     """Table D.1's mean cell loss for the values on one noise realisation."""
-    return _d1_loss(run_experiments(_as_built(values, ideal, noise_seed), STEPS))
+    return _d1_loss(steps_outcomes(values, ideal, noise_seed))
 
 
 def clipped(name: str, value: float) -> float:

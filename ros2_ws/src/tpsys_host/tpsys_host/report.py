@@ -183,9 +183,7 @@ def _mean(values) -> float:
 
 def _d1_cells_in_band(values: dict[str, float], noise_seed: int | None = None) -> list[bool]:
     """Which Table D.1 cells are in band (table_d1's order) for the unknowns' values."""
-    ideal = cal.ideal_rigs()
-    rigs = {rig: cal.as_built_rig(ideal[rig], rig, values, noise_seed) for rig in ideal}
-    return [c.in_band for c in table_d1(cal.run_experiments(rigs, cal.STEPS))]
+    return [c.in_band for c in table_d1(cal.steps_outcomes(values, cal.ideal_rigs(), noise_seed))]
 
 
 def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) -> dict:
@@ -202,17 +200,16 @@ def robustness(values: dict[str, float], draws: int, seed: int, pool: Executor) 
     jointly = [cal.perturbed(values, generator, PERTURBATION) for _ in range(draws)]
     runs = alone + jointly + [values] * len(NOISE_SEEDS)
     flags = pool.map(_d1_cells_in_band, runs, [None] * len(alone + jointly) + list(NOISE_SEEDS))
-    counts = (sum(cells) for cells in flags)
     per_unknown = {}
     for name in values:
-        per_unknown[name] = [next(counts), next(counts)]
+        per_unknown[name] = [sum(next(flags)), sum(next(flags))]
         _progress(
             f'sensitivity {name}: D.1 in band at -5 % / +5 %: '
             f'{per_unknown[name][0]} / {per_unknown[name][1]}'
         )
     joint = []
     for draw in range(draws):
-        joint.append(next(counts))
+        joint.append(sum(next(flags)))
         _progress(f'draw {draw + 1}/{draws}: D.1 {joint[-1]}/36 in band')
     noise_cells = [next(flags) for _ in NOISE_SEEDS]
     noise = [sum(cells) for cells in noise_cells]
