@@ -11,7 +11,7 @@ from tpsys_host.rigs import load_rig, rig_file
 
 #: Table D.1 cells in band the calibration reached (docs/calibration.md: the target of
 #: 30 is not reached).
-D1_IN_BAND_AT_LEAST = 28
+D1_IN_BAND_AT_LEAST = 29
 
 
 @pytest.fixture(scope='module')

@@ -49,6 +49,9 @@ def test_held_out_figures_are_compared_within_a_factor_of_two():
     assert within_factor(0.44, 0.22) and within_factor(0.44, 0.88)
     assert not within_factor(0.44, 0.21) and not within_factor(0.44, 0.89)
     assert not within_factor(0.44, math.nan)
+    # one encoder count off a target that is not a whole count: on the factor's edge
+    assert within_factor(1.0, 0.4999999999871223) and within_factor(0.25, 0.5000000000129)
+    assert not within_factor(1.0, 0.499)
 
 
 # ------------------------------------------------------------------ unknowns

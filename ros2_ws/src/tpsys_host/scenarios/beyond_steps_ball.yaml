@@ -33,11 +33,11 @@ servo:
   kalman_measurement_noise: 1.4433756729740645e-07  # the count's 0.5 um / sqrt 12
   controller_poles_hz: [-80.0, -60.0, -45.0]
   standstill_delay: 0.05
-  standstill_poles_hz: [-21.743, -19.773, -16.917]
-  standstill_kalman_force_noise: 1.375
-  standstill_kalman_disturbance_noise: 1.659
-  standstill_kalman_measurement_noise: 4.114e-07
-  standstill_blend_time: 0.1252
+  standstill_poles_hz: [-23.087, -18.576, -8.027]
+  standstill_kalman_force_noise: 5.012
+  standstill_kalman_disturbance_noise: 3.979
+  standstill_kalman_measurement_noise: 5.127e-07
+  standstill_blend_time: 0.09089
   kalman_acceleration_noise: 0.1         # trusted while moving (air: 23.88)
   standstill_kalman_acceleration_noise: 0.03
   kalman_acceleration_bias_noise: 0.03

@@ -43,7 +43,10 @@ AS_BUILT = {'air': 'air_y_as_built', 'ball': 'ball_y_as_built'}
 BEYOND_PERIOD = 210e-6
 #: The CMOT's whole periods and the amplifier as the servo's Kalman filter believes
 #: them: two periods (the CMOT's bus and interrupt, Sec. 5.6.4) plus 215 us (the
-#: amplifier's delay and current loop) -- a step response's dead time.
+#: amplifier's delay and current loop) -- a step response's dead time, read off the
+#: as-built rig of 2026-12-17.  The rig refitted on 2026-12-25 has 177 us (102 us and a
+#: 2.1 kHz loop); the settings were tuned with 215, and the filter told 177 misses Table
+#: 6.2 on a noise seed (0.206 um): the belief stays, a model error the servo lives with.
 CMOT_PERIODS, AMPLIFIER_DELAY = 2, 215e-6
 #: The seed's amplifier-fault detection time, s (its amplifier_fault_periods at its
 #: period), which the beyond settings keep at their period: after a saturating step the
@@ -75,19 +78,20 @@ STANDSTILL_START = {
 #: settings(): the moving set's Kalman noise and poles and the accelerometer's trust while
 #: moving (2026-12-22, `tpsys_host.tuning --moving --noise-seeds 1,2,3,4,5 --seed 3` with
 #: the sensor's filter and scale error, from the set of 2026-12-18 and 10.0), and the
-#: standstill set (2026-12-22, `tpsys_host.tuning --standstill --from-chosen --noise-seeds
-#: 1,2,3,4,5`, on the sensor without them): every point on every noise seed; its docstring.
+#: standstill set (2026-12-25, `tpsys_host.tuning --standstill --from-chosen --noise-seeds
+#: 1,2,3,4,5 --seed 11 --evaluations 40` on the rigs refitted over noise realisations):
+#: every point on every noise seed; its docstring.
 CHOSEN = {
     'kalman_force_noise': 0.08462,
     'kalman_disturbance_noise': 6.968,
     'kalman_measurement_noise': 7.623e-08,
     'controller_poles_hz': [-158.489, -65.244, -25.119],
     'standstill_delay': STANDSTILL_DELAY,
-    'standstill_poles_hz': [-21.743, -19.773, -16.917],
-    'standstill_kalman_force_noise': 1.375,
-    'standstill_kalman_disturbance_noise': 1.659,
-    'standstill_kalman_measurement_noise': 4.114e-07,
-    'standstill_blend_time': 0.1252,
+    'standstill_poles_hz': [-23.087, -18.576, -8.027],
+    'standstill_kalman_force_noise': 5.012,
+    'standstill_kalman_disturbance_noise': 3.979,
+    'standstill_kalman_measurement_noise': 5.127e-07,
+    'standstill_blend_time': 0.09089,
     # the wagon's accelerometer (ACCELEROMETER), hardly trusted while moving and fused
     # once in position, its offset a walk fast enough to take up Table 6.2's shaken frame
     # (2026-12-22, the standstill values by hand: docs/beyond.md)
@@ -109,9 +113,10 @@ ACCELEROMETER = {
 
 #: The ball rig's moving set: the air rig's before its retune (2026-12-18, by hand; the
 #: servo's default measurement noise, the count's).  The air rig's retuned set holds the
-#: ball's steps (with the ball's trust in the accelerometer) but tracks 0.1 m/s worse
-#: than the ball's seed; with the air rig's trust as well the ball loop fails at mass
-#: -20 %.
+#: ball's steps (with the ball's trust in the accelerometer) but tracks it worse at every
+#: speed (RMS 0.36 / 0.38 / 0.26 against 0.32 / 0.35 / 0.25 um at 2 / 0.5 / 0.1 m/s; on
+#: the fit of 2026-12-17 worse than the ball's seed at 0.1 m/s); with the air rig's trust
+#: as well the ball loop fails at mass -20 %.
 BALL_MOVING = {
     'kalman_force_noise': 0.5,
     'kalman_disturbance_noise': 5.0,

@@ -157,8 +157,8 @@ UNKNOWNS = (
         "RMS of the read head's jitter against the scale before the 0.5 um counter "
         '(interpolation and vibration; up to 0.6 count).  Never none: an interpolating '
         "read head's own jitter is typically of the order of 0.01 um (not given by the "
-        'thesis) and the air wagon floats (Sec. 8.1), so at least 0.02 um (the bound was '
-        '0 for the installed fit, which found 0.059)',
+        'thesis) and the air wagon floats (Sec. 8.1), so at least 0.02 um (a fit over '
+        'noise realisations with the bound at 0 had taken it to 0)',
     ),
     Unknown(
         'bearing_mount_stiffness',
@@ -225,12 +225,12 @@ UNKNOWNS = (
 )
 BY_NAME = {unknown.name: unknown for unknown in UNKNOWNS}
 #: The noise realisations (the plant's noise_seed) the fit judges Table D.1 on at the
-#: values, by its mean loss: the rigs' own alone (1), as the installed overlays were
-#: fitted.  With noise and a 0.5 um counter the closed loop is chaotic, so one
-#: realisation's cells are one sample of the rig's (`fit --noise-seeds 1,2,3,4`).
-NOISE_SEEDS = (1,)
-#: The fit's robustness term: Table D.1 at this many joint draws within +-ROBUST_SPREAD.
-ROBUST_DRAWS = 3
+#: values, by its mean loss, the rigs' own (1) first.  With noise and a 0.5 um counter
+#: the closed loop is chaotic, so one realisation's cells are one sample of the rig's.
+NOISE_SEEDS = (1, 2, 3, 4)
+#: The fit's robustness term: Table D.1 at this many joint draws within +-ROBUST_SPREAD,
+#: each on a noise realisation of its own.
+ROBUST_DRAWS = 4
 ROBUST_SPREAD = 0.05
 #: The seed of those draws (the report's own draws use other seeds: they stay a check).
 ROBUST_SEED = 1000
@@ -566,7 +566,7 @@ def main(argv: list[str] | None = None) -> int:
         type=_noise_seeds,
         default=NOISE_SEEDS,
         help='noise realisations Table D.1 is judged on at the values, comma-separated '
-        '(default: the rigs\' own, 1)',
+        '(default: 1,2,3,4; 1 is the rigs\' own)',
     )
     parser.add_argument(
         '--from-scratch',

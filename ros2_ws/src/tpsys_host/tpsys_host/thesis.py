@@ -23,9 +23,10 @@ RELATIVE_BAND = 0.30
 ABSOLUTE_BAND = {'D.1 um': 3.0, 'D.1 ms': 10.0, '5.x um': 0.5}
 #: Held-out figures: within this factor of the thesis's, either way.
 HELD_OUT_FACTOR = 2.0
-#: Slack of the band's edge, in the tables' units (um, ms): the emulator's figures are
-#: differences of positions on the 0.5 um encoder grid, off the grid by ~1e-11 um where
-#: a target is not a whole count (two counts print as 0.9999999999871 um).
+#: Slack of the band's edge and of the held-out factor's, in the tables' units (um, ms):
+#: the emulator's figures are differences of positions on the 0.5 um encoder grid, off
+#: the grid by ~1e-11 um where a target is not a whole count (two counts print as
+#: 0.9999999999871 um).
 EDGE_SLACK = 1e-9
 
 #: Table D.1, the order of its rows: (move label, distance m).
@@ -88,7 +89,10 @@ def in_band(seed: float, emulator: float, kind: str) -> bool:
 
 def within_factor(seed: float, emulator: float, factor: float = HELD_OUT_FACTOR) -> bool:
     """Whether an emulated figure lies within a factor of the thesis's, either way."""
-    return not math.isnan(emulator) and seed / factor <= emulator <= seed * factor
+    return (
+        not math.isnan(emulator)
+        and seed / factor - EDGE_SLACK <= emulator <= seed * factor + EDGE_SLACK
+    )
 
 
 @dataclass(frozen=True)
