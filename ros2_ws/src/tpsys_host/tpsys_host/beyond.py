@@ -45,8 +45,10 @@ BEYOND_PERIOD = 210e-6
 #: them: two periods (the CMOT's bus and interrupt, Sec. 5.6.4) plus 215 us (the
 #: amplifier's delay and current loop) -- a step response's dead time, read off the
 #: as-built rig of 2026-12-17.  The rig refitted on 2026-12-25 has 177 us (102 us and a
-#: 2.1 kHz loop); the settings were tuned with 215, and the filter told 177 misses Table
-#: 6.2 on a noise seed (0.206 um): the belief stays, a model error the servo lives with.
+#: 2.1 kHz loop).  Told 177 us, the filter misses Table 6.2 on a noise seed (0.206 um)
+#: with the standstill set tuned at 215; with one retuned at 177 it meets every target
+#: on the seeds tuned on, but its ripple exceeds the seed's on three of the five held
+#: out (docs/beyond.md).  So the belief stays: a model error the servo lives with.
 CMOT_PERIODS, AMPLIFIER_DELAY = 2, 215e-6
 #: The seed's amplifier-fault detection time, s (its amplifier_fault_periods at its
 #: period), which the beyond settings keep at their period: after a saturating step the
