@@ -76,8 +76,10 @@ def test_seed_controller_still_reproduces_its_steps(seed_air):
     assert seed_air.rows[0][2] == pytest.approx(73.92, abs=1e-6)
 
 
-@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS)
+@pytest.mark.parametrize('noise_seed', beyond.NOISE_SEEDS + beyond.HELD_OUT_NOISE_SEEDS)
 def test_standstill_ripple_no_worse_than_the_seed(noise_seed):
+    """On the noise realisations tuned on and on five held out (a set that holds the
+    ripple only where it was tuned is overfitted: docs/beyond.md)."""
     ours = beyond.steps('air', beyond.ours('air'), 'nominal', noise_seed)
     assert ours.ripple_a <= beyond.steps('air', {}, 'nominal', noise_seed).ripple_a
 

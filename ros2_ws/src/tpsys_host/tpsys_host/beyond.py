@@ -477,6 +477,11 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
             for case, (rms, peak) in figs.tracking_um.items()
         ]
     theirs, mine = standstill
+    held_out = {
+        (case, seed): steps(name, ours(name), case, seed)
+        for case in CASES
+        for seed in HELD_OUT_NOISE_SEEDS
+    }
     verdict = {
         'meets': {
             **meets(found['ours'], found['seed']),
@@ -486,9 +491,9 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
             ),
             'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed']) <= SPEC_6_2_UM,
             'steps_every_noise_seed': all(run.meets() for run in by_seed['ours'].values()),
-            'steps_held_out_noise_seeds': all(
-                steps(name, ours(name), case, seed).meets()
-                for case in CASES
+            'steps_held_out_noise_seeds': all(run.meets() for run in held_out.values()),
+            'ripple_held_out_noise_seeds': all(
+                held_out[('nominal', seed)].ripple_a <= steps(name, {}, 'nominal', seed).ripple_a
                 for seed in HELD_OUT_NOISE_SEEDS
             ),
         },
