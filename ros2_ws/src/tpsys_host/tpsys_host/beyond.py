@@ -421,7 +421,8 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
     (seed, then ours), its verdicts and its ablation."""
     entries, standstill, speeds = [], [], []
     found = {'seed': figures(name, {}), 'ours': figures(name, ours(name))}
-    #: the steps per (point, noise seed): every point for ours, the nominal for the seed
+    #: the steps per (point, noise seed), on the seeds tuned on and those held out: every
+    #: point for ours, the nominal for the seed
     by_seed: dict[str, dict[tuple[str, int], Steps]] = {}
     for controller, figs in found.items():
         for case, result in figs.steps.items():
@@ -444,7 +445,7 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
         by_seed[controller] = {
             (case, seed): figs.steps[case] if seed == 1 else steps(name, servo, case, seed)
             for case in (CASES if controller == 'ours' else ('nominal',))
-            for seed in NOISE_SEEDS
+            for seed in NOISE_SEEDS + HELD_OUT_NOISE_SEEDS
         }
         standstill.append(
             {
@@ -477,11 +478,6 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
             for case, (rms, peak) in figs.tracking_um.items()
         ]
     theirs, mine = standstill
-    held_out = {
-        (case, seed): steps(name, ours(name), case, seed)
-        for case in CASES
-        for seed in HELD_OUT_NOISE_SEEDS
-    }
     verdict = {
         'meets': {
             **meets(found['ours'], found['seed']),
@@ -490,10 +486,17 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                 for a, b in zip(mine['ripple_a_per_noise_seed'], theirs['ripple_a_per_noise_seed'])
             ),
             'hand_rms_every_noise_seed': max(mine['hand_rms_um_per_noise_seed']) <= SPEC_6_2_UM,
-            'steps_every_noise_seed': all(run.meets() for run in by_seed['ours'].values()),
-            'steps_held_out_noise_seeds': all(run.meets() for run in held_out.values()),
+            'steps_every_noise_seed': all(
+                run.meets() for (_, seed), run in by_seed['ours'].items() if seed in NOISE_SEEDS
+            ),
+            'steps_held_out_noise_seeds': all(
+                run.meets()
+                for (_, seed), run in by_seed['ours'].items()
+                if seed in HELD_OUT_NOISE_SEEDS
+            ),
             'ripple_held_out_noise_seeds': all(
-                held_out[('nominal', seed)].ripple_a <= steps(name, {}, 'nominal', seed).ripple_a
+                by_seed['ours'][('nominal', seed)].ripple_a
+                <= by_seed['seed'][('nominal', seed)].ripple_a
                 for seed in HELD_OUT_NOISE_SEEDS
             ),
         },
