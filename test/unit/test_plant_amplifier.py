@@ -85,7 +85,7 @@ def test_rl_pi_loop_rejects_the_back_emf_in_steady_state():
     assert abs(currents[-1] - 5.0) < 0.01
     currents = amplifier.currents(5.0, 8000, PERIOD / 20, 2.0, True)  # 27 L / R more
     assert currents[-1] == pytest.approx(5.0, rel=1e-9)
-    assert amplifier.currents(5.0, 1, PERIOD / 20, 2.0, False) == [0.0, 0.0]  # output off
+    assert amplifier.currents(5.0, 1, PERIOD / 20, 2.0, False).tolist() == [0.0, 0.0]  # off
 
 
 def test_output_delay_applies_the_previous_reference_first():

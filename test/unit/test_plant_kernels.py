@@ -1,9 +1,10 @@
 """The plant's numba kernels give the results of their Python source (``.py_func``), bit for bit.
 
-The compiled kernels (ywagon_plant.kernels, ywagon_plant.forces) are run next to
-their pure-Python source, with every compiled function they call swapped for its source
-too, on the inputs of closed- and open-loop runs of each rig and sub-model and on
-hypothesis-generated arguments of the force laws.
+The compiled kernels (ywagon_plant.kernels, ywagon_plant.forces, the amplifier's
+first-order loop) are run next to their pure-Python source, with every compiled function
+they call swapped for its source too, on the inputs of closed- and open-loop runs of each
+rig and sub-model and on hypothesis-generated arguments of the force laws, the drive and
+the current loop.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 
 from tpsys_host.rigs import RIGS, load_rig, rig_file
 from ywagon_plant import forces, kernels, plant_model
+from ywagon_plant.amplifier import first_order_response
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.forces import (
     HarmonicSeries,
@@ -171,3 +173,72 @@ def test_series_is_the_sum_of_its_terms():
     expected = 0.0 + 5.0 * math.sin(2 * math.pi / 0.06 * 1.0 * x + 1.8)
     expected += 6.0 * math.sin(2 * math.pi / 0.06 * 2.0 * x + 2.0)
     assert bits(series.value(x)) == bits(expected)
+
+
+@given(
+    currents=st.lists(st.floats(-25.0, 25.0), min_size=2, max_size=8).map(
+        lambda values: np.array(values + values[-1:] * (len(values) % 2 == 0))
+    ),
+    ripple_terms=st.integers(0, 2),
+    with_disturbance=st.booleans(),
+    first_row=st.integers(0, 3),
+)
+def test_segment_drive_equals_its_python_source(
+    currents, ripple_terms, with_disturbance, first_row
+):
+    """segment_drive: compiled == Python (the force laws' source too), to the bit, in the
+    motor law's linear and fall-off ranges."""
+    count = len(currents)  # 2 substeps + 1
+    offsets = np.linspace(0.0, 420e-6, count)
+    motor_law = forces.MotorForce(PlantConfig()).law
+    ripple = HarmonicSeries((0.02, 0.01)[:ripple_terms], (1.0, 2.0), (0.0, 0.4), 0.06).terms
+    disturbance = np.linspace(-2.0, 3.0, count) if with_disturbance else np.zeros(0)
+    args = (currents, motor_law, ripple, 0.3, 1.5, -4.0, offsets, disturbance)
+    compiled = np.full((first_row + count // 2, len(kernels.Drive)), np.nan)
+    returned = kernels.segment_drive(compiled, first_row, *args)
+    source = np.full_like(compiled, np.nan)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(kernels, 'motor_force', forces.motor_force.py_func)
+        patch.setattr(kernels, 'harmonic_series', harmonic_series.py_func)
+        assert bits(kernels.segment_drive.py_func(source, first_row, *args)) == bits(returned)
+    assert source.tobytes() == compiled.tobytes()
+
+
+def test_segment_drive_is_the_motor_force_at_each_sub_step_and_simpsons_mean():
+    """Without ripple and F_dis: each row's (start, mid, end) is Kf i there (below i_c),
+    the mean (i_0 + 4 i_1 + 2 i_2 + 4 i_3 + i_4) Kf / 12 and the last force Kf i_4."""
+    config = PlantConfig()
+    currents = np.array([0.0, 1.0, 2.0, 1.5, 0.5])
+    drive = np.zeros((2, len(kernels.Drive)))
+    mean, last = kernels.segment_drive(
+        drive,
+        0,
+        currents,
+        forces.MotorForce(config).law,
+        HarmonicSeries((), (), (), 0.06).terms,
+        0.0,
+        0.0,
+        0.0,
+        np.linspace(0.0, 1e-4, 5),
+        np.zeros(0),
+    )
+    kf = config.force_constant
+    assert drive[:, kernels.FORCE_COLUMNS].tolist() == [
+        [0.0, kf * 1.0, kf * 2.0],
+        [kf * 2.0, kf * 1.5, kf * 0.5],
+    ]
+    assert mean == pytest.approx(kf * (0.0 + 4.0 + 4.0 + 6.0 + 0.5) / 12.0, rel=1e-15)
+    assert last == kf * 0.5
+
+
+@given(
+    current=st.floats(-25.0, 25.0),
+    reference=st.floats(-25.0, 25.0),
+    decay=st.floats(0.0, 1.0),
+    substeps=st.integers(0, 40),
+)
+def test_first_order_response_equals_its_python_source(current, reference, decay, substeps):
+    """amplifier.first_order_response: compiled == Python, to the bit."""
+    assert bits(first_order_response(current, reference, decay, substeps)) == bits(
+        first_order_response.py_func(current, reference, decay, substeps)
+    )

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.linear_modes import zero_order_hold
@@ -78,24 +79,23 @@ class Amplifier:
 
     def currents(
         self, reference: float, substeps: int, dt: float, velocity: float, enabled: bool
-    ) -> list[float]:
+    ) -> np.ndarray:
         """Actual current at the start and after each of substeps sub-steps of dt (A)."""
         if not enabled:
             self.current = self._integral = 0.0
-            return [0.0] * (substeps + 1)
+            return np.zeros(substeps + 1)
         if self.ideal:
             self.current = reference
-            return [reference] * (substeps + 1)
-        current, out = self.current, [self.current]
+            return np.full(substeps + 1, reference)
         if self._model == 'first_order':
-            decay = self._first_order_decay[dt]
-            for _ in range(substeps):
-                current = reference + (current - reference) * decay
-                out.append(current)
-        else:
-            current = self._rl_pi(reference, substeps, dt, velocity, out)
-        self.current = current
-        return out
+            out = first_order_response(
+                self.current, reference, self._first_order_decay[dt], substeps
+            )
+            self.current = float(out[-1])
+            return out
+        listed = [self.current]
+        self.current = self._rl_pi(reference, substeps, dt, velocity, listed)
+        return np.array(listed)
 
     def _rl_pi(
         self, reference: float, substeps: int, dt: float, velocity: float, out: list[float]
@@ -118,3 +118,15 @@ class Amplifier:
             out.append(current)
         self._integral = integral
         return current
+
+
+@njit(cache=True)
+def first_order_response(current: float, reference: float, decay: float, substeps: int):
+    """The first-order loop's current (A) from `current` on, then after each of substeps
+    sub-steps of the given decay factor toward the reference."""
+    out = np.empty(substeps + 1)
+    out[0] = current
+    for index in range(1, substeps + 1):
+        current = reference + (current - reference) * decay
+        out[index] = current
+    return out

@@ -44,13 +44,25 @@ class MotorForce:
             else 0.0
         )
 
+        #: (Kf N/A, i_c A, beta N/A^2): motor_force's law, as the drive kernel reads it.
+        self.law = np.array(
+            (self.force_constant, self.continuous_current, self._fall_off), dtype=np.float64
+        )
+
     def force(self, current: float) -> float:
         """Motor force for a current inside the amplifier limit (N)."""
-        excess = abs(current) - self.continuous_current
-        if excess <= 0.0:
-            return self.force_constant * current
-        loss = self._fall_off * excess * excess
-        return self.force_constant * current - (loss if current > 0.0 else -loss)
+        return motor_force(current, self.law)
+
+
+@njit(cache=True)
+def motor_force(current: float, law: np.ndarray) -> float:
+    """Kf i, less beta (|i| - i_c)^2 above the continuous current (N), law = (Kf, i_c, beta)."""
+    force_constant, continuous_current, fall_off = law[0], law[1], law[2]
+    excess = abs(current) - continuous_current
+    if excess <= 0.0:
+        return force_constant * current
+    loss = fall_off * excess * excess
+    return force_constant * current - (loss if current > 0.0 else -loss)
 
 
 class HarmonicSeries:

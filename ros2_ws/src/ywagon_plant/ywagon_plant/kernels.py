@@ -21,7 +21,7 @@ the friction law                   forces.py: ``Coefficient`` and ``friction_coe
 cogging                            the rig's cogging_* lists (a harmonic more is data); the
                                    series itself: ``forces.harmonic_series``
 a new force known for the period   ``WagonPlant._segment_drive``: add it to the drive, as
-(a function of time, like F_dis)   F_dis is
+(a function of time, like F_dis)   F_dis is (the array ``segment_drive`` subtracts)
 a new force of the wagon's state   ``_rigid_step`` and ``_rates`` (the sliding wagon) and
                                    ``_holding_force`` (the force that holds it at rest)
 a new constant or state variable   a field of ``Model`` (set in ``model_array``) or of
@@ -50,6 +50,7 @@ from ywagon_plant.forces import (
     chain_level,
     friction_coefficients,
     harmonic_series,
+    motor_force,
     sliding_friction,
     sliding_law,
 )
@@ -235,6 +236,61 @@ def advance_period(state, drive, model, contact, constant_force):
         float(state[State.S]),
         bool(state[State.STUCK] != 0.0),
     )
+
+
+@njit(cache=True)
+def segment_drive(
+    drive,
+    first_row,
+    currents,
+    motor_law,
+    ripple,
+    x_start,
+    v_start,
+    half_acceleration,
+    offsets,
+    disturbance,
+):
+    """Fill the force columns of a segment's drive rows from first_row on, in place.
+
+    currents: the actual current (A) at every half sub-step, at the times offsets (s)
+    after the sample instant; the motor force of each (forces.motor_force, motor_law),
+    with the force ripple (rows of the HarmonicSeries ripple; none: no rows) along the
+    path predicted from the period's start (x_start m, v_start m/s, half_acceleration
+    m/s^2), less F_dis there (disturbance, N; empty: none), gives each sub-step's
+    (start, midpoint, end) drive.  Returns (the motor force's mean over the segment by
+    Simpson's rule, the motor force at its end), N.
+    """
+    count = currents.shape[0]
+    substeps = (count - 1) // 2
+    motor = np.empty(count)
+    for index in range(count):
+        force = motor_force(currents[index], motor_law)
+        if ripple.shape[0] > 0:
+            t = offsets[index]
+            force = force * (
+                1.0 + harmonic_series(x_start + (v_start + half_acceleration * t) * t, ripple)
+            )
+        motor[index] = force
+    # Simpson's sums, each added from its first term on
+    starts, midpoints, ends = 0.0, 0.0, 0.0
+    for index in range(0, count - 1, 2):
+        starts += motor[index]
+    for index in range(1, count, 2):
+        midpoints += motor[index]
+    for index in range(2, count, 2):
+        ends += motor[index]
+    mean = (starts + 4.0 * midpoints + ends) / (6.0 * substeps)
+    has_disturbance = disturbance.shape[0] > 0
+    for sub_step in range(substeps):
+        row = first_row + sub_step
+        for column in range(3):
+            index = 2 * sub_step + column
+            force = motor[index]
+            if has_disturbance:
+                force = force - disturbance[index]
+            drive[row, Drive.FORCE_START + column] = force
+    return mean, motor[count - 1]
 
 
 @njit(cache=True, inline='always')

@@ -55,6 +55,8 @@ from functools import cached_property
 from enum import IntEnum
 from typing import NamedTuple
 
+import numpy as np
+
 from ywagon_plant.air_supply import AirSupply
 from ywagon_plant.amplifier import Amplifier
 from ywagon_plant.bearings import WagonYaw
@@ -70,8 +72,12 @@ from ywagon_plant.kernels import (
     entry_point,
     initial_state,
     model_array,
+    segment_drive,
 )
 from ywagon_plant.noise import GaussianNoise
+
+#: kernels.segment_drive's disturbance when the rig has no F_dis.
+_NO_FORCES = np.zeros(0)
 
 
 class FaultKind(IntEnum):
@@ -135,9 +141,14 @@ class _Segment:
     new_reference: bool
 
     @cached_property
-    def offsets(self) -> tuple[float, ...]:
+    def offset_times(self) -> tuple[float, ...]:
         """Times of the sub-step starts, midpoints and ends after the sample instant (s)."""
         return tuple(self.start + 0.5 * self.dt * k for k in range(2 * self.substeps + 1))
+
+    @cached_property
+    def offsets(self) -> np.ndarray:
+        """offset_times as the drive kernel reads them."""
+        return np.array(self.offset_times)
 
 
 def delay_split(config: PlantConfig) -> tuple[int, float]:
@@ -225,6 +236,19 @@ class WagonPlant:
         self._state = initial_state(config.initial_position, self._model)
         self._advance_period = entry_point(
             advance_period, self._state, self._drive, self._model, 0.0, 0.0
+        )
+        self._segment_kernel = entry_point(
+            segment_drive,
+            self._drive,
+            0,
+            self._segments[0].offsets,
+            self._motor.law,
+            self._ripple.terms,
+            0.0,
+            0.0,
+            0.0,
+            self._segments[0].offsets,
+            _NO_FORCES,
         )
         self._step = 0
         # the references of the last periods, newest last: the period's new one is
@@ -486,13 +510,13 @@ class WagonPlant:
         row = 0
         for segment in self._segments:
             segment_reference = reference if segment.new_reference else held
-            drive, mean_motor_force = self._segment_drive(
-                segment, segment_reference, output_on, period_start, x_start, v_start
+            mean_motor_force = self._segment_drive(
+                segment, row, segment_reference, output_on, period_start, x_start, v_start
             )
-            rows = slice(row, row + segment.substeps)
-            self._drive[rows, FORCE_COLUMNS] = drive
             if self._disturbances.has_frame_motion:
-                self._drive[rows, FRAME_COLUMNS] = self._frame_drive(segment, period_start)
+                self._drive[row : row + segment.substeps, FRAME_COLUMNS] = self._frame_drive(
+                    segment, period_start
+                )
             if self._yaw is not None:
                 self._yaw.advance(mean_motor_force, segment.substeps * segment.dt)
             row += segment.substeps
@@ -500,43 +524,47 @@ class WagonPlant:
     def _segment_drive(
         self,
         segment: _Segment,
+        first_row: int,
         reference: float,
         output_on: bool,
         period_start: float,
         x_start: float,
         v_start: float,
-    ) -> tuple[tuple | list, float]:
-        """(start, midpoint, end) drive force of each sub-step (N) and the mean motor force (N).
+    ) -> float:
+        """Fill the segment's drive rows from first_row on (kernels.segment_drive); return
+        the mean motor force over it (N).
 
         The drive is the motor force (with the force ripple along the path predicted from
         the period's start) minus F_dis: everything but friction and cogging.
         """
-        substeps = segment.substeps
         if not self._time_varying_drive:
             force = self._motor.force(reference) if output_on else 0.0
             self._amplifier.current = reference if output_on else 0.0
             self._motor_force = force
-            return ((force, force, force),) * substeps, force
+            self._drive[first_row : first_row + segment.substeps, FORCE_COLUMNS] = force
+            return force
         currents = self._amplifier.currents(
-            reference, 2 * substeps, 0.5 * segment.dt, v_start, output_on
+            reference, 2 * segment.substeps, 0.5 * segment.dt, v_start, output_on
         )
-        motor_force, offsets = self._motor.force, segment.offsets
-        motor = [motor_force(current) for current in currents]
-        if self._ripple:
-            ripple, half_acceleration = self._ripple.value, 0.5 * self._truth.acceleration
-            motor = [
-                force * (1.0 + ripple(x_start + (v_start + half_acceleration * t) * t))
-                for force, t in zip(motor, offsets)
-            ]
-        mean = (sum(motor[0:-1:2]) + 4.0 * sum(motor[1::2]) + sum(motor[2::2])) / (6.0 * substeps)
-        self._motor_force = motor[-1]
-        drive = motor
+        disturbance = _NO_FORCES
         if self._disturbances.has_force:
-            disturbance = self._disturbances.force
-            drive = [force - disturbance(period_start + t) for force, t in zip(motor, offsets)]
-        return _sub_step_triples(drive), mean
+            force_at = self._disturbances.force
+            disturbance = np.array([force_at(period_start + t) for t in segment.offset_times])
+        mean, self._motor_force = self._segment_kernel(
+            self._drive,
+            first_row,
+            currents,
+            self._motor.law,
+            self._ripple.terms,
+            x_start,
+            v_start,
+            0.5 * self._truth.acceleration,
+            segment.offsets,
+            disturbance,
+        )
+        return mean
 
     def _frame_drive(self, segment: _Segment, period_start: float) -> tuple | list:
         """(start, midpoint, end) prescribed frame acceleration of each sub-step (m/s^2)."""
         acceleration = self._disturbances.frame_acceleration
-        return _sub_step_triples([acceleration(period_start + t) for t in segment.offsets])
+        return _sub_step_triples([acceleration(period_start + t) for t in segment.offset_times])

@@ -190,6 +190,12 @@ class KalmanObserver(Estimator):
         self._gamma_old = (b * (fraction * h - fraction * fraction / 2.0), b * fraction)
         self._a = self._transition(h)
         n = len(self._a)
+        #: A's nonzero entries, (column, value) per row: the product with a finite state
+        #: is the full row's, bit for bit (a zero entry only adds a signed zero)
+        self._a_nonzero = [
+            tuple((column, value) for column, value in enumerate(row) if value != 0.0)
+            for row in self._a
+        ]
         #: where the accelerometer's states sit: v(k-1), then b
         self._previous_velocity = 3 if disturbance_order == 1 else 4
         #: the rows of C: the counts and, if fused, the accelerometer
@@ -404,8 +410,7 @@ class KalmanObserver(Estimator):
 
     def _carry(self, state: list[float], u_new: float, u_old: float) -> list[float]:
         """One period of the model from state with the two currents acting in it."""
-        a = self._a
-        out = [sum(a_ij * s for a_ij, s in zip(row, state)) for row in a]
+        out = [sum([a_ij * state[j] for j, a_ij in row]) for row in self._a_nonzero]
         (p_new, v_new), (p_old, v_old) = self._gamma_new, self._gamma_old
         out[0] += p_new * u_new + p_old * u_old
         out[1] += v_new * u_new + v_old * u_old
