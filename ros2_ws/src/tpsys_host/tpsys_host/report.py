@@ -582,10 +582,14 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int, workers: int 
     counter = [0]
     comparisons, built_outcomes = {}, None
     with (
-        # forkserver: the workers start while this process has threads (and children)
-        ProcessPoolExecutor(workers, multiprocessing.get_context('forkserver')) as pool,
+        # fork: the workers are this process's children, joined when the pool shuts
+        # down (a forkserver and its resource tracker would outlive the report)
+        ProcessPoolExecutor(workers, multiprocessing.get_context('fork')) as pool,
         ThreadPoolExecutor(max_workers=1) as side,
     ):
+        # a fork pool starts all its workers at the first submission: here, while this
+        # process has no other thread and no child
+        pool.submit(int).result()
         sections = side.submit(_in_process_sections, values, draws, seed, pool)
         with tempfile.TemporaryDirectory(prefix='ywagon-report-') as work:
             for set_name, rigs in RIG_SETS.items():
