@@ -51,7 +51,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$source_hash" ]; then
     . "$root/scripts/env.sh"
     python -c 'from tpsys_host.rigs import load_rig, rig_file
 from ywagon_plant.plant_model import WagonPlant
-for rig in ("air_y", "ball_y", "x_axis"):
+for rig in ("air_y", "ball_y", "x_axis", "air_y_as_built"):
     WagonPlant(load_rig(rig_file(rig)).plant).update(1.0)'
   )
   echo "$source_hash" > "$stamp"

@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from ywagon_plant.config import PlantConfig
+from ywagon_plant.kernels import entry_point
 from ywagon_plant.linear_modes import zero_order_hold
 
 
@@ -52,6 +53,12 @@ class Amplifier:
         bandwidth = 2.0 * math.pi * config.current_loop_bandwidth
         durations = set(step_durations)
         self._first_order_decay = {dt: math.exp(-bandwidth * dt) for dt in durations}
+        # compiled now, not in the first period (a wall-clock run would start late)
+        self._first_order_response = (
+            entry_point(first_order_response, 0.0, 0.0, 0.0, 0)
+            if self._model == 'first_order'
+            else first_order_response
+        )
         resistance = 0.5 * config.winding_resistance
         inductance = 0.5 * config.winding_inductance
         self._resistance = resistance
@@ -88,7 +95,7 @@ class Amplifier:
             self.current = reference
             return np.full(substeps + 1, reference)
         if self._model == 'first_order':
-            out = first_order_response(
+            out = self._first_order_response(
                 self.current, reference, self._first_order_decay[dt], substeps
             )
             self.current = float(out[-1])
