@@ -6,7 +6,9 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['fastdds_loopback.xml', 'py.typed']},
+    package_data={
+        package_name: ['fastdds_loopback.xml', 'fastdds_loopback_fast_discovery.xml', 'py.typed']
+    },
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

@@ -289,12 +289,15 @@ class Graph:
                     node.wait(STOP_TIMEOUT)
 
 
-#: Environment variables that decide where DDS looks for peers.
+#: Environment variables that decide where DDS looks for peers (and how it announces
+#: itself: the profile of ros_runtime.use_loopback_transport).
 DISCOVERY_VARIABLES = (
     'ROS_DOMAIN_ID',
     'ROS_AUTOMATIC_DISCOVERY_RANGE',
     'ROS_STATIC_PEERS',
     'ROS_LOCALHOST_ONLY',
+    'FASTRTPS_DEFAULT_PROFILES_FILE',
+    'SKIP_DEFAULT_XML_FILE',
 )
 
 
@@ -308,6 +311,10 @@ def _wait_connected(
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    from ywagon_common.ros_runtime import use_loopback_transport
+
+    environment = dict(environment)
+    use_loopback_transport(environment)  # the nodes' own transport and announcements
     previous = {key: os.environ.get(key) for key in DISCOVERY_VARIABLES}
     for key in DISCOVERY_VARIABLES:
         if key in environment:
@@ -460,12 +467,14 @@ def plan_run(args: argparse.Namespace) -> RunPlan:
     )
 
 
-def node_environment(domain: int, multi_host: bool) -> dict[str, str]:
+def node_environment(domain: int, multi_host: bool, clock: str) -> dict[str, str]:
     """The nodes' environment: this one on the leased domain, discovery on localhost
-    unless multi_host."""
+    unless multi_host, on the sim clock with more initial discovery announcements
+    (ywagon_common's fastdds_loopback_fast_discovery.xml says why)."""
     environment = dict(os.environ)
     environment.pop('ROS_LOCALHOST_ONLY', None)
     environment['ROS_DOMAIN_ID'] = str(domain)
+    environment['YWAGON_FAST_DISCOVERY'] = '1' if clock == 'sim' else '0'
     if multi_host:
         environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'
     else:
@@ -679,7 +688,7 @@ def run(args: argparse.Namespace) -> int:
     the exit code."""
     plan = plan_run(args)
     with domain_lease(args.domain_id) as domain:
-        graph = Graph(plan.log_dir, node_environment(domain, args.multi_host))
+        graph = Graph(plan.log_dir, node_environment(domain, args.multi_host, args.clock))
         print(
             f'rig {plan.rig_path.stem}, scenario {plan.scenario.name}, clock {args.clock}, '
             f'ROS_DOMAIN_ID {domain}, logs in {plan.log_dir}',

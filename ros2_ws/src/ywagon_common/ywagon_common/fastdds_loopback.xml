@@ -9,7 +9,7 @@
   multicast, peers found by unicast on the loopback address), which is stricter than
   rmw's LOCALHOST (that binds 0.0.0.0).  Shared memory is left out: its port health
   check sleeps 333 ms, holding the participant's send lock, when a process that joins
-  (ros2 topic echo, a recorder) is first sent to -- a stalled control loop.
+  (ros2 topic echo, a recorder) is first sent to: a stalled control loop.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

@@ -246,6 +246,8 @@ def scheduling() -> str:
 
 #: The Fast DDS profile of use_loopback_transport (installed with this package).
 LOOPBACK_PROFILE = Path(__file__).resolve().parent / 'fastdds_loopback.xml'
+#: The same with more initial discovery announcements, for sim-clock runs (see the file).
+FAST_DISCOVERY_PROFILE = LOOPBACK_PROFILE.with_name('fastdds_loopback_fast_discovery.xml')
 
 
 def use_loopback_transport(environment: dict[str, str] | os._Environ = os.environ) -> bool:
@@ -257,19 +259,23 @@ def use_loopback_transport(environment: dict[str, str] | os._Environ = os.enviro
     333 ms with the participant's send lock held when a joining process (ros2 topic echo,
     a recorder) is first sent to, and the control loop stalls.  The same localhost-only
     graph is built from LOOPBACK_PROFILE instead (see the file).  Any other range -- a
-    user's multi-host opt-in -- is left alone.  Returns True when it changed the
-    environment; raises RuntimeError if the profile is missing (running on without it
-    would not be localhost-only).  Call it before rclpy.init.
+    user's multi-host opt-in -- is left alone.  YWAGON_FAST_DISCOVERY=1 (the orchestrator's
+    sim-clock runs) takes FAST_DISCOVERY_PROFILE, the same graph with more initial
+    discovery announcements.  Returns True when it changed the environment; raises
+    RuntimeError if the profile is missing (running on without it would not be
+    localhost-only).  Call it before rclpy.init.
     """
     if (
         environment.get('ROS_AUTOMATIC_DISCOVERY_RANGE') != 'LOCALHOST'
         or environment.get('YWAGON_SHARED_MEMORY') == '1'
     ):
         return False
-    if not LOOPBACK_PROFILE.is_file():
-        raise RuntimeError(f'{LOOPBACK_PROFILE} is missing: cannot keep DDS on localhost')
+    fast = environment.get('YWAGON_FAST_DISCOVERY') == '1'
+    profile = FAST_DISCOVERY_PROFILE if fast else LOOPBACK_PROFILE
+    if not profile.is_file():
+        raise RuntimeError(f'{profile} is missing: cannot keep DDS on localhost')
     environment['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
-    environment['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(LOOPBACK_PROFILE)
+    environment['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(profile)
     environment['SKIP_DEFAULT_XML_FILE'] = '1'  # no ./DEFAULT_FASTRTPS_PROFILES.xml
     return True
 
