@@ -54,11 +54,7 @@ class Amplifier:
         durations = set(step_durations)
         self._first_order_decay = {dt: math.exp(-bandwidth * dt) for dt in durations}
         # compiled now, not in the first period (a wall-clock run would start late)
-        self._first_order_response = (
-            entry_point(first_order_response, 0.0, 0.0, 0.0, 0)
-            if self._model == 'first_order'
-            else first_order_response
-        )
+        self._first_order_response = entry_point(first_order_response, 0.0, 0.0, 0.0, 0)
         resistance = 0.5 * config.winding_resistance
         inductance = 0.5 * config.winding_inductance
         self._resistance = resistance

@@ -237,6 +237,7 @@ class WagonPlant:
         self._advance_period = entry_point(
             advance_period, self._state, self._drive, self._model, 0.0, 0.0
         )
+        # (the arguments stand for their types: the currents are a float array too)
         self._segment_kernel = entry_point(
             segment_drive,
             self._drive,
