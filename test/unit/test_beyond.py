@@ -236,3 +236,51 @@ def test_report_section_markdown_and_entries():
     assert '| broken | refused: unstable |' in text
     assert '[um] | 0.25 0.25 0.25 0.25 0.25 0.25 | 0.00 0.00 0.00 0.00 0.00 0.00 |' in text
     assert '| Table 6.2 RMS [um], noise seeds 1, 2: mean (min-max) | 0.250 (0.200-0.300) |' in text
+
+
+def _stand_in(run: beyond.Run):
+    """A result of run's kind (no simulation), for the section's bookkeeping."""
+    if run.figure == 'steps':
+        return beyond.Steps([(1.0, 2.0, 3.0)] * len(beyond.move_labels()), 0.05, [0.0] * 6)
+    if run.figure == 'hand':
+        return (0.1, 0.5)
+    return {'2 m/s': (1.0, 2.0), '0.5 m/s': (1.0, 2.0), '0.1 m/s': (1.0, 2.0)}
+
+
+@pytest.mark.parametrize('name', list(beyond.AS_BUILT))
+def test_section_runs_are_the_runs_the_section_reads(name):
+    """The report runs section_runs() on its pool before _rig_section reads them: the
+    two must name the same runs, each once."""
+    read = []
+
+    def outcome(run):
+        read.append(run)
+        return _stand_in(run)
+
+    beyond._rig_section(name, outcome)
+    planned = beyond.section_runs(name)
+    assert len(planned) == len(set(planned))
+    assert set(read) == set(planned)
+    # the seed's nominal steps are the ablation's first row, ours' its last: run once
+    assert len(planned) < len(read)
+
+
+def test_a_run_that_fails_is_an_ablation_row_and_an_error_elsewhere():
+    def outcome(run):
+        failing = run.figure == 'hand' and dict(run.servo).get('sample_period') is not None
+        return RuntimeError('unstable') if failing else _stand_in(run)
+
+    rows = beyond.ablation('air', outcome)
+    assert rows[0]['step'] == 'seed controller' and 'error' not in rows[0]
+    assert [row['error'] for row in rows[1:]] == ['unstable'] * (len(rows) - 1)
+    with pytest.raises(RuntimeError, match='unstable'):
+        beyond._rig_section('air', outcome)
+
+
+def test_run_keeps_the_settings_it_is_given():
+    servo = beyond.ours('ball')
+    run = beyond.Run.of('steps', 'ball', servo, 'kf-10', 3)
+    assert run.settings() == servo
+    assert hash(run) == hash(
+        beyond.Run.of('steps', 'ball', dict(reversed(servo.items())), 'kf-10', 3)
+    )

@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -380,27 +382,96 @@ def improvements(name: str) -> list[tuple[str, dict]]:
     ]
 
 
-def ablation(name: str) -> list[dict]:
+@dataclass(frozen=True)
+class Run:
+    """One in-process run of the report's section: a figure ('steps', 'hand' or
+    'tracking') of a controller's settings (sorted items, lists as tuples: hashable) on a
+    rig at a robustness point and noise realisation (None: the rig's own)."""
+
+    figure: str
+    name: str
+    servo: tuple[tuple[str, Any], ...]
+    case: str = 'nominal'
+    noise_seed: int | None = None
+
+    @classmethod
+    def of(
+        cls,
+        figure: str,
+        name: str,
+        servo: dict,
+        case: str = 'nominal',
+        noise_seed: int | None = None,
+    ) -> Run:
+        items = tuple(
+            sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in servo.items())
+        )
+        return cls(figure, name, items, case, noise_seed)
+
+    def settings(self) -> dict:
+        """The servo settings as steps() and the others take them."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in self.servo}
+
+    def result(self) -> Steps | tuple[float, float] | dict[str, tuple[float, float]]:
+        """Run it: steps(), hand_disturbance() or tracking()."""
+        servo = self.settings()
+        if self.figure == 'steps':
+            return steps(self.name, servo, self.case, self.noise_seed)
+        if self.figure == 'hand':
+            return hand_disturbance(self.name, servo, self.noise_seed)
+        return tracking(self.name, servo)
+
+
+def _outcome(run: Run) -> Any:
+    """run.result(), or the exception it raised (a design that fails is a finding of the
+    ablation; elsewhere it is raised where the result is read)."""
+    try:
+        return run.result()
+    except Exception as err:  # noqa: BLE001 -- handed to the reader
+        return err
+
+
+def section_runs(name: str) -> list[Run]:
+    """Every run _rig_section reads for a rig (the report runs them on its pool first):
+    the seed's and ours' steps at every point, on the noise seeds (ours at every point,
+    the seed's at the nominal), Table 6.2 on NOISE_SEEDS, the tracking, the ablation's."""
+    runs = []
+    for servo in ({}, ours(name)):
+        cases = tuple(CASES) if servo else ('nominal',)
+        runs += [Run.of('steps', name, servo, case) for case in CASES]
+        runs += [
+            Run.of('steps', name, servo, case, seed)
+            for case in cases
+            for seed in NOISE_SEEDS + HELD_OUT_NOISE_SEEDS
+            if seed != 1
+        ]
+        runs += [Run.of('hand', name, servo)]
+        runs += [Run.of('hand', name, servo, noise_seed=s) for s in NOISE_SEEDS if s != 1]
+        runs += [Run.of('tracking', name, servo)]
+    for _, servo in improvements(name):
+        runs += [Run.of(figure, name, servo) for figure in ('steps', 'hand', 'tracking')]
+    return list(dict.fromkeys(runs))
+
+
+def ablation(name: str, outcome: Callable[[Run], Any] = _outcome) -> list[dict]:
     """Each improvement added one at a time (improvements()): the worst step figures at
-    the nominal point, the ripple, Table 6.2's RMS and the worst tracking RMS."""
+    the nominal point, the ripple, Table 6.2's RMS and the worst tracking RMS (the runs'
+    outcomes from outcome)."""
     rows = []
     for label, servo in improvements(name):
-        try:
-            found = Figures(
-                {'nominal': steps(name, servo)},
-                hand_disturbance(name, servo),
-                tracking(name, servo),
-            )
-        except Exception as err:  # noqa: BLE001 -- a design that fails is a finding
-            rows.append({'step': label, 'error': str(err)})
+        found = [outcome(Run.of(figure, name, servo)) for figure in ('steps', 'hand', 'tracking')]
+        failed = next((f for f in found if isinstance(f, Exception)), None)
+        if failed is not None:  # a design that fails is a finding
+            rows.append({'step': label, 'error': str(failed)})
             continue
+        figures_found = Figures({'nominal': found[0]}, found[1], found[2])
         rows.append(
             {
                 'step': label,
-                **_worst(found.steps['nominal']),
-                'ripple_a': found.ripple_a,
-                'hand_rms_um': found.hand_um[0],
-                'tracking_rms_um': max(rms for rms, _ in found.tracking_um.values()),
+                **_worst(figures_found.steps['nominal']),
+                'ripple_a': figures_found.ripple_a,
+                'hand_rms_um': figures_found.hand_um[0],
+                'tracking_rms_um': max(rms for rms, _ in figures_found.tracking_um.values()),
             }
         )
     return rows
@@ -416,11 +487,28 @@ def _worst(found: Steps) -> dict:
     return {'undershoot_um': largest(0), 'overshoot_um': largest(1), 'settling_ms': largest(2)}
 
 
-def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, list[dict]]:
-    """One rig's part of report_section: its step entries, standstill and tracking rows
-    (seed, then ours), its verdicts and its ablation."""
+def _rig_section(
+    name: str, outcome: Callable[[Run], Any]
+) -> tuple[list[dict], list[dict], list[dict], dict, list[dict]]:
+    """One rig's part of report_section from the runs' outcomes (_outcome of each of
+    section_runs): its step entries, standstill and tracking rows (seed, then ours), its
+    verdicts and its ablation."""
+
+    def get(run: Run) -> Any:
+        found = outcome(run)
+        if isinstance(found, Exception):
+            raise found
+        return found
+
     entries, standstill, speeds = [], [], []
-    found = {'seed': figures(name, {}), 'ours': figures(name, ours(name))}
+    found = {
+        controller: Figures(
+            {case: get(Run.of('steps', name, servo, case)) for case in CASES},
+            get(Run.of('hand', name, servo)),
+            get(Run.of('tracking', name, servo)),
+        )
+        for controller, servo in (('seed', {}), ('ours', ours(name)))
+    }
     #: the steps per (point, noise seed), on the seeds tuned on and those held out: every
     #: point for ours, the nominal for the seed
     by_seed: dict[str, dict[tuple[str, int], Steps]] = {}
@@ -443,7 +531,9 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                 )
         servo = {} if controller == 'seed' else ours(name)
         by_seed[controller] = {
-            (case, seed): figs.steps[case] if seed == 1 else steps(name, servo, case, seed)
+            (case, seed): figs.steps[case]
+            if seed == 1
+            else get(Run.of('steps', name, servo, case, seed))
             for case in (CASES if controller == 'ours' else ('nominal',))
             for seed in NOISE_SEEDS + HELD_OUT_NOISE_SEEDS
         }
@@ -462,7 +552,9 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
                     by_seed[controller][('nominal', seed)].ripple_a for seed in NOISE_SEEDS
                 ],
                 'hand_rms_um_per_noise_seed': [
-                    figs.hand_um[0] if seed == 1 else hand_disturbance(name, servo, seed)[0]
+                    figs.hand_um[0]
+                    if seed == 1
+                    else get(Run.of('hand', name, servo, noise_seed=seed))[0]
                     for seed in NOISE_SEEDS
                 ],
             }
@@ -502,14 +594,16 @@ def _rig_section(name: str) -> tuple[list[dict], list[dict], list[dict], dict, l
         },
         'no_worse_than_seed': no_worse(found['ours'], found['seed']),
     }
-    return entries, standstill, speeds, verdict, ablation(name)
+    return entries, standstill, speeds, verdict, ablation(name, outcome)
 
 
 def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT), pool: Executor | None = None) -> dict:
     """Everything report.json's "beyond" entries and the report's section hold (the rigs
     on the pool's processes if one is given)."""
     started = time.monotonic()
-    parts = list((pool.map if pool is not None else map)(_rig_section, rigs))
+    runs = [run for name in rigs for run in section_runs(name)]
+    done = dict(zip(runs, (pool.map if pool is not None else map)(_outcome, runs)))
+    parts = [_rig_section(name, done.__getitem__) for name in rigs]
     entries = [entry for part in parts for entry in part[0]]
     standstill = [row for part in parts for row in part[1]]
     speeds = [row for part in parts for row in part[2]]

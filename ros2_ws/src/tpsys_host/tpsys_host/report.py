@@ -23,6 +23,7 @@ import random
 import sys
 import tempfile
 import time
+from collections.abc import Iterable
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -145,31 +146,40 @@ def ablation(values: dict[str, float], pool: Executor) -> list[dict]:
     return rows
 
 
-def half_period_readings(full_rate: ex.Outcome) -> list[dict]:
-    """Sec. 8.2 under each of HALF_PERIOD_READINGS (in-process, the as-built air rig):
-    the mean overshoot over that of full_rate (the steps at 420 us), and the steps' mean
-    undershoot, overshoot and settling."""
+def half_period_steps(reading: str) -> list[tuple[float, float, float]]:
+    """The half-period experiment's steps (undershoot, overshoot um, settling ms) under one
+    of HALF_PERIOD_READINGS (in-process, the as-built air rig)."""
     air_name = cal.AS_BUILT_RIGS['air']
     rig = load_rig(rig_file(air_name))
     (experiment,) = [e for e in ex.experiments(cal.AS_BUILT_RIGS) if e.name == 'half_period']
+    servo = dict(experiment.document['servo'])
+    for name in HALF_PERIOD_READINGS[reading]:
+        value = getattr(rig.servo, name)
+        servo[name] = [2.0 * v for v in value] if isinstance(value, tuple) else 2.0 * value
+    document = dict(experiment.document, servo=servo)
+    return ex.step_metrics(
+        ex.run_in_process(ex.Experiment(experiment.name, air_name, document), rig)
+    )
+
+
+def half_period_readings(
+    full_rate: ex.Outcome, steps: Iterable[list[tuple[float, float, float]]] | None = None
+) -> list[dict]:
+    """Sec. 8.2 under each of HALF_PERIOD_READINGS: the mean overshoot over that of
+    full_rate (the steps at 420 us), and the steps' mean undershoot, overshoot and
+    settling.  steps: half_period_steps of each reading, in order (None: run here)."""
     full_overshoot = _mean(row[1] for row in ex.step_metrics(full_rate))
+    if steps is None:
+        steps = map(half_period_steps, HALF_PERIOD_READINGS)
     rows = []
-    for reading, names in HALF_PERIOD_READINGS.items():
-        servo = dict(experiment.document['servo'])
-        for name in names:
-            value = getattr(rig.servo, name)
-            servo[name] = [2.0 * v for v in value] if isinstance(value, tuple) else 2.0 * value
-        document = dict(experiment.document, servo=servo)
-        steps = ex.step_metrics(
-            ex.run_in_process(ex.Experiment(experiment.name, air_name, document), rig)
-        )
+    for reading, found in zip(HALF_PERIOD_READINGS, steps):
         rows.append(
             {
                 'reading': reading,
-                'overshoot_ratio': _mean(row[1] for row in steps) / full_overshoot,
-                'mean_undershoot_um': _mean(row[0] for row in steps),
-                'mean_overshoot_um': _mean(row[1] for row in steps),
-                'mean_settling_ms': _mean(row[2] for row in steps),
+                'overshoot_ratio': _mean(row[1] for row in found) / full_overshoot,
+                'mean_undershoot_um': _mean(row[0] for row in found),
+                'mean_overshoot_um': _mean(row[1] for row in found),
+                'mean_settling_ms': _mean(row[2] for row in found),
             }
         )
         _progress(f"half sample period, {reading}: overshoot x {rows[-1]['overshoot_ratio']:.2f}")
@@ -590,6 +600,7 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int, workers: int 
         # a fork pool starts all its workers at the first submission: here, while this
         # process has no other thread and no child
         pool.submit(int).result()
+        half_steps = pool.map(half_period_steps, HALF_PERIOD_READINGS)
         sections = side.submit(_in_process_sections, values, draws, seed, pool)
         with tempfile.TemporaryDirectory(prefix='ywagon-report-') as work:
             for set_name, rigs in RIG_SETS.items():
@@ -600,7 +611,7 @@ def make_report(out_dir: Path, graph: bool, draws: int, seed: int, workers: int 
                 if set_name == 'as_built':
                     built_outcomes = outcomes
         ablation_rows, robust, beyond_section = sections.result()
-    readings = half_period_readings(built_outcomes['steps_air'])
+        readings = half_period_readings(built_outcomes['steps_air'], half_steps)
     plots = _plots(built_outcomes, out_dir)
     mode = (
         'through the ROS graph (sim clock; ideal rigs, ablation and robustness in-process)'
