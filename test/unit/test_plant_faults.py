@@ -7,11 +7,14 @@ exponential pressure decay, dry friction mu (F_attraction + m g) of touched-down
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 from dataclasses import replace
 
 import pytest
 
 from plant_support import FREE, KF, PERIOD
+from ywagon_plant import faults
 from ywagon_plant.config import ATMOSPHERIC_PRESSURE, GRAVITY
 from ywagon_plant.plant_model import FaultKind, WagonPlant
 
@@ -123,3 +126,22 @@ def test_air_fault_on_a_rig_without_air_bearings_is_rejected():
     with pytest.raises(ValueError, match='air bearings'):
         plant.schedule_fault(0, FaultKind.AIR_PRESSURE_LOSS)
     assert plant.faults == frozenset()
+
+
+def test_fault_names_load_without_the_plant_kernels():
+    """The host, the recorder and the orchestrator read scenarios (their fault names)
+    through tpsys_host.rigs and .scenario; those must not load numba (0.3 s of every
+    node's start-up) nor scipy.  A fresh interpreter, so that nothing here counts."""
+    loaded = subprocess.run(
+        [
+            sys.executable,
+            '-c',
+            'import sys, tpsys_host.rigs, tpsys_host.scenario; '
+            "print(sorted({'numba', 'scipy', 'ywagon_plant.plant_model'} & set(sys.modules)))",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    assert loaded == '[]'
+    assert FaultKind is faults.FaultKind  # (plant_model's name is the same enum)

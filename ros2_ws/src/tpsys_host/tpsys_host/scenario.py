@@ -53,7 +53,7 @@ import numpy as np
 
 from tpsys_host.metrics import MoveMetrics, MoveSignals, move_metrics
 from ywagon_common.parameters import FileSyntaxError, load_yaml
-from ywagon_plant.plant_model import FaultKind
+from ywagon_plant.faults import FaultKind
 from ywagon_servo.servo_core import MotionState, MoveRequest, Profile, Reason
 
 #: Scenario profile names -> the servo's profiles (STOP is no scenario move).

@@ -52,7 +52,6 @@ import itertools
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -62,6 +61,7 @@ from ywagon_plant.amplifier import Amplifier
 from ywagon_plant.bearings import WagonYaw
 from ywagon_plant.config import PlantConfig
 from ywagon_plant.disturbances import Disturbances
+from ywagon_plant.faults import FaultKind
 from ywagon_plant.forces import MotorForce, cogging, force_ripple
 from ywagon_plant.kernels import (
     FORCE_COLUMNS,
@@ -78,15 +78,6 @@ from ywagon_plant.noise import GaussianNoise
 
 #: kernels.segment_drive's disturbance when the rig has no F_dis.
 _NO_FORCES = np.zeros(0)
-
-
-class FaultKind(IntEnum):
-    """Faults the rig can be given; values equal ywagon_msgs/FaultCommand FAULT_*."""
-
-    ENCODER_SIGNAL_LOST = 1  # status SIGNAL_LOST; the counter stops (counts are lost)
-    ENCODER_FROZEN = 2  # the counter stops but the status stays OK
-    AIR_PRESSURE_LOSS = 3  # the air supply is cut: the pressure falls, the pads touch down
-    AMPLIFIER_DISABLED = 4  # the output stage is off: no current
 
 
 _ENCODER_FAULTS = frozenset((FaultKind.ENCODER_SIGNAL_LOST, FaultKind.ENCODER_FROZEN))
