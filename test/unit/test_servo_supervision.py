@@ -128,6 +128,30 @@ def test_the_current_monitor_is_held_against_the_command_that_drove_the_period()
     assert cycle.fault is Fault.AMPLIFIER and 'current monitor' in controller.fault_message
 
 
+def test_a_current_loop_lagging_fast_commands_is_no_amplifier_fault():
+    """A first-order current loop (no overshoot) ends each period between its start and
+    the command it follows.  Under commands that swing by some ten amperes a period (a
+    read head jittering by 100 counts) it lags the newest by more than the tolerance,
+    but never leaves the range of the last commands: no fault, where a check against
+    the newest command alone would have latched one."""
+    controller, plant = running(NO_FRICTION, position=0.1)
+    decay = math.exp(-NO_FRICTION.sample_period / 400e-6)  # a 400 Hz current loop
+    tolerance = NO_FRICTION.amplifier_current_tolerance
+    sent, current, lag = {}, 0.0, []
+    for k in range(1, 200):
+        applied = k - 1  # the command of the period that just ended
+        if applied in sent:
+            current = sent[applied] + (current - sent[applied]) * decay
+            lag.append(abs(current - sent[applied]))
+        cycle = controller.update(
+            k, plant.ticks() + 100 * (k % 2), True, None, True, current, max(-1, applied)
+        )
+        assert cycle.fault is Fault.NONE, (k, controller.fault_message)
+        sent[k] = cycle.current_command
+        plant.step(cycle.current_command)
+    assert sum(error > tolerance for error in lag) > 100  # the old check's fault
+
+
 def test_a_gap_in_the_steps_coasts_the_estimator_and_a_long_one_is_an_encoder_fault():
     """Missed samples (wall clock): the observer predicts through them with the current
     held, exactly as its model says; a gap of encoder_timeout latches ENCODER."""

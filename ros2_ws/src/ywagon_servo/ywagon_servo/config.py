@@ -480,8 +480,9 @@ class ServoConfig:
     )
     amplifier_current_tolerance: float = parameter(
         1.0,
-        "amplifier fault: the current monitor differs from the current commanded for "
-        "the period by more than this (or the ready line is low) for amplifier_fault_periods",
+        "amplifier fault: the current monitor is more than this outside the range of the "
+        "currents commanded for the last three periods (a current loop's lag after a fast "
+        "change stays within it), or the ready line is low, for amplifier_fault_periods",
         unit='A',
         minimum=1e-3,
         maximum=100.0,

@@ -42,8 +42,10 @@ What the servo watches, and when it latches (latencies in sample periods):
   cogging can hold; no sample for encoder_timeout (a gap in the steps, or the node's
   wall-clock watchdog calling encoder_timeout());
 * AMPLIFIER: the amplifier's ready line low, or its current monitor more than
-  amplifier_current_tolerance off the command that drove the period (the sample's
-  applied_step), for amplifier_fault_periods consecutive samples while the output is on;
+  amplifier_current_tolerance outside the range of the commands that drove the last
+  _MONITOR_PERIODS periods (the sample's applied_step and those before: the current
+  loop's lag after a fast change is no fault), for amplifier_fault_periods consecutive
+  samples while the output is on;
 * AIR_PRESSURE: a reading below air_pressure_min, or the readings stopped.
 
 Steps come from the plant's sample clock: in wall mode a sample can be lost, and the
@@ -60,6 +62,7 @@ are superseded by it; STOP clears every pending command.
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass, fields
 from enum import IntEnum
@@ -151,6 +154,13 @@ _POWER_UP = (0.0, True)
 #: Steps of sent commands kept for the current monitor's check (its applied_step can
 #: lag while the plant holds a late answer).
 _SENT_KEPT = 64
+#: Periods whose driving currents the monitor is held against: a current loop that does
+#: not overshoot ends a period between the current it started with and the command it
+#: follows (the one before it, too, while the amplifier's own delay lasts), so after a
+#: fast change it lags within the range of the last few commands.  Three periods leave
+#: an older change e^(-2 h / tau) of itself: 0.3 % for the as-built rigs' 2.1 kHz loop
+#: at 210 us.
+_MONITOR_PERIODS = 3
 
 
 @dataclass(frozen=True)
@@ -491,6 +501,9 @@ class ServoController:
         self._sent: dict[int, tuple[float, bool]] = {}
         self._last_model_current = 0.0  # A
         self._amplifier_off_samples = 0
+        #: The currents that drove the last _MONITOR_PERIODS periods (A; 0 with the
+        #: output off), as the monitor's applied_step names them.
+        self._driven: collections.deque[float] = collections.deque(maxlen=_MONITOR_PERIODS)
         #: Sample periods that passed without a sample (wall clock), since start.
         self.missed_periods = 0
 
@@ -859,8 +872,15 @@ class ServoController:
             driving = False
         if current_monitor is not None and driving:
             sent = _POWER_UP if applied_step < 0 else self._sent.get(applied_step)
+            if sent is not None:
+                driven = self._driven
+                driven.append(sent[0] if sent[1] else 0.0)
             if sent is not None and sent[1]:  # (the monitor shows a period we drove)
-                if amplifier_ready and abs(current_monitor - sent[0]) <= self._amplifier_tolerance:
+                tolerance = self._amplifier_tolerance
+                if (
+                    amplifier_ready
+                    and min(driven) - tolerance <= current_monitor <= max(driven) + tolerance
+                ):
                     self._amplifier_off_samples = 0
                 else:
                     self._amplifier_off_samples += 1
@@ -1131,3 +1151,4 @@ class ServoController:
         self._state = MotionState.STANDSTILL
         self._hold_position = self._last_reference = measured  # no jump counts as travel
         self._integral = 0.0
+        self._driven.clear()
