@@ -598,8 +598,8 @@ def _rig_section(
 
 
 def report_section(rigs: tuple[str, ...] = tuple(AS_BUILT), pool: Executor | None = None) -> dict:
-    """Everything report.json's "beyond" entries and the report's section hold (the rigs
-    on the pool's processes if one is given)."""
+    """Everything report.json's "beyond" entries and the report's section hold (the runs
+    of section_runs one by one on the pool's processes if one is given)."""
     started = time.monotonic()
     runs = [run for name in rigs for run in section_runs(name)]
     done = dict(zip(runs, (pool.map if pool is not None else map)(_outcome, runs)))
