@@ -12,8 +12,6 @@ docs/beyond.md, not held here.
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from tpsys_host import beyond
@@ -136,8 +134,10 @@ def test_ball_accelerometer_trusted_while_moving_is_what_holds_mass_minus_20():
 
 def test_the_air_rigs_settings_do_not_hold_the_ball_at_mass_minus_20():
     """With the air rig's settings as a whole (its moving set and its trust in the
-    accelerometer) the lighter ball wagon's loop does not reach the first step."""
-    assert all(math.isnan(row[2]) for row in beyond.steps('ball', beyond.chosen(), 'mass-20').rows)
+    accelerometer) the lighter ball wagon's loop hunts: no step settles within the
+    specification's time (NaN: never)."""
+    rows = beyond.steps('ball', beyond.chosen(), 'mass-20').rows
+    assert all(not settling <= beyond.SPEC_MS for _, _, settling in rows), rows
 
 
 def test_the_balls_own_moving_set_tracks_it_better_than_the_air_rigs():

@@ -120,7 +120,7 @@ ACCELEROMETER = {
 #: ball's steps (with the ball's trust in the accelerometer) but tracks it worse at every
 #: speed (RMS 0.36 / 0.38 / 0.26 against 0.32 / 0.35 / 0.25 um at 2 / 0.5 / 0.1 m/s; on
 #: the fit of 2026-12-17 worse than the ball's seed at 0.1 m/s); with the air rig's trust
-#: as well the ball loop fails at mass -20 %.
+#: as well the ball loop hunts at mass -20 % (no step settles in 25 ms).
 BALL_MOVING = {
     'kalman_force_noise': 0.5,
     'kalman_disturbance_noise': 5.0,
