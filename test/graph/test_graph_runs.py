@@ -107,9 +107,21 @@ def test_an_air_supply_loss_is_stopped_in_the_graph_as_in_process(tmp_path):
     assert 'servo fault at step' in output
 
 
+def wall_smoke(tmp_path) -> str:
+    """The smoke scenario's move with a hold of a second, for the wall clock: the run's
+    verdict fails a host that runs over 20 % of the periods late, and in the smoke
+    scenario's quarter second one stall of some 70 ms on the shared host does that (seen
+    once in a CI run: 159 of 642 periods late, and 20 of 20 passes alone after it)."""
+    scenario = tmp_path / 'wall_smoke.yaml'
+    scenario.write_text('name: wall_smoke\nstart_time: 0.05\nmoves:\n  - {by: 0.01, hold: 1.0}\n')
+    return str(scenario)
+
+
 def test_wall_clock_run_completes(tmp_path):
-    """In wall-clock mode the same scenario runs in real time and settles."""
-    code, summary, output = orchestrate(tmp_path, 'wall', '--scenario', 'smoke', '--clock', 'wall')
+    """In wall-clock mode the same move runs in real time and settles."""
+    code, summary, output = orchestrate(
+        tmp_path, 'wall', '--scenario', wall_smoke(tmp_path), '--clock', 'wall'
+    )
     assert code == 0, output
     plant_cpu = loop_cpus()['plant']
     if plant_cpu is not None:  # pinned by default; the host shares the plant's CPU
@@ -143,7 +155,7 @@ def test_realtime_wall_clock_run_gives_plant_and_servo_fifo_priority(tmp_path):
     if not realtime_permitted():
         pytest.skip('SCHED_FIFO not permitted here')
     code, summary, output = orchestrate(
-        tmp_path, 'realtime', '--scenario', 'smoke', '--clock', 'wall', '--realtime'
+        tmp_path, 'realtime', '--scenario', wall_smoke(tmp_path), '--clock', 'wall', '--realtime'
     )
     assert code == 0, output
     cpus = loop_cpus()
