@@ -302,15 +302,6 @@ def ours(name: str) -> dict:
     return {**chosen(), **OURS_PER_RIG.get(name, {})}
 
 
-def figures(name: str, servo: dict, cases: tuple[str, ...] = tuple(CASES)) -> Figures:
-    """The six steps at the points, Table 6.2 and the constant-speed tracking on a rig."""
-    return Figures(
-        {case: steps(name, servo, case) for case in cases},
-        hand_disturbance(name, servo),
-        tracking(name, servo),
-    )
-
-
 def meets(ours_figures: Figures, seed_figures: Figures) -> dict[str, bool]:
     """Which targets of the specification a controller meets (the step spec at every point
     run, the ripple and the tracking no worse than the seed's, Table 6.2 within 0.2 um)."""
@@ -431,6 +422,29 @@ def _outcome(run: Run) -> Any:
         return err
 
 
+def _result(outcome: Callable[[Run], Any], run: Run) -> Any:
+    """outcome(run), raised if it is an exception."""
+    found = outcome(run)
+    if isinstance(found, Exception):
+        raise found
+    return found
+
+
+def figures(
+    name: str,
+    servo: dict,
+    cases: tuple[str, ...] = tuple(CASES),
+    outcome: Callable[[Run], Any] = _outcome,
+) -> Figures:
+    """The six steps at the points, Table 6.2 and the constant-speed tracking on a rig
+    (the runs' outcomes from outcome; the first that failed is raised)."""
+    return Figures(
+        {case: _result(outcome, Run.of('steps', name, servo, case)) for case in cases},
+        _result(outcome, Run.of('hand', name, servo)),
+        _result(outcome, Run.of('tracking', name, servo)),
+    )
+
+
 def section_runs(name: str) -> list[Run]:
     """Every run _rig_section reads for a rig (the report runs them on its pool first):
     the seed's and ours' steps at every point, on the noise seeds (ours at every point,
@@ -459,19 +473,18 @@ def ablation(name: str, outcome: Callable[[Run], Any] = _outcome) -> list[dict]:
     outcomes from outcome)."""
     rows = []
     for label, servo in improvements(name):
-        found = [outcome(Run.of(figure, name, servo)) for figure in ('steps', 'hand', 'tracking')]
-        failed = next((f for f in found if isinstance(f, Exception)), None)
-        if failed is not None:  # a design that fails is a finding
-            rows.append({'step': label, 'error': str(failed)})
+        try:
+            found = figures(name, servo, ('nominal',), outcome)
+        except Exception as err:  # noqa: BLE001 -- a design that fails is a finding
+            rows.append({'step': label, 'error': str(err)})
             continue
-        figures_found = Figures({'nominal': found[0]}, found[1], found[2])
         rows.append(
             {
                 'step': label,
-                **_worst(figures_found.steps['nominal']),
-                'ripple_a': figures_found.ripple_a,
-                'hand_rms_um': figures_found.hand_um[0],
-                'tracking_rms_um': max(rms for rms, _ in figures_found.tracking_um.values()),
+                **_worst(found.steps['nominal']),
+                'ripple_a': found.ripple_a,
+                'hand_rms_um': found.hand_um[0],
+                'tracking_rms_um': max(rms for rms, _ in found.tracking_um.values()),
             }
         )
     return rows
@@ -494,20 +507,10 @@ def _rig_section(
     section_runs): its step entries, standstill and tracking rows (seed, then ours), its
     verdicts and its ablation."""
 
-    def get(run: Run) -> Any:
-        found = outcome(run)
-        if isinstance(found, Exception):
-            raise found
-        return found
-
     entries, standstill, speeds = [], [], []
     found = {
-        controller: Figures(
-            {case: get(Run.of('steps', name, servo, case)) for case in CASES},
-            get(Run.of('hand', name, servo)),
-            get(Run.of('tracking', name, servo)),
-        )
-        for controller, servo in (('seed', {}), ('ours', ours(name)))
+        'seed': figures(name, {}, outcome=outcome),
+        'ours': figures(name, ours(name), outcome=outcome),
     }
     #: the steps per (point, noise seed), on the seeds tuned on and those held out: every
     #: point for ours, the nominal for the seed
@@ -533,7 +536,7 @@ def _rig_section(
         by_seed[controller] = {
             (case, seed): figs.steps[case]
             if seed == 1
-            else get(Run.of('steps', name, servo, case, seed))
+            else _result(outcome, Run.of('steps', name, servo, case, seed))
             for case in (CASES if controller == 'ours' else ('nominal',))
             for seed in NOISE_SEEDS + HELD_OUT_NOISE_SEEDS
         }
@@ -554,7 +557,7 @@ def _rig_section(
                 'hand_rms_um_per_noise_seed': [
                     figs.hand_um[0]
                     if seed == 1
-                    else get(Run.of('hand', name, servo, noise_seed=seed))[0]
+                    else _result(outcome, Run.of('hand', name, servo, noise_seed=seed))[0]
                     for seed in NOISE_SEEDS
                 ],
             }

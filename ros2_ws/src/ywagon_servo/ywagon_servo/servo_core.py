@@ -158,7 +158,7 @@ _SENT_KEPT = 64
 #: not overshoot ends a period between the current it started with and the command it
 #: follows (the one before it, too, while the amplifier's own delay lasts), so after a
 #: fast change it lags within the range of the last few commands.  Three periods leave
-#: an older change e^(-2 h / tau) of itself: 0.3 % for the as-built rigs' 2.1 kHz loop
+#: an older change e^(-2 h / tau) of itself: 0.4 % for the as-built rigs' 2.1 kHz loop
 #: at 210 us.
 _MONITOR_PERIODS = 3
 
@@ -872,8 +872,8 @@ class ServoController:
             driving = False
         if current_monitor is not None and driving:
             sent = _POWER_UP if applied_step < 0 else self._sent.get(applied_step)
+            driven = self._driven
             if sent is not None:
-                driven = self._driven
                 driven.append(sent[0] if sent[1] else 0.0)
             if sent is not None and sent[1]:  # (the monitor shows a period we drove)
                 tolerance = self._amplifier_tolerance
